@@ -1,0 +1,1 @@
+//! Quasi-1D arterial segment (placeholder, being written).

@@ -1,0 +1,1 @@
+//! Closed-loop lumped circulation (placeholder, being written).

@@ -1,0 +1,11 @@
+//! Multiscale arterial wave propagation as FMI 2.0 co-simulation units.
+//!
+//! Three layers, each readable alone:
+//! - physics and numerics of the models: [`circulation`] (closed-loop 0D circulation with a beating
+//!   heart) and [`artery`] (quasi-1D Zhou-Fung membrane segment);
+//! - [`fmi2`]: the FMI 2.0 co-simulation export layer shared by every FMU (state machine, C ABI,
+//!   FMU state serialisation), and the variable tables that generate `modelDescription/*.xml`.
+
+pub mod artery;
+pub mod circulation;
+pub mod fmi2;
