@@ -9,3 +9,7 @@
 pub mod artery;
 pub mod circulation;
 pub mod fmi2;
+pub mod fmus;
+
+/// Re-export of the FMI C bindings so FMU crates and the macro use the same version.
+pub use fmi_sys;

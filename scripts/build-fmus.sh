@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Builds the FMU cdylibs in release mode and packages target/fmu/<modelIdentifier>.fmu:
+#   modelDescription.xml, binaries/linux64/<modelIdentifier>.so, documentation/index.html
+# Usage: scripts/build-fmus.sh [crate ...]   (default: every crate under fmu/)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+
+declare -A IDS=([circulation0d]=Circulation0D [artery1d]=Artery1D [windkessel]=Windkessel)
+crates=("$@")
+if [ ${#crates[@]} -eq 0 ]; then
+  for d in fmu/*/; do crates+=("$(basename "$d")"); done
+fi
+
+args=()
+for c in "${crates[@]}"; do args+=(-p "$c"); done
+cargo build --release --quiet "${args[@]}"
+
+target=${CARGO_TARGET_DIR:-$root/target}
+mkdir -p "$target/fmu"
+for c in "${crates[@]}"; do
+  id=${IDS[$c]:-}
+  [ -n "$id" ] || { echo "build-fmus: no model identifier known for crate $c" >&2; exit 1; }
+  xml="modelDescription/$id.xml"
+  so="$target/release/lib$c.so"
+  [ -f "$xml" ] || { echo "build-fmus: missing $xml (run: cargo run --bin gen-model-description)" >&2; exit 1; }
+  [ -f "$so" ] || { echo "build-fmus: missing $so" >&2; exit 1; }
+  python3 - "$xml" "$so" "$id" "$target/fmu/$id.fmu" <<'PY'
+import sys, zipfile, html
+xml, so, ident, out = sys.argv[1:]
+doc = f"<html><body><h1>{html.escape(ident)}</h1><p>FMI 2.0 co-simulation FMU built by artery-cosim. See the project README for the model, its parameters and units.</p></body></html>"
+with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+    z.write(xml, "modelDescription.xml")
+    z.write(so, f"binaries/linux64/{ident}.so")
+    z.writestr("documentation/index.html", doc)
+print(f"wrote {out}")
+PY
+done

@@ -1,0 +1,209 @@
+//! What a model must provide to be exported as an FMI 2.0 co-simulation FMU.
+//!
+//! A model implements [`CoSimModel`]: it describes its variables once ([`ModelInfo`]), and that one
+//! description drives both the C export layer (value references, which variables may be set in which
+//! state) and the generated `modelDescription.xml`. The model never sees a C pointer.
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// FMI 2.0 variable causality (only the ones these FMUs use).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// The value type of a scalar variable and its start value (if it has one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// The FMI base type of a variable; value references are numbered per type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl Value {
+    pub fn var_type(&self) -> VarType {
+        match self {
+            Value::Real(_) => VarType::Real,
+            Value::Integer(_) => VarType::Integer,
+            Value::Boolean(_) => VarType::Boolean,
+        }
+    }
+}
+
+/// One `ScalarVariable` of the model description.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Start value; for outputs (initial = calculated) this carries only the type.
+    pub start: Value,
+    /// Whether `start` is written to the XML (parameters and inputs).
+    pub has_start: bool,
+    /// Unit name (a key of [`crate::fmi2::units::UNITS`]), SI.
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub description: &'static str,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Variable {
+    pub fn var_type(&self) -> VarType {
+        self.start.var_type()
+    }
+
+    /// May the variable be set in the given lifecycle phase (FMI 2.0 CS rules)?
+    pub fn settable_in(&self, phase: Phase) -> bool {
+        match (self.causality, phase) {
+            (Causality::Output | Causality::Local, _) => false,
+            (_, Phase::Instantiated | Phase::InitializationMode) => true,
+            (Causality::Input, Phase::StepComplete) => true,
+            (Causality::Parameter, Phase::StepComplete) => self.variability == Variability::Tunable,
+            _ => false,
+        }
+    }
+}
+
+/// Lifecycle states of an FMI 2.0 co-simulation instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    /// After an fmi2Error: only fmi2SetFMUstate, fmi2Reset, queries and fmi2FreeInstance help.
+    Error,
+}
+
+impl Phase {
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::StepFailed => "StepFailed",
+            Phase::Terminated => "Terminated",
+            Phase::Error => "Error",
+        }
+    }
+}
+
+/// The `DefaultExperiment` element.
+#[derive(Clone, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+    pub tolerance: Option<f64>,
+}
+
+/// Everything the model description says about a model. Built by the model itself from its own
+/// defaults, so the XML, the value references and the start values cannot drift apart.
+#[derive(Clone, Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub guid: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub default_experiment: DefaultExperiment,
+    pub variables: Vec<Variable>,
+}
+
+impl ModelInfo {
+    pub fn find(&self, ty: VarType, vr: u32) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.var_type() == ty && v.value_reference == vr)
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// Why a communication step did not complete.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepFailure {
+    /// The solver could not reach the communication point; the model state is consistent at
+    /// `last_good_time` (returned as fmi2Discard, `fmi2LastSuccessfulTime` answers it).
+    Discard { last_good_time: f64, message: String },
+    /// The model cannot go on (returned as fmi2Error).
+    Error(String),
+}
+
+/// A model exported as an FMI 2.0 co-simulation FMU.
+///
+/// Contract with the export layer:
+/// - [`CoSimModel::new`] gives an instance with every start value of [`CoSimModel::info`] applied;
+/// - the layer checks value references, types, lifecycle rules (which variable may be set when)
+///   and NaN/inf before calling the setters, so `set_*` only stores (or refuses a value that is
+///   finite but out of range for the model);
+/// - [`CoSimModel::initialize`] is called when values changed in initialisation mode before a getter
+///   and at `fmi2ExitInitializationMode`: it validates the parameters (naming the bad one) and
+///   builds the initial state from the start values and inputs;
+/// - [`CoSimModel::do_step`] advances from `t` by `h`, sub-stepping as it needs.
+pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
+    fn info() -> ModelInfo;
+    fn new() -> Self;
+    fn get_real(&mut self, vr: u32) -> Result<f64, String>;
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        Err(format!("no Integer variable with value reference {vr}"))
+    }
+    fn set_integer(&mut self, vr: u32, _value: i32) -> Result<(), String> {
+        Err(format!("no Integer variable with value reference {vr}"))
+    }
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        Err(format!("no Boolean variable with value reference {vr}"))
+    }
+    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
+        Err(format!("no Boolean variable with value reference {vr}"))
+    }
+    fn initialize(&mut self, start_time: f64) -> Result<(), String>;
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+}

@@ -1,0 +1,140 @@
+//! Declarative variable tables for the FMU glue: each model lists its inputs, outputs and
+//! parameters once, with their units, and the value references follow from the order
+//! (Real: inputs, then outputs, then parameters; Booleans numbered separately).
+
+use super::model::{Causality, Value, Variability, Variable};
+
+/// A Real input: stored by the glue, handed to the model at each step.
+pub struct InputSpec {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub display: Option<&'static str>,
+    pub description: &'static str,
+}
+
+/// A Real output computed from the model state `S`.
+pub struct OutputSpec<S> {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub display: Option<&'static str>,
+    pub description: &'static str,
+    pub get: fn(&S) -> f64,
+}
+
+/// A Real parameter, a field of the parameter struct `P` (the model's own defaults are the start values).
+pub struct ParamSpec<P> {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub display: Option<&'static str>,
+    pub description: &'static str,
+    pub get: fn(&P) -> f64,
+    pub set: fn(&mut P, f64),
+}
+
+/// A Boolean parameter.
+pub struct BoolParamSpec<P> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub get: fn(&P) -> bool,
+    pub set: fn(&mut P, bool),
+}
+
+/// Where a Real value reference points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RealSlot {
+    Input(usize),
+    Output(usize),
+    Param(usize),
+}
+
+/// Maps a Real value reference to its slot, given the table sizes.
+pub fn real_slot(vr: u32, n_inputs: usize, n_outputs: usize, n_params: usize) -> Option<RealSlot> {
+    let i = vr as usize;
+    if i < n_inputs {
+        Some(RealSlot::Input(i))
+    } else if i < n_inputs + n_outputs {
+        Some(RealSlot::Output(i - n_inputs))
+    } else if i < n_inputs + n_outputs + n_params {
+        Some(RealSlot::Param(i - n_inputs - n_outputs))
+    } else {
+        None
+    }
+}
+
+/// The `ScalarVariable` list of a model: inputs (start from `input_starts`), outputs, Real
+/// parameters with start values from `defaults`, Boolean parameters.
+pub fn variables<P, S>(
+    inputs: &[InputSpec],
+    input_starts: &[f64],
+    outputs: &[OutputSpec<S>],
+    params: &[ParamSpec<P>],
+    bools: &[BoolParamSpec<P>],
+    defaults: &P,
+) -> Vec<Variable> {
+    let mut vars = Vec::new();
+    let mut vr = 0u32;
+    for (inp, start) in inputs.iter().zip(input_starts) {
+        vars.push(Variable {
+            name: inp.name,
+            value_reference: vr,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            start: Value::Real(*start),
+            has_start: true,
+            unit: Some(inp.unit),
+            display_unit: inp.display,
+            description: inp.description,
+            min: None,
+            max: None,
+        });
+        vr += 1;
+    }
+    for out in outputs {
+        vars.push(Variable {
+            name: out.name,
+            value_reference: vr,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            start: Value::Real(0.0),
+            has_start: false,
+            unit: Some(out.unit),
+            display_unit: out.display,
+            description: out.description,
+            min: None,
+            max: None,
+        });
+        vr += 1;
+    }
+    for p in params {
+        vars.push(Variable {
+            name: p.name,
+            value_reference: vr,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Value::Real((p.get)(defaults)),
+            has_start: true,
+            unit: Some(p.unit),
+            display_unit: p.display,
+            description: p.description,
+            min: None,
+            max: None,
+        });
+        vr += 1;
+    }
+    for (i, b) in bools.iter().enumerate() {
+        vars.push(Variable {
+            name: b.name,
+            value_reference: i as u32,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Value::Boolean((b.get)(defaults)),
+            has_start: true,
+            unit: None,
+            display_unit: None,
+            description: b.description,
+            min: None,
+            max: None,
+        });
+    }
+    vars
+}

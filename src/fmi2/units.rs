@@ -1,0 +1,41 @@
+//! SI units on the FMI interface, with the display units a haemodynamics user reads.
+//!
+//! FMI 2.0: `DisplayUnit_value = factor * Unit_value + offset` (fmi2Unit.xsd).
+
+/// One `<Unit>`: SI base-unit exponents and its display units.
+pub struct UnitDef {
+    pub name: &'static str,
+    /// Exponents of kg, m, s (the only base units these models need).
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub display: &'static [(&'static str, f64)],
+}
+
+/// 1 mmHg in Pa (conventional millimetre of mercury).
+pub const MMHG: f64 = 133.322387415;
+/// 1 ml in m^3.
+pub const ML: f64 = 1e-6;
+/// 1 dyn/cm in N/m.
+pub const DYN_PER_CM: f64 = 1e-3;
+
+pub const UNITS: &[UnitDef] = &[
+    UnitDef { name: "s", kg: 0, m: 0, s: 1, display: &[("ms", 1e3)] },
+    UnitDef { name: "m", kg: 0, m: 1, s: 0, display: &[("cm", 1e2), ("mm", 1e3)] },
+    UnitDef { name: "m/s", kg: 0, m: 1, s: -1, display: &[("cm/s", 1e2)] },
+    UnitDef { name: "Pa", kg: 1, m: -1, s: -2, display: &[("mmHg", 1.0 / MMHG), ("kPa", 1e-3)] },
+    UnitDef { name: "m3", kg: 0, m: 3, s: 0, display: &[("ml", 1.0 / ML), ("l", 1e3)] },
+    UnitDef { name: "m3/s", kg: 0, m: 3, s: -1, display: &[("ml/s", 1.0 / ML), ("l/min", 6e4)] },
+    UnitDef { name: "Pa.s/m3", kg: 1, m: -4, s: -1, display: &[("mmHg.s/ml", ML / MMHG)] },
+    UnitDef { name: "m3/Pa", kg: -1, m: 4, s: 2, display: &[("ml/mmHg", MMHG / ML)] },
+    UnitDef { name: "Pa.s2/m3", kg: 1, m: -4, s: 0, display: &[("mmHg.s2/ml", ML / MMHG)] },
+    UnitDef { name: "Pa/m3", kg: 1, m: -4, s: -2, display: &[("mmHg/ml", ML / MMHG)] },
+    UnitDef { name: "N/m", kg: 1, m: 0, s: -2, display: &[("dyn/cm", 1.0 / DYN_PER_CM)] },
+    UnitDef { name: "kg/m3", kg: 1, m: -3, s: 0, display: &[("g/cm3", 1e-3)] },
+    UnitDef { name: "Pa.s", kg: 1, m: -1, s: -1, display: &[("cP", 1e3), ("P", 10.0)] },
+    UnitDef { name: "1", kg: 0, m: 0, s: 0, display: &[] },
+];
+
+pub fn unit(name: &str) -> Option<&'static UnitDef> {
+    UNITS.iter().find(|u| u.name == name)
+}

@@ -1,0 +1,38 @@
+//! The committed `modelDescription/*.xml` must be exactly what the Rust variable tables generate,
+//! so the XML, the value references and the start values cannot drift apart.
+
+use artery_cosim::fmi2::{Causality, VarType, xml::model_description};
+use artery_cosim::fmus::all_model_infos;
+
+#[test]
+fn committed_model_descriptions_match_the_rust_tables() {
+    for info in all_model_infos() {
+        let path = format!("{}/modelDescription/{}.xml", env!("CARGO_MANIFEST_DIR"), info.model_identifier);
+        let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+        assert!(
+            committed == model_description(&info),
+            "{path} is out of date with the Rust variable table: run `cargo run --bin gen-model-description`"
+        );
+    }
+}
+
+#[test]
+fn value_references_are_unique_per_type_and_names_unique() {
+    for info in all_model_infos() {
+        let mut seen = std::collections::HashSet::new();
+        let mut names = std::collections::HashSet::new();
+        for v in &info.variables {
+            assert!(seen.insert((v.var_type(), v.value_reference)), "{}: duplicate vr {}", info.model_identifier, v.value_reference);
+            assert!(names.insert(v.name), "{}: duplicate name {}", info.model_identifier, v.name);
+            if v.causality == Causality::Output {
+                assert!(!v.has_start, "{}: output {} must not carry a start value", info.model_identifier, v.name);
+            }
+            if let Some(u) = v.unit {
+                assert!(artery_cosim::fmi2::units::unit(u).is_some(), "{}: unit {u} not defined", v.name);
+            }
+            if v.var_type() == VarType::Real && v.causality == Causality::Parameter {
+                assert!(v.unit.is_some(), "{}: Real parameter {} has no unit", info.model_identifier, v.name);
+            }
+        }
+    }
+}
