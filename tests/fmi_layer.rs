@@ -1,0 +1,222 @@
+//! The export layer driven in-process through its C entry points, with a tiny test model that can
+//! be told to panic or to fail a step: checks the panic guard, Discard handling and
+//! fmi2LastSuccessfulTime, which the real models cannot be made to do on demand.
+
+use std::sync::Mutex;
+
+use artery_cosim::fmi2::export as e;
+use artery_cosim::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure, table};
+use artery_cosim::fmi_sys::fmi2::*;
+use serde::{Deserialize, Serialize};
+
+/// x' = -k x, with a step that panics past `panic_at` and fails (Discard) past `fail_at`.
+#[derive(Clone, Serialize, Deserialize)]
+struct Decay {
+    p: [f64; 3], // k, panic_at, fail_at
+    x: f64,
+    t: f64,
+}
+
+const PARAMS: &[table::ParamSpec<[f64; 3]>] = &[
+    table::ParamSpec { name: "k", unit: "1", display: None, description: "rate", get: |p| p[0], set: |p, v| p[0] = v },
+    table::ParamSpec { name: "panic_at", unit: "s", display: None, description: "", get: |p| p[1], set: |p, v| p[1] = v },
+    table::ParamSpec { name: "fail_at", unit: "s", display: None, description: "", get: |p| p[2], set: |p, v| p[2] = v },
+];
+const OUTPUTS: &[table::OutputSpec<f64>] =
+    &[table::OutputSpec { name: "x", unit: "1", display: None, description: "", get: |x| *x }];
+
+impl CoSimModel for Decay {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_name: "Decay",
+            model_identifier: "Decay",
+            guid: "{decay}",
+            description: "test model",
+            version: "0",
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1, tolerance: None },
+            variables: table::variables(&[], &[], OUTPUTS, PARAMS, &[], &[1.0, 1e9, 1e9]),
+        }
+    }
+    fn new() -> Self {
+        Decay { p: [1.0, 1e9, 1e9], x: 1.0, t: 0.0 }
+    }
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        match table::real_slot(vr, 0, 1, 3) {
+            Some(table::RealSlot::Output(_)) => Ok(self.x),
+            Some(table::RealSlot::Param(i)) => Ok(self.p[i]),
+            _ => Err("bad vr".into()),
+        }
+    }
+    fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
+        match table::real_slot(vr, 0, 1, 3) {
+            Some(table::RealSlot::Param(i)) => self.p[i] = v,
+            _ => return Err("bad vr".into()),
+        }
+        Ok(())
+    }
+    fn initialize(&mut self, t0: f64) -> Result<(), String> {
+        if self.p[0] < 0.0 {
+            return Err(format!("invalid parameter k: must be >= 0, is {}", self.p[0]));
+        }
+        self.x = 1.0;
+        self.t = t0;
+        Ok(())
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        let n = 10;
+        for i in 0..n {
+            let tt = t + h * i as f64 / n as f64;
+            if tt >= self.p[1] {
+                panic!("test panic at t = {tt}");
+            }
+            if tt >= self.p[2] {
+                return Err(StepFailure::Discard { last_good_time: tt, message: "cannot go on".into() });
+            }
+            self.x *= (-self.p[0] * h / n as f64).exp();
+            self.t = tt + h / n as f64;
+        }
+        Ok(())
+    }
+}
+
+static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// Collects the messages that fmi-sys's C logger (`callback_logger_handler`, which formats the
+/// variadic arguments with vsnprintf as importers do) forwards to the `log` crate.
+struct Collect;
+impl log::Log for Collect {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, r: &log::Record) {
+        LOG.lock().unwrap().push(r.args().to_string());
+    }
+    fn flush(&self) {}
+}
+static COLLECT: Collect = Collect;
+
+fn log_contains(s: &str) -> bool {
+    let log = LOG.lock().unwrap();
+    let found = log.iter().any(|m| m.contains(s));
+    if !found {
+        eprintln!("not in the log: {s:?}; log: {log:#?}");
+    }
+    found
+}
+
+fn instantiate() -> fmi2Component {
+    let _ = log::set_logger(&COLLECT);
+    log::set_max_level(log::LevelFilter::Trace);
+    let cb = fmi2CallbackFunctions {
+        logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let c = unsafe { e::instantiate::<Decay>(c"t".as_ptr(), fmi2Type_fmi2CoSimulation, c"{decay}".as_ptr(), c"".as_ptr(), &cb, 0, 0) };
+    assert!(!c.is_null());
+    c
+}
+
+fn start(c: fmi2Component, params: &[(u32, f64)]) {
+    unsafe {
+        assert_eq!(e::setup_experiment::<Decay>(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
+        for (vr, v) in params {
+            assert_eq!(e::set_real::<Decay>(c, vr, 1, v), fmi2Status_fmi2OK);
+        }
+        assert_eq!(e::enter_initialization_mode::<Decay>(c), fmi2Status_fmi2OK);
+        assert_eq!(e::exit_initialization_mode::<Decay>(c), fmi2Status_fmi2OK);
+    }
+}
+
+#[test]
+fn a_panic_in_the_model_is_caught_and_reported() {
+    let c = instantiate();
+    start(c, &[(2, 0.25)]); // panic_at (vr 2: after the output x at vr 0 and k at vr 1)
+    unsafe {
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.2), fmi2Status_fmi2OK);
+        assert_eq!(e::do_step::<Decay>(c, 0.2, 0.2), fmi2Status_fmi2Error);
+        assert!(log_contains("panic caught at the FMI boundary): test panic at t = 0.2"));
+        // the instance is in the Error state: stepping is refused, reset brings it back
+        assert_eq!(e::do_step::<Decay>(c, 0.2, 0.2), fmi2Status_fmi2Error);
+        assert!(log_contains("the instance is in state Error"));
+        assert_eq!(e::reset::<Decay>(c), fmi2Status_fmi2OK);
+        start(c, &[]);
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.5), fmi2Status_fmi2OK);
+        let mut x = 0.0;
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        assert!((x - (-0.5f64).exp()).abs() < 1e-12, "x = {x}");
+        e::free_instance::<Decay>(c);
+    }
+}
+
+#[test]
+fn a_failed_step_is_a_discard_with_the_last_successful_time() {
+    let c = instantiate();
+    start(c, &[(3, 0.335)]); // fail_at: the step from 0.3 stops after sub-steps to 0.36
+    unsafe {
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.3), fmi2Status_fmi2OK);
+        assert_eq!(e::do_step::<Decay>(c, 0.3, 0.3), fmi2Status_fmi2Discard);
+        let mut t = 0.0;
+        assert_eq!(e::get_status::<Decay>(c, "fmi2GetRealStatus", fmi2StatusKind_fmi2LastSuccessfulTime, e::StatusValue::Real(&mut t)), fmi2Status_fmi2OK);
+        assert!((t - 0.36).abs() < 1e-12, "last successful time {t}");
+        let mut term = 0;
+        assert_eq!(e::get_status::<Decay>(c, "fmi2GetBooleanStatus", fmi2StatusKind_fmi2Terminated, e::StatusValue::Boolean(&mut term)), fmi2Status_fmi2OK);
+        assert_eq!(term, 1);
+        assert!(log_contains("state kept at t = 0.36"));
+        // outputs at the last good time are still readable
+        let mut x = 0.0;
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        assert!((x - (-0.36f64).exp()).abs() < 1e-9, "x = {x}");
+        // doStep is refused in StepFailed; terminate is allowed
+        assert_eq!(e::do_step::<Decay>(c, 0.36, 0.1), fmi2Status_fmi2Error);
+        assert_eq!(e::terminate::<Decay>(c), fmi2Status_fmi2OK);
+        e::free_instance::<Decay>(c);
+    }
+}
+
+#[test]
+fn a_bad_parameter_is_refused_at_initialisation_and_a_null_instance_is_an_error() {
+    let c = instantiate();
+    unsafe {
+        assert_eq!(e::setup_experiment::<Decay>(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2OK);
+        assert_eq!(e::set_real::<Decay>(c, &1, 1, &-2.0), fmi2Status_fmi2OK);
+        assert_eq!(e::enter_initialization_mode::<Decay>(c), fmi2Status_fmi2OK);
+        assert_eq!(e::exit_initialization_mode::<Decay>(c), fmi2Status_fmi2Error);
+        assert!(log_contains("initialisation failed: invalid parameter k: must be >= 0, is -2"));
+        assert_eq!(e::do_step::<Decay>(std::ptr::null_mut(), 0.0, 0.1), fmi2Status_fmi2Error);
+        e::free_instance::<Decay>(c);
+        e::free_instance::<Decay>(std::ptr::null_mut());
+    }
+}
+
+#[test]
+fn serialised_state_round_trips_and_rejects_another_guid() {
+    let mut core_model = Decay::new();
+    core_model.x = 0.123;
+    let c = instantiate();
+    start(c, &[]);
+    unsafe {
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.4), fmi2Status_fmi2OK);
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::get_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
+        let mut size = 0usize;
+        assert_eq!(e::serialized_fmu_state_size::<Decay>(c, s, &mut size), fmi2Status_fmi2OK);
+        let mut buf = vec![0 as fmi2Byte; size];
+        assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size), fmi2Status_fmi2OK);
+        assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size - 1), fmi2Status_fmi2Error);
+        let bytes: Vec<u8> = buf.iter().map(|b| *b as u8).collect();
+        assert_eq!(&bytes[..8], e::STATE_MAGIC);
+        assert!(e::deserialize_core::<Decay>("{other}", &bytes).err().unwrap().contains("belongs to GUID {decay}"));
+        let core = e::deserialize_core::<Decay>("{decay}", &bytes).unwrap();
+        assert!((core.model.x - (-0.4f64).exp()).abs() < 1e-12);
+        assert!((core.time - 0.4).abs() < 1e-15);
+        let mut s2: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::deserialize_fmu_state::<Decay>(c, buf.as_ptr(), size, &mut s2), fmi2Status_fmi2OK);
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
+        assert!(s.is_null());
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut s2), fmi2Status_fmi2OK);
+        e::free_instance::<Decay>(c);
+    }
+}

@@ -1,0 +1,229 @@
+"""The FMI 2.0 contract of every FMU of the project, exercised through fmpy on the real binaries."""
+
+import math
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from fmpy.fmi2 import fmi2Discard, fmi2Error
+from fmpy.validation import validate_fmu
+
+from fmuutil import ROOT, FMICallException, Unit, description, fmu_path
+
+FMUS = [m for m in ("Circulation0D", "Artery1D", "Windkessel") if (ROOT / "target" / "fmu" / f"{m}.fmu").exists()]
+# The communication step each test uses, and a step count that stays short on a small grid.
+SMALL = {"Circulation0D": {}, "Artery1D": {"n_cells": 40}, "Windkessel": {}}
+H = 1e-3
+
+
+def outputs(md):
+    return [v.name for v in md.modelVariables if v.causality == "output"]
+
+
+@pytest.fixture(params=FMUS)
+def model(request):
+    return request.param
+
+
+def test_all_fmus_are_built():
+    assert set(FMUS) >= {"Circulation0D"}, f"FMUs found: {FMUS}"
+
+
+def test_validate_fmu_reports_no_problems(model):
+    problems = validate_fmu(fmu_path(model))
+    assert problems == []
+
+
+def test_a_call_in_the_wrong_state_is_an_error_not_a_crash(model):
+    u = Unit(model)
+    # doStep before initialisation
+    with pytest.raises(FMICallException) as e:
+        u.slave.doStep(0.0, H)
+    assert e.value.status == fmi2Error
+    assert "Illegal call sequence" in u.log_text()
+    # getReal in Instantiated is not allowed by FMI 2.0
+    with pytest.raises(FMICallException):
+        u.slave.getReal([0])
+    # exitInitializationMode before enter
+    with pytest.raises(FMICallException):
+        u.slave.exitInitializationMode()
+    # the instance is still usable afterwards
+    u.start(**SMALL[model])
+    u.step(H, 3)
+    assert all(math.isfinite(x) for x in u.get(*outputs(u.md)))
+    # setupExperiment after initialisation is illegal too
+    with pytest.raises(FMICallException):
+        u.slave.setupExperiment(startTime=0.0)
+    u.free()
+
+
+def test_wrong_guid_is_refused(model):
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        Unit(model, guid="{00000000-0000-0000-0000-000000000000}")
+
+
+def test_step_arguments_are_checked(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    for h in (0.0, -1e-3, float("nan")):
+        with pytest.raises(FMICallException):
+            u.slave.doStep(0.0, h)
+    with pytest.raises(FMICallException):
+        u.slave.doStep(0.5, H)  # not the current communication point
+    assert "expected currentCommunicationPoint = 0" in u.log_text()
+    # a point within round-off of the expected one is accepted
+    u.slave.doStep(1e-15, H)
+    u.free()
+
+
+def test_stop_time_is_respected(model):
+    u = Unit(model)
+    u.start(stop_time=2 * H, **SMALL[model])
+    u.step(H, 2)
+    with pytest.raises(FMICallException):
+        u.step(H)
+    assert "stopTime" in u.log_text()
+    u.free()
+
+
+def test_nan_input_is_refused_with_its_name(model):
+    md = description(fmu_path(model))
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    if not inputs:
+        pytest.skip("no inputs")
+    u = Unit(model)
+    u.start(**SMALL[model])
+    before = u.get(inputs[0])
+    with pytest.raises(FMICallException):
+        u.set(**{inputs[0]: float("nan")})
+    assert f"value of {inputs[0]} is NaN" in u.log_text()
+    assert u.get(inputs[0]) == before
+    u.step(H)  # still usable
+    u.free()
+
+
+def test_fixed_parameter_cannot_change_after_initialisation(model):
+    md = description(fmu_path(model))
+    fixed = [v for v in md.modelVariables if v.causality == "parameter" and v.variability == "fixed" and v.type == "Real"]
+    u = Unit(model)
+    u.start(**SMALL[model])
+    with pytest.raises(FMICallException):
+        u.set(**{fixed[0].name: float(fixed[0].start)})
+    assert f"variable {fixed[0].name} (fixed parameter) cannot be set in state StepComplete" in u.log_text()
+    u.free()
+
+
+def run_outputs(u, n):
+    names = outputs(u.md)
+    rows = []
+    for _ in range(n):
+        u.step(H)
+        rows.append(u.get(*names))
+    return rows
+
+
+def test_get_set_fmu_state_round_trip(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    u.step(H, 20)
+    state = u.slave.getFMUstate()
+    t = u.time
+    first = run_outputs(u, 15)
+    u.slave.setFMUstate(state)
+    u.time = t
+    again = run_outputs(u, 15)
+    assert first == again  # bit for bit
+    u.slave.freeFMUstate(state)
+    u.free()
+
+
+def test_serialized_state_restores_in_a_fresh_process(model, tmp_path):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    u.step(H, 20)
+    state = u.slave.getFMUstate()
+    data = u.slave.serializeFMUstate(state)
+    (tmp_path / "state.bin").write_bytes(bytes(data))
+    t = u.time
+    expected = run_outputs(u, 10)
+    script = textwrap.dedent(f"""
+        import sys, json
+        sys.path.insert(0, {str(ROOT / 'tests' / 'python')!r})
+        from fmuutil import Unit
+        u = Unit({model!r}, name="restored")
+        data = open({str(tmp_path / 'state.bin')!r}, 'rb').read()
+        s = u.slave.deSerializeFMUstate(data)
+        u.slave.setFMUstate(s)
+        u.time = {t!r}
+        names = [v.name for v in u.md.modelVariables if v.causality == 'output']
+        rows = []
+        for _ in range(10):
+            u.step({H!r})
+            rows.append(u.get(*names))
+        print(json.dumps(rows))
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    import json
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == expected
+    u.free()
+
+
+def test_corrupt_serialized_state_is_refused(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    data = bytearray(u.slave.serializeFMUstate(u.slave.getFMUstate()))
+    for bad, why in ((data[:10], "truncated"), (b"not a state at all", "bad magic"), (data[:8] + b"\x09\x00\x00\x00" + data[12:], "format version")):
+        with pytest.raises(FMICallException):
+            u.slave.deSerializeFMUstate(bytes(bad))
+    assert "bad magic" in u.log_text() and "format version 9" in u.log_text()
+    u.free()
+
+
+def test_two_instances_do_not_disturb_each_other(model):
+    a, b = Unit(model, name="a"), Unit(model, name="b")
+    a.start(**SMALL[model])
+    b.start(**SMALL[model])
+    rows_a, rows_b = [], []
+    for i in range(20):
+        a.step(H)
+        rows_a.append(a.get(*outputs(a.md)))
+        if i % 2 == 0:  # b runs at a different pace
+            b.step(H, 2)
+            rows_b.append(b.get(*outputs(b.md)))
+    solo = Unit(model, name="solo")
+    solo.start(**SMALL[model])
+    assert run_outputs(solo, 20) == rows_a
+    solo2 = Unit(model, name="solo2")
+    solo2.start(**SMALL[model])
+    ref_b = []
+    for _ in range(10):
+        solo2.step(H, 2)
+        ref_b.append(solo2.get(*outputs(solo2.md)))
+    assert ref_b == rows_b
+    for x in (a, b, solo, solo2):
+        x.free()
+
+
+def test_reset_gives_the_same_run_again(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    first = run_outputs(u, 10)
+    u.slave.reset()
+    u.start(**SMALL[model])
+    assert run_outputs(u, 10) == first
+    u.free()
+
+
+def test_unknown_value_reference_and_log_category(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    with pytest.raises(FMICallException):
+        u.slave.getReal([987654])
+    assert "unknown Real value reference 987654" in u.log_text()
+    # a '%' in a message reaches the logger as text (messages are passed as "%s" + text)
+    with pytest.raises(FMICallException):
+        u.slave.setDebugLogging(True, ["100%s%n"])
+    assert 'unknown log category "100%s%n"' in u.log_text()
+    u.slave.setDebugLogging(True, ["logEvents"])
+    u.free()
