@@ -39,6 +39,15 @@ pub struct BoolParamSpec<P> {
     pub set: fn(&mut P, bool),
 }
 
+/// An Integer parameter.
+pub struct IntParamSpec<P> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub min: Option<i32>,
+    pub get: fn(&P) -> i32,
+    pub set: fn(&mut P, i32),
+}
+
 /// Where a Real value reference points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RealSlot {
@@ -68,6 +77,20 @@ pub fn variables<P, S>(
     input_starts: &[f64],
     outputs: &[OutputSpec<S>],
     params: &[ParamSpec<P>],
+    bools: &[BoolParamSpec<P>],
+    defaults: &P,
+) -> Vec<Variable> {
+    variables_with_integers(inputs, input_starts, outputs, params, &[], bools, defaults)
+}
+
+/// As [`variables`], with Integer parameters (numbered from 0 in their own value-reference space)
+/// after the Real ones.
+pub fn variables_with_integers<P, S>(
+    inputs: &[InputSpec],
+    input_starts: &[f64],
+    outputs: &[OutputSpec<S>],
+    params: &[ParamSpec<P>],
+    ints: &[IntParamSpec<P>],
     bools: &[BoolParamSpec<P>],
     defaults: &P,
 ) -> Vec<Variable> {
@@ -120,6 +143,21 @@ pub fn variables<P, S>(
             max: None,
         });
         vr += 1;
+    }
+    for (i, p) in ints.iter().enumerate() {
+        vars.push(Variable {
+            name: p.name,
+            value_reference: i as u32,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Value::Integer((p.get)(defaults)),
+            has_start: true,
+            unit: None,
+            display_unit: None,
+            description: p.description,
+            min: p.min.map(f64::from),
+            max: None,
+        });
     }
     for (i, b) in bools.iter().enumerate() {
         vars.push(Variable {

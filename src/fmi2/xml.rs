@@ -121,11 +121,12 @@ pub fn model_description(info: &ModelInfo) -> String {
         if let Some(d) = v.display_unit {
             write!(w, r#" displayUnit="{}""#, escape(d)).unwrap();
         }
+        let bound = |m: f64| if tag == "Integer" { format!("{}", m as i64) } else { num(m) };
         if let Some(m) = v.min {
-            write!(w, r#" min="{}""#, num(m)).unwrap();
+            write!(w, r#" min="{}""#, bound(m)).unwrap();
         }
         if let Some(m) = v.max {
-            write!(w, r#" max="{}""#, num(m)).unwrap();
+            write!(w, r#" max="{}""#, bound(m)).unwrap();
         }
         writeln!(w, "/>").unwrap();
         writeln!(w, "    </ScalarVariable>").unwrap();

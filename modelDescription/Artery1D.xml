@@ -1,0 +1,138 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Generated from the Rust variable tables by the gen-model-description binary. Do not edit. -->
+<fmiModelDescription fmiVersion="2.0" modelName="Artery1D" guid="{8d4f0b6e-1a2c-4e7d-b3f5-a17e41d00001}" description="Quasi-1D segment of the descending aorta with a nonlinear Zhou-Fung membrane wall moving radially and axially" version="0.1.0" author="artery-cosim developers" generationTool="artery-cosim 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="Artery1D" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000.0"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="cm" factor="100.0"/><DisplayUnit name="mm" factor="1000.0"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/><DisplayUnit name="cm/s" factor="100.0"/></Unit>
+    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="mmHg" factor="0.007500615758456563"/><DisplayUnit name="kPa" factor="0.001"/></Unit>
+    <Unit name="m3"><BaseUnit m="3"/><DisplayUnit name="ml" factor="1000000.0"/><DisplayUnit name="l" factor="1000.0"/></Unit>
+    <Unit name="m3/s"><BaseUnit m="3" s="-1"/><DisplayUnit name="ml/s" factor="1000000.0"/><DisplayUnit name="l/min" factor="60000.0"/></Unit>
+    <Unit name="N/m"><BaseUnit kg="1" s="-2"/><DisplayUnit name="dyn/cm" factor="1000.0"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/><DisplayUnit name="g/cm3" factor="0.001"/></Unit>
+    <Unit name="Pa.s"><BaseUnit kg="1" m="-1" s="-1"/><DisplayUnit name="cP" factor="1000.0"/><DisplayUnit name="P" factor="10.0"/></Unit>
+    <Unit name="1"><BaseUnit/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Step statistics, valve and solver events"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Steps that could not be completed"/>
+    <Category name="logStatusError" description="Errors (always logged)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="1.0" stepSize="0.0001"/>
+  <ModelVariables>
+    <!-- 1 -->
+    <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet transmural pressure (from the 0D side, x3)">
+      <Real start="12665.626804425001" unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 2 -->
+    <ScalarVariable name="Q_d" valueReference="1" causality="input" variability="continuous" description="Outlet volume flow (from the 0D side, x4)">
+      <Real start="0.0" unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 3 -->
+    <ScalarVariable name="Q_u" valueReference="2" causality="output" variability="continuous" description="Inlet volume flow pi R^2 u at x = 0">
+      <Real unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 4 -->
+    <ScalarVariable name="p_d" valueReference="3" causality="output" variability="continuous" description="Outlet transmural pressure at x = L">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 5 -->
+    <ScalarVariable name="u_mid" valueReference="4" causality="output" variability="continuous" description="Axial velocity at x = L/2">
+      <Real unit="m/s" displayUnit="cm/s"/>
+    </ScalarVariable>
+    <!-- 6 -->
+    <ScalarVariable name="p_mid" valueReference="5" causality="output" variability="continuous" description="Transmural pressure at x = L/2">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 7 -->
+    <ScalarVariable name="R_mid" valueReference="6" causality="output" variability="continuous" description="Wall radius at x = L/2">
+      <Real unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="S_mid" valueReference="7" causality="output" variability="continuous" description="Undeformed axial coordinate of the wall point now at x = L/2">
+      <Real unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="V_segment" valueReference="8" causality="output" variability="continuous" description="Blood volume of the segment">
+      <Real unit="m3" displayUnit="ml"/>
+    </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="c0" valueReference="9" causality="parameter" variability="fixed" description="Zhou-Fung stiffness c0 of the wall (strain energy per unit area), 2e5 dyn/cm in the paper">
+      <Real start="200.0" unit="N/m" displayUnit="dyn/cm"/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="c1" valueReference="10" causality="parameter" variability="fixed" description="Zhou-Fung axial coefficient c1">
+      <Real start="0.38" unit="1"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="c2" valueReference="11" causality="parameter" variability="fixed" description="Zhou-Fung circumferential coefficient c2">
+      <Real start="0.26" unit="1"/>
+    </ScalarVariable>
+    <!-- 13 -->
+    <ScalarVariable name="c3" valueReference="12" causality="parameter" variability="fixed" description="Zhou-Fung coupling coefficient c3 (c1 c2 &gt; c3^2)">
+      <Real start="0.046" unit="1"/>
+    </ScalarVariable>
+    <!-- 14 -->
+    <ScalarVariable name="R_star" valueReference="13" causality="parameter" variability="fixed" description="Radius R* at zero transmural pressure">
+      <Real start="0.008" unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 15 -->
+    <ScalarVariable name="L" valueReference="14" causality="parameter" variability="fixed" description="Length L of the segment">
+      <Real start="0.08" unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="L_star" valueReference="15" causality="parameter" variability="fixed" description="Undeformed length L* of the wall (S(L) = L*; L* &lt; L is an axial prestretch)">
+      <Real start="0.08" unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="rho" valueReference="16" causality="parameter" variability="fixed" description="Blood density">
+      <Real start="1050.0" unit="kg/m3" displayUnit="g/cm3"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="mu" valueReference="17" causality="parameter" variability="fixed" description="Blood viscosity (0: inviscid, as in the paper)">
+      <Real start="0.0" unit="Pa.s" displayUnit="P"/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="dt_max" valueReference="18" causality="parameter" variability="fixed" description="Largest internal time step">
+      <Real start="0.0001" unit="s" displayUnit="ms"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="c_s" valueReference="19" causality="parameter" variability="fixed" description="Stent stiffness c_s of (7.1) (c_s = c0: no stent)">
+      <Real start="200.0" unit="N/m" displayUnit="dyn/cm"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="x_star" valueReference="20" causality="parameter" variability="fixed" description="Centre x* of the stent">
+      <Real start="0.04" unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="sigma" valueReference="21" causality="parameter" variability="fixed" description="Half-length sigma of the stent">
+      <Real start="0.01" unit="m" displayUnit="cm"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="n_cells" valueReference="0" causality="parameter" variability="fixed" description="Number n of grid cells (n + 1 nodes)">
+      <Integer start="800" min="4"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
