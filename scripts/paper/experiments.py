@@ -1,0 +1,282 @@
+"""Reproduces the numerical experiments of the paper (DESIGN.md section 7) with the project's FMUs
+and the `cosim` master, writing PNG figures and a JSON of measured numbers per figure.
+
+Usage:
+  python scripts/paper/experiments.py [fig3 fig4 fig5 fig6 fig7 grid | all] [--small] [--out DIR]
+
+--small runs every experiment on a coarse grid and few beats (the test of the scripts); the
+defaults are the paper's resolution (n = 800, dt = 1e-4 s) and 10 beats, which reach periodic
+steady state (the beat-to-beat change is printed for every run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from common import DYN_PER_CM, MMHG, ROOT, T_C, beat_change, foot_time, gamma_linear, last_beats, run_cases
+
+RHO = 1050.0
+R_STAR = 0.008
+
+
+class Config:
+    def __init__(self, small: bool, out: pathlib.Path, workers: int):
+        self.small = small
+        self.out = out
+        self.workers = workers
+        self.n = 100 if small else 800
+        self.step = 4e-4 if small else 1e-4
+        self.beats = 3 if small else 10
+
+    def case(self, **artery):
+        s = {"artery.n_cells": artery.pop("n_cells", self.n), "artery.dt_max": artery.pop("dt_max", self.step)}
+        step = s["artery.dt_max"]
+        s.update({f"artery.{k}": v for k, v in artery.items()})
+        return {"set": s, "stop": self.beats * T_C, "step": step}
+
+    def save(self, name, fig, summary):
+        self.out.mkdir(parents=True, exist_ok=True)
+        if fig is not None:
+            fig.tight_layout()
+            fig.savefig(self.out / f"{name}.png", dpi=120)
+            plt.close(fig)
+        (self.out / f"{name}.json").write_text(json.dumps(summary, indent=1))
+        print(f"== {name}\n{json.dumps(summary, indent=1)}")
+
+
+def mid_stats(r):
+    b = last_beats(r)
+    R = b["artery.R_mid"]
+    r_hat = 0.5 * (R.max() + R.min())
+    return {
+        "beat_to_beat_change": beat_change(r),
+        "lambda2_hat": float(r_hat / R_STAR),
+        "A_hat": float((R.max() - r_hat) / R_STAR),
+        "R_max_cm": float(R.max() * 100),
+        "R_min_cm": float(R.min() * 100),
+        "p_max_mmHg": float(b["artery.p_mid"].max() / MMHG),
+        "p_min_mmHg": float(b["artery.p_mid"].min() / MMHG),
+        "u_max_cm_s": float(b["artery.u_mid"].max() * 100),
+        "S_max_cm": float(b["artery.S_mid"].max() * 100),
+        "S_min_cm": float(b["artery.S_mid"].min() * 100),
+    }
+
+
+def fig3(cfg: Config):
+    c0s = [1e5, 2e5, 5e6]
+    style = ["-.", "-", "--"]
+    runs = run_cases([cfg.case(c0=c0 * DYN_PER_CM) for c0 in c0s], cfg.workers)
+    fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    summary = {}
+    for c0, st, r in zip(c0s, style, runs):
+        b = last_beats(r)
+        t = b["time"] - b["time"][0]
+        ax[0].plot(t, b["artery.u_mid"] * 100, st, label=f"c0 = {c0:.0e} dyn/cm")
+        ax[1].plot(t, b["artery.p_mid"] / MMHG, st)
+        ax[2].plot(t, b["artery.R_mid"] * 100, st)
+        ax[3].plot(t, b["artery.S_mid"] * 100, st)
+        summary[f"c0={c0:.0e}"] = mid_stats(r)
+    for axis, lab in zip(ax, ["u (cm/s)", "p (mmHg)", "R (cm)", "S (cm)"]):
+        axis.set_ylabel(lab)
+        axis.grid(alpha=0.3)
+    ax[0].legend(fontsize=8)
+    ax[3].set_xlabel("time in the last two beats (s)")
+    fig.suptitle("Mid-length u, p, R, S (paper Fig. 3)")
+    cfg.save("fig3", fig, summary)
+    return summary
+
+
+def fig4(cfg: Config):
+    c0s = np.logspace(5, 7, 5 if cfg.small else 9)
+    runs = run_cases([cfg.case(c0=float(c0) * DYN_PER_CM) for c0 in c0s], cfg.workers)
+    stats = [mid_stats(r) for r in runs]
+    lam = np.array([s["lambda2_hat"] for s in stats])
+    amp = np.array([s["A_hat"] for s in stats])
+    summary = {
+        "c0_dyn_cm": [float(c) for c in c0s],
+        "lambda2_hat": lam.tolist(),
+        "A_hat": amp.tolist(),
+        "lambda2_drop": float((lam[0] - lam[-1]) / lam[0]),
+        "A_drop": float((amp[0] - amp[-1]) / amp[0]),
+        "worst_beat_to_beat_change": max(s["beat_to_beat_change"] for s in stats),
+    }
+    fig, ax = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    ax[0].semilogx(c0s, lam, "k*-")
+    ax[0].set_ylabel("mean stretch (Rmax+Rmin)/(2R*)")
+    ax[1].semilogx(c0s, amp, "k*-")
+    ax[1].set_ylabel("amplitude (Rmax-R^)/R*")
+    ax[1].set_xlabel("c0 (dyn/cm)")
+    for a in ax:
+        a.grid(alpha=0.3, which="both")
+    fig.suptitle(f"Paper Fig. 4: drops {summary['lambda2_drop']:.0%} and {summary['A_drop']:.0%} (paper: 45 % and 95 %)")
+    cfg.save("fig4", fig, summary)
+    return summary
+
+
+def prestressed_speed(p, c0, c1=0.38, c2=0.26, c3=0.046, rho=RHO, r_star=R_STAR, l_ratio=1.0):
+    """Long-wave speed about the uniform Laplace state at pressure p (docs/artery-linearisation.md)."""
+    from linearisation import prestressed_wave_speed
+
+    return prestressed_wave_speed(p, c0, c1, c2, c3, rho, r_star, l_ratio)
+
+
+def fig5(cfg: Config):
+    c0 = 2e5 * DYN_PER_CM
+    (r,) = run_cases([cfg.case(c0=c0)], cfg.workers)
+    b = last_beats(r, 1)
+    t, u, p = b["time"], b["artery.u_mid"], b["artery.p_mid"]
+    # early systole: from the foot of the pressure upstroke to 30 % of the rise in u
+    i0 = int(np.argmin(p[: int(np.argmax(p)) + 1]))
+    du = u - u[i0]
+    i1 = i0 + int(np.argmax(du[i0:] > 0.3 * (u.max() - u[i0])))
+    sl = np.polyfit(u[i0 : i1 + 1], p[i0 : i1 + 1], 1)[0] if i1 > i0 + 2 else float("nan")
+    c_pu = sl / RHO
+    # foot-to-foot between inlet (p_u) and outlet (p_d) over the segment length
+    L = 0.08
+    t_in = foot_time(t, b["circulation.p_u"])
+    t_out = foot_time(t, b["artery.p_d"])
+    c_ff = L / (t_out - t_in) if t_out > t_in else float("nan")
+    t_uin = foot_time(t, b["artery.Q_u"])
+    t_uout = foot_time(t, b["circulation.Q_d"])
+    c_ff_u = L / (t_uout - t_uin) if t_uout > t_uin else float("nan")
+    p_mean = float(np.mean(p))
+    summary = {
+        "pu_loop_slope_speed_m_s": float(c_pu),
+        "foot_to_foot_speed_p_m_s": float(c_ff),
+        "foot_to_foot_speed_flow_m_s": float(c_ff_u),
+        "linear_unstressed_speed_m_s": float(gamma_linear(c0)),
+        "mean_pressure_mmHg": p_mean / MMHG,
+        "beat_to_beat_change": beat_change(r),
+    }
+    try:
+        summary["prestressed_linear_speed_m_s"] = float(prestressed_speed(p_mean, c0))
+    except Exception as e:  # the derivation module is missing
+        summary["prestressed_linear_speed_m_s"] = f"unavailable: {e}"
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot(u * 100, p / MMHG, "k-")
+    ax.plot(u[i0 : i1 + 1] * 100, p[i0 : i1 + 1] / MMHG, "r-", lw=3, label=f"early systole: {c_pu:.2f} m/s")
+    ax.set_xlabel("u (cm/s)")
+    ax.set_ylabel("p (mmHg)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    ax.set_title("PU loop at mid-length, c0 = 2e5 dyn/cm (paper Fig. 5)")
+    cfg.save("fig5", fig, summary)
+    return summary
+
+
+def stent_case(cfg, ratio, c0=2e5 * DYN_PER_CM, **remedy):
+    return cfg.case(c0=c0, c_s=ratio * c0, x_star=0.04, sigma=0.01, **remedy)
+
+
+def fig6(cfg: Config, remedy: dict):
+    ratios = [1, 10, 100, 1000, 5000] if cfg.small else [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 5000]
+    runs = run_cases([stent_case(cfg, q, **remedy) for q in ratios], cfg.workers)
+    st = [mid_stats(r) for r in runs]
+    base = st[0]
+    rR = [s["R_max_cm"] / base["R_max_cm"] for s in st]
+    rp = [s["p_max_mmHg"] / base["p_max_mmHg"] for s in st]
+    summary = {
+        "remedy": remedy,
+        "c_s_over_c0": ratios,
+        "R_max_ratio": rR,
+        "p_max_ratio": rp,
+        "worst_beat_to_beat_change": max(s["beat_to_beat_change"] for s in st),
+    }
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogx(ratios, rR, "k-", label="R max stented / unstented")
+    ax.semilogx(ratios, rp, "k--", label="p max stented / unstented")
+    ax.set_xlabel("c_s / c0")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title("Paper Fig. 6 (c0 = 2e5 dyn/cm, sigma = 1 cm)")
+    cfg.save("fig6", fig, summary)
+    return summary
+
+
+def fig7(cfg: Config, remedy: dict):
+    runs = run_cases([stent_case(cfg, 1, **remedy), stent_case(cfg, 1000, **remedy)], cfg.workers)
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    summary = {"remedy": remedy}
+    for r, lab, lw in zip(runs, ["unstented", "c_s = 1000 c0"], [1, 2.5]):
+        b = last_beats(r)
+        t = b["time"] - b["time"][0]
+        ax[0].plot(t, b["artery.u_mid"] * 100, lw=lw, label=lab)
+        ax[1].plot(t, b["artery.p_mid"] / MMHG, lw=lw)
+        b1 = last_beats(r, 1)
+        tt = b1["time"]
+        crossing = foot_time(tt, b1["artery.p_d"]) - foot_time(tt, b1["circulation.p_u"])
+        summary[lab] = {"crossing_time_ms": float(crossing * 1e3), **mid_stats(r)}
+    a, s = summary["unstented"]["crossing_time_ms"], summary["c_s = 1000 c0"]["crossing_time_ms"]
+    summary["crossing_time_ratio_unstented_over_stented"] = a / s if s > 0 else float("nan")
+    ax[0].set_ylabel("u (cm/s)")
+    ax[1].set_ylabel("p (mmHg)")
+    ax[1].set_xlabel("time in the last two beats (s)")
+    ax[0].legend()
+    for x in ax:
+        x.grid(alpha=0.3)
+    fig.suptitle("Paper Fig. 7: mid-length u and p, stented (bold) and unstented")
+    cfg.save("fig7", fig, summary)
+    return summary
+
+
+def grid(cfg: Config):
+    ns = [50, 100, 200] if cfg.small else [100, 200, 400, 800, 1600]
+    dts = [4e-4, 2e-4] if cfg.small else [4e-4, 2e-4, 1e-4]
+    c0 = 2e5 * DYN_PER_CM
+    keys = [(n, dt) for n in ns for dt in dts]
+    runs = run_cases([cfg.case(c0=c0, n_cells=n, dt_max=dt) for n, dt in keys], cfg.workers)
+    ref_key = (ns[-1], dts[-1])
+    ref = last_beats(runs[keys.index(ref_key)], 1)
+    tref = ref["time"]
+    summary = {"reference": {"n_cells": ref_key[0], "dt": ref_key[1]}, "cases": []}
+    for (n, dt), r in zip(keys, runs):
+        b = last_beats(r, 1)
+        row = {"n_cells": n, "dt": dt, "beat_to_beat_change": beat_change(r)}
+        for name in ("artery.p_mid", "artery.u_mid", "artery.R_mid"):
+            y = np.interp(tref, b["time"], b[name])
+            row[f"max_rel_diff_{name.split('.')[1]}"] = float(np.max(np.abs(y - ref[name])) / np.max(np.abs(ref[name])))
+        summary["cases"].append(row)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for dt in dts:
+        rows = [c for c in summary["cases"] if c["dt"] == dt and (c["n_cells"], c["dt"]) != ref_key]
+        ax.loglog([c["n_cells"] for c in rows], [c["max_rel_diff_p_mid"] for c in rows], "o-", label=f"dt = {dt:g} s")
+    ax.set_xlabel("n_cells")
+    ax.set_ylabel("max rel. difference of p_mid vs finest")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title("Grid study, Fig. 3 case c0 = 2e5 dyn/cm")
+    cfg.save("grid", fig, summary)
+    return summary
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("which", nargs="*", default=["all"])
+    ap.add_argument("--small", action="store_true", help="coarse grid and 3 beats (test of the scripts)")
+    ap.add_argument("--out", default=None, help="output folder (default docs/figures, or results/small with --small)")
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    out = pathlib.Path(a.out) if a.out else (ROOT / "results" / "small" if a.small else ROOT / "docs" / "figures")
+    cfg = Config(a.small, out, a.workers)
+    which = ["fig3", "fig4", "fig5", "fig6", "fig7", "grid"] if "all" in a.which else a.which
+    remedy = STENT_REMEDY
+    for w in which:
+        if w in ("fig6", "fig7"):
+            globals()[w](cfg, remedy)
+        else:
+            globals()[w](cfg)
+
+
+# The stent remedy chosen in the Artery1D issue (docs/artery-numerics.md): set per run.
+STENT_REMEDY: dict = {}
+
+if __name__ == "__main__":
+    main()
