@@ -1,1 +1,0 @@
-//! Closed-loop lumped circulation (placeholder, being written).

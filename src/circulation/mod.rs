@@ -1,0 +1,424 @@
+//! Closed-loop lumped circulation: six compartments, two ventricles, four ideal-diode valves
+//! (DESIGN.md section 3; the paper's section "Boundary conditions and lumped parameter models" with
+//! its misprints in (4.1) corrected, and the coupled lines (5.1)-(5.2)).
+//!
+//! Layers:
+//! - [`params`]: the SI parameter set, its calibrated default and validation;
+//! - [`physics`]: pure functions (activation a(t), ventricle law (4.3)-(4.4), right-hand side);
+//! - this module: [`Circulation`], the time stepper, and the outputs;
+//! - [`metrics`]: beat metrics (aortic pressures, cardiac output, EDV/ESV/EF, ...).
+//!
+//! # Numerics
+//! Classical fourth-order Runge-Kutta with steps of at most `dt_max`. The right-hand side is smooth
+//! inside a step because (i) steps never straddle a kink of a(t) (t' = 0 and t' = t_s are step
+//! ends), and (ii) the valve states are frozen over a step; when a valve drive z_i changes sign
+//! inside a step, the crossing is located on the step fraction by the Illinois (modified regula
+//! falsi) method, the state is advanced to just past the crossing, and stepping continues from there
+//! with the new valve state. The measured order is 4 (see the convergence test). Because every RK
+//! stage conserves the linear invariant V_total exactly, volume is conserved to round-off whatever
+//! the step.
+
+pub mod metrics;
+pub mod params;
+pub mod physics;
+
+#[cfg(test)]
+mod tests;
+
+use serde::{Deserialize, Serialize};
+
+pub use metrics::{BeatMetrics, BeatSample, beat_metrics, measure_beat};
+pub use params::{
+    CirculationParams, MMHG, ML, ML_PER_MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML,
+    STATE_DESCRIPTIONS, STATE_NAMES,
+};
+use physics::{Phase, State, activation, rhs, valve_drives, valve_resistances, valve_states};
+pub use physics::{VALVE_NAMES, total_volume};
+
+/// Errors of the circulation model. `name` is the paper's name of the parameter (`R1`, `C2`, `t_s`,
+/// `x6`, ...) or the input (`h`, `Q_u`, `p_d`).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum CirculationError {
+    #[error("parameter {name}: {message}")]
+    Parameter { name: String, message: String },
+    #[error("input {name}: {message}")]
+    Input { name: String, message: String },
+    #[error("solver failed at t = {time} s: {message}")]
+    Solver { time: f64, message: String },
+}
+
+/// Absolute tolerance on a valve drive z_i (Pa) at a located switching point.
+const Z_TOL: f64 = 1.0e-9;
+/// Tolerance on the located step fraction.
+const THETA_TOL: f64 = 1.0e-13;
+/// Consecutive switching events without time progress before giving up (valve chattering).
+const MAX_STALLED_EVENTS: u32 = 16;
+
+/// The closed-loop circulation at one instant: parameters, time, state x1..x12, and the volume
+/// exchanged with a coupled partner.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Circulation {
+    params: CirculationParams,
+    time: f64,
+    x: State,
+    /// Integral of (q_u - x4) dt since construction: the net volume handed to the coupled partner
+    /// (the 1D segment). Zero standalone. V_total + exchanged is invariant.
+    exchanged: f64,
+    /// Number of valve switching points located (diagnostic).
+    events: u64,
+    /// Number of internal RK4 steps accepted (diagnostic).
+    steps: u64,
+}
+
+impl Circulation {
+    /// Validates the parameters and starts at time 0 with state `params.x0`.
+    pub fn new(params: CirculationParams) -> Result<Self, CirculationError> {
+        params.validate()?;
+        Ok(Self { x: params.x0, params, time: 0.0, exchanged: 0.0, events: 0, steps: 0 })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &CirculationParams {
+        &self.params
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Sets the current time (s); the state is kept. The phase of the beat follows t mod t_c.
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    /// State x1..x12 (`state()[0]` = x1), SI.
+    pub fn state(&self) -> &[f64; 12] {
+        &self.x
+    }
+
+    /// Replaces the state (e.g. FMU start values); refuses non-finite values and negative
+    /// ventricular volumes, naming the state.
+    pub fn set_state(&mut self, x: [f64; 12]) -> Result<(), CirculationError> {
+        let mut p = self.params.clone();
+        p.x0 = x;
+        p.validate()?;
+        self.x = x;
+        Ok(())
+    }
+
+    /// Net volume handed to the coupled partner since construction, the integral of (Q_u - Q_d) dt
+    /// with Q_d = x4 (m^3), integrated by the same Runge-Kutta weights as the state, so that
+    /// `v_total() + exchanged_volume()` is invariant to round-off. Zero standalone.
+    pub fn exchanged_volume(&self) -> f64 {
+        self.exchanged
+    }
+
+    /// Number of valve switching points located so far.
+    pub fn switch_count(&self) -> u64 {
+        self.events
+    }
+
+    /// Number of internal steps accepted so far.
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+
+    /// Advances by `h` > 0 with internal steps of at most `dt_max`, landing exactly on time + h.
+    ///
+    /// `coupling` = `None`: standalone (original C2 and L2 lines). `Some((q_u, p_d))`: coupled mode
+    /// (5.1)-(5.2), C2 x3' = x2 - q_u and L2 x4' = p_d - R3 x4 - x5, with q_u (m^3/s) and p_d (Pa)
+    /// held constant over h.
+    ///
+    /// Errors: `Input` for h <= 0 or non-finite h, q_u, p_d (nothing changes); `Solver` if the state
+    /// becomes non-finite or a ventricular volume negative, or valves chatter; then the state stays
+    /// at the last accepted internal step, whose time is [`Circulation::time`] and the error's
+    /// `time`.
+    pub fn advance(&mut self, h: f64, coupling: Option<(f64, f64)>) -> Result<(), CirculationError> {
+        if !h.is_finite() || h <= 0.0 {
+            return Err(CirculationError::Input {
+                name: "h".into(),
+                message: format!("step size must be finite and > 0, got {h}"),
+            });
+        }
+        if let Some((q_u, p_d)) = coupling {
+            for (name, v) in [("Q_u", q_u), ("p_d", p_d)] {
+                if !v.is_finite() {
+                    return Err(CirculationError::Input {
+                        name: name.into(),
+                        message: format!("coupling input must be finite, got {v}"),
+                    });
+                }
+            }
+        }
+        let t_end = self.time + h;
+        let mut stalled = 0u32;
+        loop {
+            let eps = time_eps(&self.params, t_end);
+            if t_end - self.time <= eps {
+                break;
+            }
+            let (phase, seg_end) = self.segment(self.time);
+            let stop = if seg_end < t_end - eps { seg_end } else { t_end };
+            let span = stop - self.time;
+            let n = (span / self.params.dt_max - 1.0e-9).ceil().max(1.0);
+            let dt = span / n;
+            let theta = self.try_step(phase, dt, coupling)?;
+            self.steps += 1;
+            if theta >= 1.0 {
+                self.time = if n <= 1.0 { stop } else { self.time + dt };
+                stalled = 0;
+            } else {
+                let t_new = self.time + theta * dt;
+                self.events += 1;
+                if t_new - self.time <= time_eps(&self.params, t_new) {
+                    stalled += 1;
+                    if stalled > MAX_STALLED_EVENTS {
+                        return Err(CirculationError::Solver {
+                            time: self.time,
+                            message: format!(
+                                "{MAX_STALLED_EVENTS} valve switchings without time progress \
+                                 (chattering valve)"
+                            ),
+                        });
+                    }
+                } else {
+                    stalled = 0;
+                }
+                self.time = t_new;
+            }
+        }
+        self.time = t_end;
+        Ok(())
+    }
+
+    /// The smooth piece of the beat that starts at (or just after) t: its phase and end time.
+    fn segment(&self, t: f64) -> (Phase, f64) {
+        let p = &self.params;
+        let eps = time_eps(p, t);
+        let mut n = (t / p.t_c).floor();
+        if t - n * p.t_c >= p.t_c - eps {
+            n += 1.0;
+        }
+        let beat_start = n * p.t_c;
+        let systole_end = beat_start + p.t_s;
+        if t < systole_end - eps {
+            (Phase { systole: true, beat_start }, systole_end)
+        } else {
+            (Phase { systole: false, beat_start }, (n + 1.0) * p.t_c)
+        }
+    }
+
+    /// One RK4 step of size `dt` from the current state with the valves frozen at their current
+    /// states. If a valve drive changes sign, the state is advanced only to just past the earliest
+    /// crossing; returns the fraction of `dt` taken (1 for the whole step).
+    fn try_step(
+        &mut self,
+        phase: Phase,
+        dt: f64,
+        coupling: Option<(f64, f64)>,
+    ) -> Result<f64, CirculationError> {
+        let p = &self.params;
+        let t0 = self.time;
+        let x0 = self.x;
+        let s = valve_states(&valve_drives(p, activation(p, phase.systole, t0 - phase.beat_start), &x0));
+        let drives_at = |theta: f64| -> (State, f64, [f64; 4]) {
+            let (x, ex) = rk4_step(p, phase, t0, theta * dt, &s, coupling, &x0);
+            let tau = t0 + theta * dt - phase.beat_start;
+            let z = valve_drives(p, activation(p, phase.systole, tau), &x);
+            (x, ex, z)
+        };
+        let (x1, ex1, z1) = drives_at(1.0);
+        let check = |x: &State| -> Result<(), CirculationError> {
+            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+                return Err(CirculationError::Solver {
+                    time: t0,
+                    message: format!(
+                        "state {} ({}) became non-finite in a step of {dt} s; dt_max = {} s may be \
+                         too large for these parameters",
+                        STATE_NAMES[i], STATE_DESCRIPTIONS[i], p.dt_max
+                    ),
+                });
+            }
+            for i in [5, 11] {
+                if x[i] < 0.0 {
+                    return Err(CirculationError::Solver {
+                        time: t0,
+                        message: format!(
+                            "{} {} became negative ({} m^3)",
+                            STATE_DESCRIPTIONS[i], STATE_NAMES[i], x[i]
+                        ),
+                    });
+                }
+            }
+            Ok(())
+        };
+        // A valve is "violated" at the end when its frozen state disagrees with (4.2) there.
+        let violated: Vec<usize> = (0..4).filter(|&i| s[i] != (z1[i] > 0.0)).collect();
+        if violated.is_empty() {
+            check(&x1)?;
+            self.x = x1;
+            self.exchanged += ex1;
+            return Ok(1.0);
+        }
+        // Locate each violated valve's crossing; f(theta) <= 0 on the good side, > 0 (closed valve)
+        // or >= 0 (open valve) on the violated side.
+        let mut theta_min = 1.0_f64;
+        for &i in &violated {
+            let sign = if s[i] { -1.0 } else { 1.0 };
+            let is_violated = |f: f64| if s[i] { f >= 0.0 } else { f > 0.0 };
+            let f0 = sign * valve_drives(p, activation(p, phase.systole, t0 - phase.beat_start), &x0)[i];
+            let (mut lo, mut f_lo) = (0.0_f64, f0);
+            let (mut hi, mut f_hi) = (1.0_f64, sign * z1[i]);
+            let mut side = 0i8;
+            for _ in 0..200 {
+                if hi - lo <= THETA_TOL || f_hi.abs() <= Z_TOL {
+                    break;
+                }
+                let mut m = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+                if !(m > lo && m < hi) {
+                    m = 0.5 * (lo + hi);
+                }
+                let f_m = sign * drives_at(m).2[i];
+                if is_violated(f_m) {
+                    hi = m;
+                    f_hi = f_m;
+                    if side == 1 {
+                        f_lo *= 0.5;
+                    }
+                    side = 1;
+                } else {
+                    lo = m;
+                    f_lo = f_m;
+                    if side == -1 {
+                        f_hi *= 0.5;
+                    }
+                    side = -1;
+                }
+            }
+            theta_min = theta_min.min(hi);
+        }
+        let (x, ex, _) = if theta_min >= 1.0 { (x1, ex1, z1) } else { drives_at(theta_min) };
+        check(&x)?;
+        self.x = x;
+        self.exchanged += ex;
+        Ok(theta_min)
+    }
+
+    // ----- outputs -----
+
+    fn current_activation(&self) -> (bool, f64) {
+        let ph = physics::phase_of(&self.params, self.time);
+        (ph.systole, activation(&self.params, ph.systole, self.time - ph.beat_start))
+    }
+
+    /// Valve flows (aortic, tricuspid, pulmonary, mitral) at the current time (m^3/s): s_i z_i / R,
+    /// exactly zero through a closed valve and never negative.
+    pub fn valve_flows(&self) -> [f64; 4] {
+        let (_, a) = self.current_activation();
+        let z = valve_drives(&self.params, a, &self.x);
+        let r = valve_resistances(&self.params);
+        std::array::from_fn(|i| if z[i] > 0.0 { z[i] / r[i] } else { 0.0 })
+    }
+
+    /// Valve states s1..s4 (aortic, tricuspid, pulmonary, mitral) at the current time, (4.2).
+    pub fn valves_open(&self) -> [bool; 4] {
+        let (_, a) = self.current_activation();
+        valve_states(&valve_drives(&self.params, a, &self.x))
+    }
+
+    /// Inlet pressure of the segment p_u = x3 (Pa).
+    pub fn p_u(&self) -> f64 {
+        self.x[2]
+    }
+    /// Outlet flow of the segment Q_d = x4 (m^3/s).
+    pub fn q_d(&self) -> f64 {
+        self.x[3]
+    }
+    /// Aortic root pressure x1 (Pa).
+    pub fn p_ao(&self) -> f64 {
+        self.x[0]
+    }
+    /// Left-ventricular pressure (4.3) (Pa): P_l + R_l V_l' in systole, Ed_l (V_l - V0_l) in
+    /// diastole, with P_l = U0_l a + E_l(t) (V_l - V0_l).
+    pub fn p_lv(&self) -> f64 {
+        let (systole, a) = self.current_activation();
+        let (pl, _) = physics::isovolumic_pressures(&self.params, a, &self.x);
+        let q = self.valve_flows();
+        if systole { pl + self.params.r_l * (q[3] - q[0]) } else { pl }
+    }
+    /// Left-ventricular volume x12 (m^3).
+    pub fn v_lv(&self) -> f64 {
+        self.x[11]
+    }
+    /// Right-ventricular pressure (4.3) (Pa), as [`Circulation::p_lv`] with R_r.
+    pub fn p_rv(&self) -> f64 {
+        let (systole, a) = self.current_activation();
+        let (_, pr) = physics::isovolumic_pressures(&self.params, a, &self.x);
+        let q = self.valve_flows();
+        if systole { pr + self.params.r_r * (q[1] - q[2]) } else { pr }
+    }
+    /// Right-ventricular volume x6 (m^3).
+    pub fn v_rv(&self) -> f64 {
+        self.x[5]
+    }
+    /// Systemic venous pressure x5 (Pa).
+    pub fn p_sv(&self) -> f64 {
+        self.x[4]
+    }
+    /// Pulmonary arterial pressure x7 (Pa).
+    pub fn p_pa(&self) -> f64 {
+        self.x[6]
+    }
+    /// Pulmonary venous pressure x11 (Pa).
+    pub fn p_pv(&self) -> f64 {
+        self.x[10]
+    }
+    /// Aortic valve flow s1 z1 / (R_l + R1) (m^3/s).
+    pub fn q_ao(&self) -> f64 {
+        self.valve_flows()[0]
+    }
+    /// Mitral valve flow s4 z4 / R8 (m^3/s).
+    pub fn q_mv(&self) -> f64 {
+        self.valve_flows()[3]
+    }
+    /// Tricuspid valve flow s2 z2 / R4 (m^3/s).
+    pub fn q_tv(&self) -> f64 {
+        self.valve_flows()[1]
+    }
+    /// Pulmonary valve flow s3 z3 / (R_r + R5) (m^3/s).
+    pub fn q_pv(&self) -> f64 {
+        self.valve_flows()[2]
+    }
+    /// V_total = C1 x1 + C2 x3 + C3 x5 + C4 x7 + C5 x9 + C6 x11 + x6 + x12 (m^3).
+    pub fn v_total(&self) -> f64 {
+        total_volume(&self.params, &self.x)
+    }
+}
+
+/// Time resolution: differences below this are treated as the same instant.
+fn time_eps(p: &CirculationParams, t: f64) -> f64 {
+    16.0 * f64::EPSILON * t.abs().max(p.t_c)
+}
+
+/// One classical RK4 step with frozen valve states, on one smooth branch of a(t). Returns the new
+/// state and the increment of the exchanged volume.
+fn rk4_step(
+    p: &CirculationParams,
+    phase: Phase,
+    t0: f64,
+    dt: f64,
+    s: &[bool; 4],
+    coupling: Option<(f64, f64)>,
+    x0: &State,
+) -> (State, f64) {
+    let f = |t: f64, x: &State| rhs(p, activation(p, phase.systole, t - phase.beat_start), s, coupling, x);
+    let axpy = |x: &State, k: &State, c: f64| -> State { std::array::from_fn(|i| x[i] + c * k[i]) };
+    let (k1, e1) = f(t0, x0);
+    let (k2, e2) = f(t0 + 0.5 * dt, &axpy(x0, &k1, 0.5 * dt));
+    let (k3, e3) = f(t0 + 0.5 * dt, &axpy(x0, &k2, 0.5 * dt));
+    let (k4, e4) = f(t0 + dt, &axpy(x0, &k3, dt));
+    let w = dt / 6.0;
+    let x = std::array::from_fn(|i| x0[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    (x, w * (e1 + 2.0 * e2 + 2.0 * e3 + e4))
+}

@@ -1,0 +1,271 @@
+//! Parameters of the closed-loop circulation: the SI parameter set, its calibrated default, and the
+//! validation that refuses nonsense by the parameter's paper name.
+
+use serde::{Deserialize, Serialize};
+
+use super::CirculationError;
+
+/// One millimetre of mercury in pascal.
+pub const MMHG: f64 = 133.322_387_415;
+/// One millilitre in cubic metres.
+pub const ML: f64 = 1.0e-6;
+/// Resistance (and elastance, inertance per second) display unit: 1 mmHg s/ml in Pa s/m^3.
+pub const MMHG_S_PER_ML: f64 = MMHG / ML;
+/// Compliance display unit: 1 ml/mmHg in m^3/Pa.
+pub const ML_PER_MMHG: f64 = ML / MMHG;
+/// Inertance display unit: 1 mmHg s^2/ml in Pa s^2/m^3.
+pub const MMHG_S2_PER_ML: f64 = MMHG / ML;
+/// Elastance display unit: 1 mmHg/ml in Pa/m^3.
+pub const MMHG_PER_ML: f64 = MMHG / ML;
+
+/// Parameters of the six-compartment closed loop with two ventricles (DESIGN.md section 3), in SI:
+/// R in Pa s/m^3, C in m^3/Pa, L in Pa s^2/m^3, E in Pa/m^3, U0 in Pa, V0 in m^3, times in s.
+///
+/// Field names are the paper's names in lower case (`r_l` is R_l, `es_l` is Es_l, ...). The initial
+/// state `x0` uses the paper's numbering: `x0[0]` is x1 (aortic root pressure), ..., `x0[11]` is x12
+/// (left-ventricular volume). See `docs/circulation-parameters.md` for the default values with their
+/// sources and the steady-state figures they give.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CirculationParams {
+    /// Aortic valve / aortic root resistance, in series with R_l while the aortic valve is open.
+    pub r1: f64,
+    /// Aortic (L1 branch) resistance, C1 to C2.
+    pub r2: f64,
+    /// Systemic peripheral resistance (L2 branch), C2 to C3.
+    pub r3: f64,
+    /// Tricuspid valve resistance, C3 to the right ventricle.
+    pub r4: f64,
+    /// Pulmonary valve resistance, in series with R_r while the pulmonary valve is open.
+    pub r5: f64,
+    /// Pulmonary arterial resistance (L3 branch), C4 to C5.
+    pub r6: f64,
+    /// Pulmonary capillary/venous resistance (L4 branch), C5 to C6.
+    pub r7: f64,
+    /// Mitral valve resistance, C6 to the left ventricle.
+    pub r8: f64,
+    /// Left-ventricular internal (systolic viscous) resistance R_l of (4.3); may be 0.
+    pub r_l: f64,
+    /// Right-ventricular internal resistance R_r; may be 0.
+    pub r_r: f64,
+    /// Aortic root compliance (state x1).
+    pub c1: f64,
+    /// Thoracic aorta compliance (state x3, where the 1D segment is inserted).
+    pub c2: f64,
+    /// Systemic venous compliance (state x5).
+    pub c3: f64,
+    /// Pulmonary arterial compliance (state x7).
+    pub c4: f64,
+    /// Pulmonary capillary compliance (state x9).
+    pub c5: f64,
+    /// Pulmonary venous (and left atrial) compliance (state x11).
+    pub c6: f64,
+    /// Aortic inertance (flow x2).
+    pub l1: f64,
+    /// Systemic arterial inertance (flow x4).
+    pub l2: f64,
+    /// Pulmonary arterial inertance (flow x8).
+    pub l3: f64,
+    /// Pulmonary venous inertance (flow x10).
+    pub l4: f64,
+    /// Left ventricle: isovolumic pressure amplitude U0 (Pa).
+    pub u0_l: f64,
+    /// Left ventricle: systolic elastance increment Es (Pa/m^3).
+    pub es_l: f64,
+    /// Left ventricle: diastolic elastance Ed (Pa/m^3).
+    pub ed_l: f64,
+    /// Left ventricle: unstressed volume V0 (m^3).
+    pub v0_l: f64,
+    /// Right ventricle: isovolumic pressure amplitude U0 (Pa).
+    pub u0_r: f64,
+    /// Right ventricle: systolic elastance increment Es (Pa/m^3).
+    pub es_r: f64,
+    /// Right ventricle: diastolic elastance Ed (Pa/m^3).
+    pub ed_r: f64,
+    /// Right ventricle: unstressed volume V0 (m^3).
+    pub v0_r: f64,
+    /// Duration of systole (s), 0 < t_s < t_c.
+    pub t_s: f64,
+    /// Cardiac period (s).
+    pub t_c: f64,
+    /// Largest internal step of the integrator (s).
+    pub dt_max: f64,
+    /// Initial state x1..x12 (x0[0] = x1), SI.
+    pub x0: [f64; 12],
+}
+
+/// Paper names of the states x1..x12, used in error messages and docs.
+pub const STATE_NAMES: [&str; 12] =
+    ["x1", "x2", "x3", "x4", "x5", "x6", "x7", "x8", "x9", "x10", "x11", "x12"];
+
+/// What each state is, for messages and docs.
+pub const STATE_DESCRIPTIONS: [&str; 12] = [
+    "aortic root pressure (C1)",
+    "aortic flow (L1)",
+    "thoracic aortic pressure (C2), p_u",
+    "systemic arterial flow (L2), Q_d",
+    "systemic venous pressure (C3)",
+    "right-ventricular volume",
+    "pulmonary arterial pressure (C4)",
+    "pulmonary arterial flow (L3)",
+    "pulmonary capillary pressure (C5)",
+    "pulmonary venous flow (L4)",
+    "pulmonary venous pressure (C6)",
+    "left-ventricular volume",
+];
+
+impl Default for CirculationParams {
+    /// The calibrated default set (see `docs/circulation-parameters.md` for the source or rationale of
+    /// each value and the periodic steady state it gives). Values are written in display units
+    /// (mmHg, ml, s) times the SI conversion factor. These are this project's values, not Avanzolini
+    /// et al. (1988)'s, which are not reproduced.
+    fn default() -> Self {
+        Self {
+            r1: 0.006 * MMHG_S_PER_ML,
+            r2: 0.04 * MMHG_S_PER_ML,
+            r3: 0.95 * MMHG_S_PER_ML,
+            r4: 0.005 * MMHG_S_PER_ML,
+            r5: 0.005 * MMHG_S_PER_ML,
+            r6: 0.05 * MMHG_S_PER_ML,
+            r7: 0.02 * MMHG_S_PER_ML,
+            r8: 0.005 * MMHG_S_PER_ML,
+            r_l: 0.01 * MMHG_S_PER_ML,
+            r_r: 0.005 * MMHG_S_PER_ML,
+            c1: 0.25 * ML_PER_MMHG,
+            c2: 1.2 * ML_PER_MMHG,
+            c3: 50.0 * ML_PER_MMHG,
+            c4: 4.0 * ML_PER_MMHG,
+            c5: 5.0 * ML_PER_MMHG,
+            c6: 15.0 * ML_PER_MMHG,
+            l1: 1.0e-3 * MMHG_S2_PER_ML,
+            l2: 5.0e-3 * MMHG_S2_PER_ML,
+            l3: 5.0e-4 * MMHG_S2_PER_ML,
+            l4: 5.0e-4 * MMHG_S2_PER_ML,
+            u0_l: 0.0 * MMHG,
+            es_l: 2.5 * MMHG_PER_ML,
+            ed_l: 0.06 * MMHG_PER_ML,
+            v0_l: 10.0 * ML,
+            u0_r: 0.0 * MMHG,
+            es_r: 0.5 * MMHG_PER_ML,
+            ed_r: 0.03 * MMHG_PER_ML,
+            v0_r: 15.0 * ML,
+            t_s: 0.3,
+            t_c: 0.8,
+            dt_max: 1.0e-4,
+            x0: [
+                85.0 * MMHG,
+                90.0 * ML,
+                84.0 * MMHG,
+                90.0 * ML,
+                4.0 * MMHG,
+                130.0 * ML,
+                12.0 * MMHG,
+                90.0 * ML,
+                10.0 * MMHG,
+                90.0 * ML,
+                8.0 * MMHG,
+                125.0 * ML,
+            ],
+        }
+    }
+}
+
+impl CirculationParams {
+    /// All scalar parameters by paper name, in a fixed order (the FMI layer and error messages use
+    /// these names).
+    pub fn named_values(&self) -> [(&'static str, f64); 31] {
+        [
+            ("R1", self.r1),
+            ("R2", self.r2),
+            ("R3", self.r3),
+            ("R4", self.r4),
+            ("R5", self.r5),
+            ("R6", self.r6),
+            ("R7", self.r7),
+            ("R8", self.r8),
+            ("R_l", self.r_l),
+            ("R_r", self.r_r),
+            ("C1", self.c1),
+            ("C2", self.c2),
+            ("C3", self.c3),
+            ("C4", self.c4),
+            ("C5", self.c5),
+            ("C6", self.c6),
+            ("L1", self.l1),
+            ("L2", self.l2),
+            ("L3", self.l3),
+            ("L4", self.l4),
+            ("U0_l", self.u0_l),
+            ("Es_l", self.es_l),
+            ("Ed_l", self.ed_l),
+            ("V0_l", self.v0_l),
+            ("U0_r", self.u0_r),
+            ("Es_r", self.es_r),
+            ("Ed_r", self.ed_r),
+            ("V0_r", self.v0_r),
+            ("t_s", self.t_s),
+            ("t_c", self.t_c),
+            ("dt_max", self.dt_max),
+        ]
+    }
+
+    /// Refuses nonsense, naming the parameter: non-finite values anywhere; R1..R8, C1..C6, L1..L4
+    /// <= 0; R_l, R_r, Es, Ed, U0, V0 < 0; t_s <= 0 or t_s >= t_c; dt_max <= 0; negative initial
+    /// ventricular volumes (x6, x12).
+    pub fn validate(&self) -> Result<(), CirculationError> {
+        let bad = |name: &str, message: String| {
+            Err(CirculationError::Parameter { name: name.to_string(), message })
+        };
+        for (name, v) in self.named_values() {
+            if !v.is_finite() {
+                return bad(name, format!("must be finite, got {v}"));
+            }
+        }
+        for (i, v) in self.x0.iter().enumerate() {
+            if !v.is_finite() {
+                return bad(
+                    STATE_NAMES[i],
+                    format!("initial {} must be finite, got {v}", STATE_DESCRIPTIONS[i]),
+                );
+            }
+        }
+        for (name, v) in self.named_values() {
+            let strictly_positive = matches!(name.as_bytes()[0], b'R' | b'C' | b'L')
+                && name != "R_l"
+                && name != "R_r";
+            if strictly_positive && v <= 0.0 {
+                return bad(name, format!("must be > 0, got {v}"));
+            }
+            let non_negative = matches!(
+                name,
+                "R_l" | "R_r" | "U0_l" | "Es_l" | "Ed_l" | "V0_l" | "U0_r" | "Es_r" | "Ed_r" | "V0_r"
+            );
+            if non_negative && v < 0.0 {
+                return bad(name, format!("must be >= 0, got {v}"));
+            }
+        }
+        if self.t_c <= 0.0 {
+            return bad("t_c", format!("cardiac period must be > 0, got {} s", self.t_c));
+        }
+        if self.t_s <= 0.0 || self.t_s >= self.t_c {
+            return bad(
+                "t_s",
+                format!(
+                    "systole duration must satisfy 0 < t_s < t_c = {} s, got {} s",
+                    self.t_c, self.t_s
+                ),
+            );
+        }
+        if self.dt_max <= 0.0 {
+            return bad("dt_max", format!("internal step must be > 0, got {} s", self.dt_max));
+        }
+        for i in [5, 11] {
+            if self.x0[i] < 0.0 {
+                return bad(
+                    STATE_NAMES[i],
+                    format!("initial {} must be >= 0, got {} m^3", STATE_DESCRIPTIONS[i], self.x0[i]),
+                );
+            }
+        }
+        Ok(())
+    }
+}
