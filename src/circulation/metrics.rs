@@ -88,6 +88,9 @@ pub struct BeatMetrics {
     pub p_pv_mean: f64,
     /// Peak aortic valve flow (ml/s).
     pub q_ao_max: f64,
+    /// Time the aortic valve is open in the beat (s), resolved to the sample spacing: the summed
+    /// spacing of sample intervals whose both ends have q_ao > 0.
+    pub ejection_time: f64,
 }
 
 fn stats(samples: &[BeatSample], f: impl Fn(&BeatSample) -> f64) -> (f64, f64, f64) {
@@ -127,6 +130,11 @@ pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
     let (rv_edv, rv_esv, _) = stats(samples, |s| s.v_rv / ML);
     let (q_ao_max, _, _) = stats(samples, |s| s.q_ao / ML);
     let sv = edv - esv;
+    let ejection_time = samples
+        .windows(2)
+        .filter(|w| w[0].q_ao > 0.0 && w[1].q_ao > 0.0)
+        .map(|w| w[1].t - w[0].t)
+        .sum();
     BeatMetrics {
         p_ao_sys,
         p_ao_dia,
@@ -152,6 +160,7 @@ pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
         p_sv_max,
         p_pv_mean,
         q_ao_max,
+        ejection_time,
     }
 }
 

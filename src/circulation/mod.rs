@@ -339,24 +339,26 @@ impl Circulation {
     pub fn p_ao(&self) -> f64 {
         self.x[0]
     }
-    /// Left-ventricular pressure (4.3) (Pa): P_l + R_l V_l' in systole, Ed_l (V_l - V0_l) in
-    /// diastole, with P_l = U0_l a + E_l(t) (V_l - V0_l).
+    /// Left-ventricular pressure (Pa), (4.3) read consistently with the flows of (4.1):
+    /// p_lv = P_l - R_l q_ao with P_l = U0_l a + E_l(t) (V_l - V0_l) the isovolumic pressure. While
+    /// the aortic valve is open this is P_l + R_l V_l' (systole, V_l' = -q_ao) and the aortic flow
+    /// is (p_lv - x1)/R1; otherwise it is P_l, which in diastole (a = 0) is Ed_l (V_l - V0_l) and
+    /// drives the mitral flow (x11 - p_lv)/R8. The R_l V' term is not applied to filling flow,
+    /// because the mitral line of (4.1) uses the isovolumic P_l (see docs/circulation-parameters.md).
     pub fn p_lv(&self) -> f64 {
-        let (systole, a) = self.current_activation();
+        let (_, a) = self.current_activation();
         let (pl, _) = physics::isovolumic_pressures(&self.params, a, &self.x);
-        let q = self.valve_flows();
-        if systole { pl + self.params.r_l * (q[3] - q[0]) } else { pl }
+        pl - self.params.r_l * self.valve_flows()[0]
     }
     /// Left-ventricular volume x12 (m^3).
     pub fn v_lv(&self) -> f64 {
         self.x[11]
     }
-    /// Right-ventricular pressure (4.3) (Pa), as [`Circulation::p_lv`] with R_r.
+    /// Right-ventricular pressure (Pa): p_rv = P_r - R_r q_pv, as [`Circulation::p_lv`].
     pub fn p_rv(&self) -> f64 {
-        let (systole, a) = self.current_activation();
+        let (_, a) = self.current_activation();
         let (_, pr) = physics::isovolumic_pressures(&self.params, a, &self.x);
-        let q = self.valve_flows();
-        if systole { pr + self.params.r_r * (q[1] - q[2]) } else { pr }
+        pr - self.params.r_r * self.valve_flows()[2]
     }
     /// Right-ventricular volume x6 (m^3).
     pub fn v_rv(&self) -> f64 {
