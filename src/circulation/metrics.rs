@@ -115,7 +115,10 @@ fn stats(samples: &[BeatSample], f: impl Fn(&BeatSample) -> f64) -> (f64, f64, f
 /// # Panics
 /// If fewer than two samples are given or they span no time.
 pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
-    assert!(samples.len() >= 2, "beat_metrics needs at least two samples");
+    assert!(
+        samples.len() >= 2,
+        "beat_metrics needs at least two samples"
+    );
     let period = samples[samples.len() - 1].t - samples[0].t;
     assert!(period > 0.0, "beat_metrics: samples span no time");
     let mm = |(a, b, c): (f64, f64, f64)| (a / MMHG, b / MMHG, c / MMHG);

@@ -94,8 +94,9 @@ pub struct CirculationParams {
 }
 
 /// Paper names of the states x1..x12, used in error messages and docs.
-pub const STATE_NAMES: [&str; 12] =
-    ["x1", "x2", "x3", "x4", "x5", "x6", "x7", "x8", "x9", "x10", "x11", "x12"];
+pub const STATE_NAMES: [&str; 12] = [
+    "x1", "x2", "x3", "x4", "x5", "x6", "x7", "x8", "x9", "x10", "x11", "x12",
+];
 
 /// What each state is, for messages and docs.
 pub const STATE_DESCRIPTIONS: [&str; 12] = [
@@ -122,18 +123,18 @@ impl Default for CirculationParams {
         Self {
             r1: 0.006 * MMHG_S_PER_ML,
             r2: 0.04 * MMHG_S_PER_ML,
-            r3: 0.95 * MMHG_S_PER_ML,
+            r3: 1.02 * MMHG_S_PER_ML,
             r4: 0.005 * MMHG_S_PER_ML,
             r5: 0.005 * MMHG_S_PER_ML,
-            r6: 0.05 * MMHG_S_PER_ML,
+            r6: 0.06 * MMHG_S_PER_ML,
             r7: 0.02 * MMHG_S_PER_ML,
             r8: 0.005 * MMHG_S_PER_ML,
-            r_l: 0.01 * MMHG_S_PER_ML,
+            r_l: 0.3 * MMHG_S_PER_ML,
             r_r: 0.005 * MMHG_S_PER_ML,
             c1: 0.25 * ML_PER_MMHG,
-            c2: 1.2 * ML_PER_MMHG,
+            c2: 1.1 * ML_PER_MMHG,
             c3: 50.0 * ML_PER_MMHG,
-            c4: 4.0 * ML_PER_MMHG,
+            c4: 3.0 * ML_PER_MMHG,
             c5: 5.0 * ML_PER_MMHG,
             c6: 15.0 * ML_PER_MMHG,
             l1: 1.0e-3 * MMHG_S2_PER_ML,
@@ -141,29 +142,31 @@ impl Default for CirculationParams {
             l3: 5.0e-4 * MMHG_S2_PER_ML,
             l4: 5.0e-4 * MMHG_S2_PER_ML,
             u0_l: 0.0 * MMHG,
-            es_l: 2.5 * MMHG_PER_ML,
-            ed_l: 0.06 * MMHG_PER_ML,
+            es_l: 4.0 * MMHG_PER_ML,
+            ed_l: 0.07 * MMHG_PER_ML,
             v0_l: 10.0 * ML,
             u0_r: 0.0 * MMHG,
             es_r: 0.5 * MMHG_PER_ML,
             ed_r: 0.03 * MMHG_PER_ML,
             v0_r: 15.0 * ML,
-            t_s: 0.3,
+            t_s: 0.45,
             t_c: 0.8,
             dt_max: 1.0e-4,
+            // The periodic state at a beat start (t' = 0) of this parameter set, from
+            // `cargo run --release --example calibrate_circulation` (x2, x4, x8, x10 in ml/s).
             x0: [
-                85.0 * MMHG,
-                90.0 * ML,
-                84.0 * MMHG,
-                90.0 * ML,
-                4.0 * MMHG,
-                130.0 * ML,
-                12.0 * MMHG,
-                90.0 * ML,
-                10.0 * MMHG,
-                90.0 * ML,
-                8.0 * MMHG,
-                125.0 * ML,
+                83.0503183112 * MMHG, // x1 aortic root pressure
+                14.4212499707 * ML,   // x2 aortic flow
+                82.4841111977 * MMHG, // x3 thoracic aortic pressure, p_u
+                77.4248645303 * ML,   // x4 systemic arterial flow, Q_d
+                3.7955430858 * MMHG,  // x5 systemic venous pressure
+                133.8220079006 * ML,  // x6 right-ventricular volume
+                10.1650842354 * MMHG, // x7 pulmonary arterial pressure
+                25.2754823508 * ML,   // x8 pulmonary arterial flow
+                8.7051648400 * MMHG,  // x9 pulmonary capillary pressure
+                34.6354360699 * ML,   // x10 pulmonary venous flow
+                8.0930717100 * MMHG,  // x11 pulmonary venous pressure
+                124.1385833560 * ML,  // x12 left-ventricular volume
             ],
         }
     }
@@ -213,7 +216,10 @@ impl CirculationParams {
     /// ventricular volumes (x6, x12).
     pub fn validate(&self) -> Result<(), CirculationError> {
         let bad = |name: &str, message: String| {
-            Err(CirculationError::Parameter { name: name.to_string(), message })
+            Err(CirculationError::Parameter {
+                name: name.to_string(),
+                message,
+            })
         };
         for (name, v) in self.named_values() {
             if !v.is_finite() {
@@ -229,22 +235,33 @@ impl CirculationParams {
             }
         }
         for (name, v) in self.named_values() {
-            let strictly_positive = matches!(name.as_bytes()[0], b'R' | b'C' | b'L')
-                && name != "R_l"
-                && name != "R_r";
+            let strictly_positive =
+                matches!(name.as_bytes()[0], b'R' | b'C' | b'L') && name != "R_l" && name != "R_r";
             if strictly_positive && v <= 0.0 {
                 return bad(name, format!("must be > 0, got {v}"));
             }
             let non_negative = matches!(
                 name,
-                "R_l" | "R_r" | "U0_l" | "Es_l" | "Ed_l" | "V0_l" | "U0_r" | "Es_r" | "Ed_r" | "V0_r"
+                "R_l"
+                    | "R_r"
+                    | "U0_l"
+                    | "Es_l"
+                    | "Ed_l"
+                    | "V0_l"
+                    | "U0_r"
+                    | "Es_r"
+                    | "Ed_r"
+                    | "V0_r"
             );
             if non_negative && v < 0.0 {
                 return bad(name, format!("must be >= 0, got {v}"));
             }
         }
         if self.t_c <= 0.0 {
-            return bad("t_c", format!("cardiac period must be > 0, got {} s", self.t_c));
+            return bad(
+                "t_c",
+                format!("cardiac period must be > 0, got {} s", self.t_c),
+            );
         }
         if self.t_s <= 0.0 || self.t_s >= self.t_c {
             return bad(
@@ -256,13 +273,19 @@ impl CirculationParams {
             );
         }
         if self.dt_max <= 0.0 {
-            return bad("dt_max", format!("internal step must be > 0, got {} s", self.dt_max));
+            return bad(
+                "dt_max",
+                format!("internal step must be > 0, got {} s", self.dt_max),
+            );
         }
         for i in [5, 11] {
             if self.x0[i] < 0.0 {
                 return bad(
                     STATE_NAMES[i],
-                    format!("initial {} must be >= 0, got {} m^3", STATE_DESCRIPTIONS[i], self.x0[i]),
+                    format!(
+                        "initial {} must be >= 0, got {} m^3",
+                        STATE_DESCRIPTIONS[i], self.x0[i]
+                    ),
                 );
             }
         }

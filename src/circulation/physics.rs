@@ -37,7 +37,10 @@ pub fn phase_of(p: &CirculationParams, t: f64) -> Phase {
     let n = (t / p.t_c).floor();
     let beat_start = n * p.t_c;
     let tau = t - beat_start;
-    Phase { systole: tau < p.t_s, beat_start }
+    Phase {
+        systole: tau < p.t_s,
+        beat_start,
+    }
 }
 
 /// Isovolumic ventricular pressures (P_l, P_r): P_v = U0_v a + (Ed_v + Es_v a)(V_v - V0_v).
