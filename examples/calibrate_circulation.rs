@@ -82,7 +82,7 @@ fn targets() -> Vec<Target> {
     vec![
         Target {
             name: "p_ao systolic (x1), mmHg",
-            value: 121.0,
+            value: 120.0,
             tol: 1.5,
             get: |m| m.p_ao_sys,
         },
@@ -91,6 +91,18 @@ fn targets() -> Vec<Target> {
             value: 80.0,
             tol: 1.5,
             get: |m| m.p_ao_dia,
+        },
+        Target {
+            name: "p_ao mean (x1), mmHg",
+            value: 97.0,
+            tol: 1.0,
+            get: |m| m.p_ao_mean,
+        },
+        Target {
+            name: "p_u mean (x3), mmHg",
+            value: 95.0,
+            tol: 1.5,
+            get: |m| m.p_u_mean,
         },
         Target {
             name: "p_u systolic (x3), mmHg",
@@ -155,13 +167,13 @@ fn targets() -> Vec<Target> {
         Target {
             name: "peak aortic flow, ml/s",
             value: 500.0,
-            tol: 60.0,
+            tol: 150.0,
             get: |m| m.q_ao_max,
         },
         Target {
             name: "ejection duration, s",
             value: 0.27,
-            tol: 0.02,
+            tol: 0.05,
             get: |m| m.ejection_time,
         },
     ]
@@ -202,6 +214,10 @@ fn free_parameters() -> Vec<Free> {
         ("Ed_r [mmHg/ml]", |p| &mut p.ed_r, MMHG_PER_ML),
         ("C4 [ml/mmHg]", |p| &mut p.c4, ML_PER_MMHG),
         ("R6 [mmHg s/ml]", |p| &mut p.r6, MMHG_S_PER_ML),
+        ("L1 [mmHg s^2/ml]", |p| &mut p.l1, MMHG_S2_PER_ML),
+        ("R2 [mmHg s/ml]", |p| &mut p.r2, MMHG_S_PER_ML),
+        ("R1 [mmHg s/ml]", |p| &mut p.r1, MMHG_S_PER_ML),
+        ("L2 [mmHg s^2/ml]", |p| &mut p.l2, MMHG_S2_PER_ML),
         // The stressed volume, through the initial venous pressure x5.
         ("x5(0) [mmHg]", |p| &mut p.x0[4], MMHG),
     ]

@@ -123,18 +123,18 @@ impl Default for CirculationParams {
         Self {
             r1: 0.006 * MMHG_S_PER_ML,
             r2: 0.04 * MMHG_S_PER_ML,
-            r3: 1.02 * MMHG_S_PER_ML,
+            r3: 0.98 * MMHG_S_PER_ML,
             r4: 0.005 * MMHG_S_PER_ML,
             r5: 0.005 * MMHG_S_PER_ML,
-            r6: 0.06 * MMHG_S_PER_ML,
+            r6: 0.065 * MMHG_S_PER_ML,
             r7: 0.02 * MMHG_S_PER_ML,
             r8: 0.005 * MMHG_S_PER_ML,
             r_l: 0.3 * MMHG_S_PER_ML,
             r_r: 0.005 * MMHG_S_PER_ML,
-            c1: 0.25 * ML_PER_MMHG,
+            c1: 0.3 * ML_PER_MMHG,
             c2: 1.1 * ML_PER_MMHG,
             c3: 50.0 * ML_PER_MMHG,
-            c4: 3.0 * ML_PER_MMHG,
+            c4: 3.2 * ML_PER_MMHG,
             c5: 5.0 * ML_PER_MMHG,
             c6: 15.0 * ML_PER_MMHG,
             l1: 1.0e-3 * MMHG_S2_PER_ML,
@@ -142,31 +142,31 @@ impl Default for CirculationParams {
             l3: 5.0e-4 * MMHG_S2_PER_ML,
             l4: 5.0e-4 * MMHG_S2_PER_ML,
             u0_l: 0.0 * MMHG,
-            es_l: 4.0 * MMHG_PER_ML,
+            es_l: 4.2 * MMHG_PER_ML,
             ed_l: 0.07 * MMHG_PER_ML,
             v0_l: 10.0 * ML,
             u0_r: 0.0 * MMHG,
             es_r: 0.5 * MMHG_PER_ML,
             ed_r: 0.03 * MMHG_PER_ML,
             v0_r: 15.0 * ML,
-            t_s: 0.45,
+            t_s: 0.4,
             t_c: 0.8,
             dt_max: 1.0e-4,
             // The periodic state at a beat start (t' = 0) of this parameter set, from
             // `cargo run --release --example calibrate_circulation` (x2, x4, x8, x10 in ml/s).
             x0: [
-                83.0503183112 * MMHG, // x1 aortic root pressure
-                14.4212499707 * ML,   // x2 aortic flow
-                82.4841111977 * MMHG, // x3 thoracic aortic pressure, p_u
-                77.4248645303 * ML,   // x4 systemic arterial flow, Q_d
-                3.7955430858 * MMHG,  // x5 systemic venous pressure
-                133.8220079006 * ML,  // x6 right-ventricular volume
-                10.1650842354 * MMHG, // x7 pulmonary arterial pressure
-                25.2754823508 * ML,   // x8 pulmonary arterial flow
-                8.7051648400 * MMHG,  // x9 pulmonary capillary pressure
-                34.6354360699 * ML,   // x10 pulmonary venous flow
-                8.0930717100 * MMHG,  // x11 pulmonary venous pressure
-                124.1385833560 * ML,  // x12 left-ventricular volume
+                79.6205891135 * MMHG, // x1 aortic root pressure
+                16.6013716418 * ML,   // x2 aortic flow
+                78.9688810486 * MMHG, // x3 thoracic aortic pressure, p_u
+                76.9444661543 * ML,   // x4 systemic arterial flow, Q_d
+                3.8478810900 * MMHG,  // x5 systemic venous pressure
+                136.4172458196 * ML,  // x6 right-ventricular volume
+                10.3383746892 * MMHG, // x7 pulmonary arterial pressure
+                26.3810645007 * ML,   // x8 pulmonary arterial flow
+                8.6768391736 * MMHG,  // x9 pulmonary capillary pressure
+                34.0504174134 * ML,   // x10 pulmonary venous flow
+                8.0657341825 * MMHG,  // x11 pulmonary venous pressure
+                123.8192789435 * ML,  // x12 left-ventricular volume
             ],
         }
     }

@@ -1,1 +1,528 @@
-//! Unit tests of the circulation model.
+//! Unit tests of the circulation model. Each asserts a number that could be wrong; the measured
+//! figures are printed (run with `--nocapture` to see them).
+
+use super::*;
+
+fn default_circ() -> Circulation {
+    Circulation::new(CirculationParams::default()).unwrap()
+}
+
+/// Scaled max-norm distance between two states: pressures in units of 100 mmHg, flows of
+/// 100 ml/s, volumes of 100 ml.
+fn state_distance(a: &[f64; 12], b: &[f64; 12]) -> f64 {
+    let scale = |i: usize| {
+        if [1, 3, 5, 7, 9, 11].contains(&i) {
+            100.0 * ML
+        } else {
+            100.0 * MMHG
+        }
+    };
+    (0..12)
+        .map(|i| (a[i] - b[i]).abs() / scale(i))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn volume_conserved_to_round_off_over_10_beats() {
+    for h in [1.0e-4_f64, 0.0128, 0.8] {
+        let mut c = default_circ();
+        let v0 = c.v_total();
+        let n = (10.0 * 0.8 / h).round() as usize;
+        let mut worst = 0.0_f64;
+        for _ in 0..n {
+            c.advance(h, None).unwrap();
+            worst = worst.max(((c.v_total() - v0) / v0).abs());
+        }
+        println!("communication step {h} s: max |V_total - V0|/V0 over 10 beats = {worst:.2e}");
+        assert!(worst < 1.0e-13, "volume drift {worst:e} with h = {h}");
+        assert_eq!(c.exchanged_volume(), 0.0);
+    }
+}
+
+#[test]
+fn closed_valves_carry_no_flow_and_ventricles_never_backflow() {
+    let mut c = default_circ();
+    let mut prev = (c.valves_open(), c.v_lv(), c.v_rv());
+    let (mut n_closed, mut n_isovolumic) = (0usize, 0usize);
+    for _ in 0..2 * 8000 {
+        c.advance(1.0e-4, None).unwrap();
+        let open = c.valves_open();
+        let q = c.valve_flows();
+        for i in 0..4 {
+            assert!(
+                q[i] >= 0.0,
+                "negative {} flow {} at t = {}",
+                VALVE_NAMES[i],
+                q[i],
+                c.time()
+            );
+            if !open[i] {
+                assert_eq!(
+                    q[i], 0.0,
+                    "flow through the closed {} valve",
+                    VALVE_NAMES[i]
+                );
+                n_closed += 1;
+            }
+        }
+        let (po, vl, vr) = prev;
+        // Left ventricle: aortic closed at both ends => no outflow, volume cannot fall; mitral
+        // closed at both ends => no inflow, volume cannot rise; both => bitwise constant.
+        if !po[0] && !open[0] {
+            assert!(
+                c.v_lv() >= vl,
+                "LV volume fell with the aortic valve closed, t = {}",
+                c.time()
+            );
+        }
+        if !po[3] && !open[3] {
+            assert!(
+                c.v_lv() <= vl,
+                "LV volume rose with the mitral valve closed, t = {}",
+                c.time()
+            );
+        }
+        if !po[0] && !open[0] && !po[3] && !open[3] {
+            assert_eq!(
+                c.v_lv(),
+                vl,
+                "LV volume changed while isovolumic, t = {}",
+                c.time()
+            );
+            n_isovolumic += 1;
+        }
+        // Right ventricle: pulmonary (index 2) is its outflow, tricuspid (1) its inflow.
+        if !po[2] && !open[2] {
+            assert!(
+                c.v_rv() >= vr,
+                "RV volume fell with the pulmonary valve closed"
+            );
+        }
+        if !po[1] && !open[1] {
+            assert!(
+                c.v_rv() <= vr,
+                "RV volume rose with the tricuspid valve closed"
+            );
+        }
+        if !po[1] && !open[1] && !po[2] && !open[2] {
+            assert_eq!(c.v_rv(), vr, "RV volume changed while isovolumic");
+            n_isovolumic += 1;
+        }
+        prev = (open, c.v_lv(), c.v_rv());
+    }
+    println!("checked {n_closed} closed-valve samples and {n_isovolumic} isovolumic intervals");
+    assert!(n_closed > 10_000 && n_isovolumic > 1000);
+}
+
+#[test]
+fn valves_switch_cleanly_eight_times_a_beat() {
+    let mut c = default_circ();
+    for _ in 0..10 {
+        c.advance(0.8, None).unwrap();
+    }
+    println!(
+        "located valve switchings over 10 beats: {}",
+        c.switch_count()
+    );
+    assert_eq!(
+        c.switch_count(),
+        80,
+        "each of the 4 valves should open and close once a beat"
+    );
+}
+
+#[test]
+fn ventricular_pressure_consistent_with_valve_flows() {
+    let p = CirculationParams::default();
+    let mut c = default_circ();
+    let (mut n_ej, mut n_fill) = (0, 0);
+    for _ in 0..8000 {
+        c.advance(1.0e-4, None).unwrap();
+        let q = c.valve_flows();
+        if q[0] > 0.0 {
+            let q_from_p = (c.p_lv() - c.p_ao()) / p.r1;
+            assert!(
+                (q_from_p - q[0]).abs() <= 1e-9 * q[0].max(1e-6),
+                "{q_from_p} vs {}",
+                q[0]
+            );
+            n_ej += 1;
+        }
+        if q[3] > 0.0 {
+            let q_from_p = (c.p_pv() - c.p_lv()) / p.r8;
+            assert!((q_from_p - q[3]).abs() <= 1e-9 * q[3].max(1e-6));
+            n_fill += 1;
+        }
+    }
+    assert!(n_ej > 1000 && n_fill > 1000);
+}
+
+fn cold_start() -> Circulation {
+    let p = CirculationParams::default();
+    let mut c = Circulation::new(p.clone()).unwrap();
+    let v = c.v_total();
+    let mut x = [0.0; 12];
+    x[5] = p.v0_r;
+    x[11] = p.v0_l;
+    x[4] = (v - p.v0_r - p.v0_l) / p.c3;
+    c.set_state(x).unwrap();
+    c
+}
+
+/// Beats until the beat-to-beat state change falls below `tol`.
+fn beats_to_periodic(c: &mut Circulation, tol: f64, max: usize) -> Option<usize> {
+    for beat in 1..=max {
+        let before = *c.state();
+        c.advance(c.params().t_c, None).unwrap();
+        if state_distance(&before, c.state()) < tol {
+            return Some(beat);
+        }
+    }
+    None
+}
+
+#[test]
+fn periodic_steady_state_reached() {
+    // The default x0 is the periodic state: one beat later it is back to within 1e-9.
+    let mut c = default_circ();
+    let n_default = beats_to_periodic(&mut c, 1e-9, 5);
+    // From a cold start (the same volume, all in the systemic veins, ventricles at V0).
+    let mut cold = cold_start();
+    let v = cold.v_total();
+    let n_cold = beats_to_periodic(&mut cold, 1e-9, 100);
+    println!(
+        "beats to a beat-to-beat change < 1e-9: default x0 {n_default:?}, cold start {n_cold:?}"
+    );
+    assert_eq!(n_default, Some(1));
+    assert!(
+        n_cold.is_some_and(|n| n <= 35),
+        "cold start took {n_cold:?} beats"
+    );
+    // Both reach the same periodic orbit (same volume, hence same state at t' = 0).
+    let mut c = default_circ();
+    c.set_time(cold.time());
+    assert!(state_distance(c.state(), cold.state()) < 1e-7);
+    assert!(((cold.v_total() - v) / v).abs() < 1e-13);
+}
+
+#[test]
+fn physiological_ranges_in_steady_state() {
+    let mut c = default_circ();
+    for _ in 0..2 {
+        c.advance(0.8, None).unwrap();
+    }
+    let (m, _) = measure_beat(&mut c, 8000).unwrap();
+    println!("{m:#?}");
+    let within = |name: &str, v: f64, lo: f64, hi: f64| {
+        assert!(v >= lo && v <= hi, "{name} = {v} outside [{lo}, {hi}]");
+    };
+    within("aortic root systolic", m.p_ao_sys, 115.0, 125.0);
+    within("aortic root diastolic", m.p_ao_dia, 75.0, 85.0);
+    within("aortic root mean", m.p_ao_mean, 90.0, 100.0);
+    within("thoracic aortic (p_u) systolic", m.p_u_sys, 112.0, 125.0);
+    within("thoracic aortic (p_u) diastolic", m.p_u_dia, 75.0, 85.0);
+    within("thoracic aortic (p_u) mean", m.p_u_mean, 90.0, 100.0);
+    within("cardiac output", m.co, 5.0, 6.0);
+    within("LV EDV", m.edv, 110.0, 140.0);
+    within("LV EF", m.ef, 0.55, 0.65);
+    within("PA systolic", m.p_pa_sys, 22.0, 28.0);
+    within("PA diastolic", m.p_pa_dia, 8.0, 12.0);
+    within("systemic venous mean", m.p_sv_mean, 2.0, 8.0);
+    within("systemic venous min", m.p_sv_min, 2.0, 8.0);
+    within("systemic venous max", m.p_sv_max, 2.0, 8.0);
+    // Periodic: what the left ventricle ejects the right ventricle ejects too.
+    let rv_sv = m.rv_edv - m.rv_esv;
+    assert!(
+        (rv_sv - m.sv).abs() < 1e-6 * m.sv,
+        "LV SV {} vs RV SV {rv_sv}",
+        m.sv
+    );
+}
+
+/// One beat from the default x0 with a given dt_max; returns the final state.
+fn one_beat(dt_max: f64) -> [f64; 12] {
+    let p = CirculationParams {
+        dt_max,
+        ..CirculationParams::default()
+    };
+    let mut c = Circulation::new(p).unwrap();
+    c.advance(0.8, None).unwrap();
+    *c.state()
+}
+
+#[test]
+fn convergence_order_in_dt_is_four() {
+    let reference = one_beat(1.0e-5);
+    let dts = [1.6e-3, 8.0e-4, 4.0e-4, 2.0e-4];
+    let errors: Vec<f64> = dts
+        .iter()
+        .map(|&dt| state_distance(&one_beat(dt), &reference))
+        .collect();
+    let mut orders = Vec::new();
+    for k in 1..dts.len() {
+        let order = (errors[k - 1] / errors[k]).log2();
+        orders.push(order);
+        println!(
+            "dt_max {:.1e} -> {:.1e}: error {:.3e} -> {:.3e}, observed order {order:.3}",
+            dts[k - 1],
+            dts[k],
+            errors[k - 1],
+            errors[k]
+        );
+    }
+    for o in &orders {
+        assert!(*o > 3.6 && *o < 4.6, "observed orders {orders:?}");
+    }
+    // At the default dt_max = 1e-4 the error after one beat is far below any physiological
+    // resolution.
+    let e_default = state_distance(&one_beat(1.0e-4), &reference);
+    println!("dt_max 1e-4: scaled error after one beat {e_default:.2e}");
+    assert!(e_default < 1e-9);
+}
+
+#[test]
+fn coupled_mode_volume_balance() {
+    // A zero-length "segment" closed explicitly through the coupling inputs, one communication
+    // step late: q_u = x4 and p_d = x3 from the previous step, as a master would hand them over.
+    let h = 1.0e-4;
+    let mut c = default_circ();
+    let v0 = c.v_total();
+    let mut trapezoid = 0.0;
+    let mut worst = 0.0_f64;
+    for _ in 0..10 * 8000 {
+        let (q_u, p_d) = (c.q_d() * 1.01, c.p_u());
+        let x4_before = c.q_d();
+        c.advance(h, Some((q_u, p_d))).unwrap();
+        trapezoid += h * (q_u - 0.5 * (x4_before + c.q_d()));
+        worst = worst.max(((c.v_total() + c.exchanged_volume() - v0) / v0).abs());
+    }
+    let dv = c.v_total() - v0;
+    println!(
+        "coupled, 10 beats: V_total change {:.4} ml, exchanged {:.4} ml, trapezoid of (q_u - x4) \
+         {:.4} ml; max |V_total + exchanged - V0|/V0 = {worst:.2e}",
+        dv / ML,
+        c.exchanged_volume() / ML,
+        trapezoid / ML
+    );
+    // The 0D volume changes by minus the volume handed to the segment, to round-off ...
+    assert!(worst < 1e-13);
+    // ... which is the integral of (q_u - x4) dt (independent trapezoidal sum).
+    assert!((c.exchanged_volume() - trapezoid).abs() < 1e-4 * trapezoid.abs());
+    // The 1 % excess inflow drains 1 % of the output of 8 s at about 5.5 l/min: about 7 ml.
+    assert!(-dv > 5.0 * ML && -dv < 10.0 * ML, "dv = {} ml", dv / ML);
+}
+
+#[test]
+fn coupled_mode_with_exact_partner_matches_standalone() {
+    // With q_u = x4 and p_d = x3 held over a small step, coupled mode approaches standalone.
+    let h = 1.0e-4;
+    let mut coupled = default_circ();
+    let mut alone = default_circ();
+    for _ in 0..8000 {
+        let inputs = (coupled.q_d(), coupled.p_u());
+        coupled.advance(h, Some(inputs)).unwrap();
+        alone.advance(h, None).unwrap();
+    }
+    let d = state_distance(coupled.state(), alone.state());
+    println!("one beat, explicit coupling lag {h} s vs standalone: scaled state distance {d:.2e}");
+    assert!(d < 1e-2, "{d}");
+    assert!(d > 0.0);
+}
+
+#[test]
+fn advance_lands_exactly_and_does_not_depend_on_communication_step() {
+    let mut fine = default_circ();
+    let mut coarse = default_circ();
+    for _ in 0..8000 {
+        fine.advance(1.0e-4, None).unwrap();
+    }
+    let mut t = 0.0;
+    for _ in 0..62 {
+        coarse.advance(0.0128, None).unwrap();
+        t += 0.0128;
+        assert_eq!(coarse.time(), t, "advance must land exactly on time + h");
+    }
+    coarse.advance(0.8 - coarse.time(), None).unwrap();
+    let d = state_distance(fine.state(), coarse.state());
+    println!("one beat in 8000 steps of 1e-4 vs 62 of 0.0128 + rest: scaled distance {d:.2e}");
+    assert!(d < 1e-10, "{d}");
+}
+
+#[test]
+fn bad_parameters_refused_with_their_name() {
+    let d = CirculationParams::default;
+    let cases: Vec<(CirculationParams, &str)> = vec![
+        (CirculationParams { r1: 0.0, ..d() }, "R1"),
+        (CirculationParams { r3: -1.0, ..d() }, "R3"),
+        (CirculationParams { r_l: -1.0, ..d() }, "R_l"),
+        (
+            CirculationParams {
+                r_r: f64::NAN,
+                ..d()
+            },
+            "R_r",
+        ),
+        (CirculationParams { c3: 0.0, ..d() }, "C3"),
+        (CirculationParams { c6: -1e-9, ..d() }, "C6"),
+        (CirculationParams { l2: 0.0, ..d() }, "L2"),
+        (
+            CirculationParams {
+                l4: f64::INFINITY,
+                ..d()
+            },
+            "L4",
+        ),
+        (CirculationParams { es_l: -1.0, ..d() }, "Es_l"),
+        (CirculationParams { ed_r: -1.0, ..d() }, "Ed_r"),
+        (CirculationParams { u0_l: -1.0, ..d() }, "U0_l"),
+        (CirculationParams { v0_r: -1e-6, ..d() }, "V0_r"),
+        (CirculationParams { t_s: 0.0, ..d() }, "t_s"),
+        (CirculationParams { t_s: 0.8, ..d() }, "t_s"),
+        (CirculationParams { t_s: 0.9, ..d() }, "t_s"),
+        (CirculationParams { t_c: 0.0, ..d() }, "t_c"),
+        (CirculationParams { dt_max: 0.0, ..d() }, "dt_max"),
+        (
+            CirculationParams {
+                dt_max: f64::NAN,
+                ..d()
+            },
+            "dt_max",
+        ),
+    ];
+    for (p, name) in cases {
+        match Circulation::new(p) {
+            Err(CirculationError::Parameter { name: n, message }) => {
+                assert_eq!(n, name, "{message}");
+                assert!(
+                    format!("{}", CirculationError::Parameter { name: n, message }).contains(name)
+                );
+            }
+            other => panic!("{name}: expected a parameter error, got {other:?}"),
+        }
+    }
+    let mut p = d();
+    p.x0[11] = -1e-6;
+    assert!(
+        matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x12")
+    );
+    let mut p = d();
+    p.x0[2] = f64::NAN;
+    assert!(
+        matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x3")
+    );
+    // Zero ventricular resistances and elastances, and zero U0, are allowed.
+    assert!(
+        Circulation::new(CirculationParams {
+            r_l: 0.0,
+            r_r: 0.0,
+            u0_l: 0.0,
+            ..d()
+        })
+        .is_ok()
+    );
+    // set_state refuses the same things.
+    let mut c = default_circ();
+    let mut x = *c.state();
+    x[5] = -1.0;
+    assert!(
+        matches!(c.set_state(x), Err(CirculationError::Parameter { name, .. }) if name == "x6")
+    );
+}
+
+#[test]
+fn nan_and_bad_inputs_refused_without_side_effects() {
+    let mut c = default_circ();
+    c.advance(0.1, None).unwrap();
+    let (t, x) = (c.time(), *c.state());
+    let cases: Vec<(f64, Option<(f64, f64)>, &str)> = vec![
+        (1e-4, Some((f64::NAN, 1.0e4)), "Q_u"),
+        (1e-4, Some((1.0e-4, f64::NAN)), "p_d"),
+        (1e-4, Some((f64::INFINITY, 1.0e4)), "Q_u"),
+        (1e-4, Some((1.0e-4, f64::NEG_INFINITY)), "p_d"),
+        (0.0, None, "h"),
+        (-1e-4, None, "h"),
+        (f64::NAN, None, "h"),
+        (f64::INFINITY, None, "h"),
+    ];
+    for (h, coupling, name) in cases {
+        match c.advance(h, coupling) {
+            Err(CirculationError::Input { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: expected an input error, got {other:?}"),
+        }
+        assert_eq!(c.time(), t);
+        assert_eq!(c.state(), &x);
+    }
+}
+
+#[test]
+fn solver_failure_keeps_the_last_good_state() {
+    // dt_max = 0.05 s is far beyond the RK4 stability limit of the L2 branch (R3/L2 = 204 /s).
+    let p = CirculationParams {
+        dt_max: 0.05,
+        ..CirculationParams::default()
+    };
+    let mut c = Circulation::new(p).unwrap();
+    let mut failure = None;
+    for _ in 0..100 {
+        let t_before = c.time();
+        if let Err(e) = c.advance(0.8, None) {
+            failure = Some((e, t_before));
+            break;
+        }
+    }
+    let (e, t_before) = failure.expect("an unstable step size should fail");
+    println!("{e}");
+    match e {
+        CirculationError::Solver { time, .. } => {
+            assert_eq!(time, c.time());
+            assert!(time >= t_before && time < t_before + 0.8);
+        }
+        other => panic!("expected a solver error, got {other:?}"),
+    }
+    assert!(c.state().iter().all(|v| v.is_finite()));
+    assert!(c.v_lv() >= 0.0 && c.v_rv() >= 0.0);
+}
+
+#[test]
+fn serde_and_clone_round_trip_continue_identically() {
+    let mut c = default_circ();
+    c.advance(0.33, None).unwrap();
+    let bytes = postcard::to_stdvec(&c).unwrap();
+    let mut restored: Circulation = postcard::from_bytes(&bytes).unwrap();
+    let mut cloned = c.clone();
+    for circ in [&mut c, &mut restored, &mut cloned] {
+        circ.advance(0.5, Some((1.0e-4, 1.0e4))).unwrap();
+        circ.advance(0.5, None).unwrap();
+    }
+    assert_eq!(c.state(), restored.state());
+    assert_eq!(c.state(), cloned.state());
+    assert_eq!(c.time(), restored.time());
+    assert_eq!(c.exchanged_volume(), restored.exchanged_volume());
+    println!("postcard state size: {} bytes", bytes.len());
+}
+
+#[test]
+fn outputs_are_the_documented_states() {
+    let c = default_circ();
+    let x = *c.state();
+    assert_eq!(c.p_ao(), x[0]);
+    assert_eq!(c.p_u(), x[2]);
+    assert_eq!(c.q_d(), x[3]);
+    assert_eq!(c.p_sv(), x[4]);
+    assert_eq!(c.v_rv(), x[5]);
+    assert_eq!(c.p_pa(), x[6]);
+    assert_eq!(c.p_pv(), x[10]);
+    assert_eq!(c.v_lv(), x[11]);
+    let p = c.params();
+    let v = p.c1 * x[0]
+        + p.c2 * x[2]
+        + p.c3 * x[4]
+        + p.c4 * x[6]
+        + p.c5 * x[8]
+        + p.c6 * x[10]
+        + x[5]
+        + x[11];
+    assert_eq!(c.v_total(), v);
+    // At t = 0 (a = 0), p_lv = Ed_l (V_l - V0_l).
+    assert!((c.p_lv() - p.ed_l * (x[11] - p.v0_l)).abs() < 1e-9);
+}
