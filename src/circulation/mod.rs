@@ -68,6 +68,14 @@ pub struct Circulation {
     events: u64,
     /// Number of internal RK4 steps accepted (diagnostic).
     steps: u64,
+    /// Locate valve switching inside steps (always true in use; false only to measure what the
+    /// location buys, in the tests).
+    #[serde(skip, default = "yes")]
+    locate_switches: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Circulation {
@@ -81,6 +89,7 @@ impl Circulation {
             exchanged: 0.0,
             events: 0,
             steps: 0,
+            locate_switches: true,
         })
     }
 
@@ -119,6 +128,13 @@ impl Circulation {
     /// `v_total() + exchanged_volume()` is invariant to round-off. Zero standalone.
     pub fn exchanged_volume(&self) -> f64 {
         self.exchanged
+    }
+
+    /// Switches valve-crossing location off (tests only: to measure the order without it).
+    #[cfg(test)]
+    pub(crate) fn without_switch_location(mut self) -> Self {
+        self.locate_switches = false;
+        self
     }
 
     /// Number of valve switching points located so far.
@@ -286,7 +302,7 @@ impl Circulation {
         };
         // A valve is "violated" at the end when its frozen state disagrees with (4.2) there.
         let violated: Vec<usize> = (0..4).filter(|&i| s[i] != (z1[i] > 0.0)).collect();
-        if violated.is_empty() {
+        if violated.is_empty() || !self.locate_switches {
             check(&x1)?;
             self.x = x1;
             self.exchanged += ex1;

@@ -526,3 +526,35 @@ fn outputs_are_the_documented_states() {
     // At t = 0 (a = 0), p_lv = Ed_l (V_l - V0_l).
     assert!((c.p_lv() - p.ed_l * (x[11] - p.v0_l)).abs() < 1e-9);
 }
+
+#[test]
+fn without_switch_location_the_error_is_much_larger() {
+    // The same refinement with the valve crossings not located (the valve state is only updated
+    // at step ends): the kinks of the valve flows then limit the order. This shows what the
+    // location buys; the conservation of volume holds either way.
+    let reference = one_beat(1.0e-5);
+    let beat = |dt_max: f64| {
+        let p = CirculationParams {
+            dt_max,
+            ..CirculationParams::default()
+        };
+        let mut c = Circulation::new(p).unwrap().without_switch_location();
+        let v0 = c.v_total();
+        c.advance(0.8, None).unwrap();
+        assert!(((c.v_total() - v0) / v0).abs() < 1e-13);
+        *c.state()
+    };
+    let dts = [1.6e-3, 8.0e-4, 4.0e-4, 2.0e-4];
+    let errors: Vec<f64> = dts
+        .iter()
+        .map(|&dt| state_distance(&beat(dt), &reference))
+        .collect();
+    let orders: Vec<f64> = (1..dts.len())
+        .map(|k| (errors[k - 1] / errors[k]).log2())
+        .collect();
+    println!("without switch location: errors {errors:?}, observed orders {orders:.3?}");
+    // The error is irregular in dt (it depends on where the crossings fall in their steps) and
+    // orders of magnitude above the located one: at 2e-4 s about 1e-6 against about 1e-12.
+    assert!(errors[0] > 100.0 * state_distance(&one_beat(dts[0]), &reference));
+    assert!(errors[3] > 1.0e4 * state_distance(&one_beat(dts[3]), &reference));
+}
