@@ -5,6 +5,7 @@
 //! cargo run --release --example calibrate_circulation -- --fit 400          # re-fit all free parameters
 //! cargo run --release --example calibrate_circulation -- --fit 200 R3 x5(0) # re-fit only these
 //! cargo run --release --example calibrate_circulation -- --csv beat.csv   # one steady beat as CSV
+//! cargo run --release --example calibrate_circulation -- --set t_s=0.3    # report a variant
 //! ```
 //!
 //! The report runs the standalone model from the default x0 to periodic steady state, prints the
@@ -350,8 +351,27 @@ fn report(p: &CirculationParams) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let base = CirculationParams::default();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut base = CirculationParams::default();
+    // `--set NAME=VALUE` (display units: mmHg, ml, s; any number of them, before the mode) changes
+    // a parameter of the reported set, e.g. `--set t_s=0.3`.
+    while args.first().map(String::as_str) == Some("--set") {
+        let spec = args.get(1).expect("--set needs NAME=VALUE").clone();
+        let (name, value) = spec.split_once('=').expect("--set needs NAME=VALUE");
+        let value: f64 = value.parse().expect("--set: not a number");
+        let unit = match name.as_bytes()[0] {
+            b'R' => MMHG_S_PER_ML,
+            b'C' => ML_PER_MMHG,
+            b'L' => MMHG_S2_PER_ML,
+            b'E' => MMHG_PER_ML,
+            b'U' => MMHG,
+            b'V' => ML,
+            _ => 1.0,
+        };
+        base.set(name, value * unit)
+            .expect("--set: unknown parameter");
+        args.drain(..2);
+    }
     if args.first().map(String::as_str) == Some("--fit") {
         // `--fit ITERS NAME...` restricts the fit to the named parameters (prefix of the label).
         let names: Vec<&String> = args.iter().skip(2).collect();

@@ -211,6 +211,69 @@ impl CirculationParams {
         ]
     }
 
+    /// The scalar parameter or initial state called `name` (paper names: `R1`..`R8`, `R_l`, `R_r`,
+    /// `C1`..`C6`, `L1`..`L4`, `U0_l`, `Es_l`, `Ed_l`, `V0_l`, the same with `_r`, `t_s`, `t_c`,
+    /// `dt_max`, and `x1`..`x12` for the initial state), SI.
+    pub fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "R1" => &mut self.r1,
+            "R2" => &mut self.r2,
+            "R3" => &mut self.r3,
+            "R4" => &mut self.r4,
+            "R5" => &mut self.r5,
+            "R6" => &mut self.r6,
+            "R7" => &mut self.r7,
+            "R8" => &mut self.r8,
+            "R_l" => &mut self.r_l,
+            "R_r" => &mut self.r_r,
+            "C1" => &mut self.c1,
+            "C2" => &mut self.c2,
+            "C3" => &mut self.c3,
+            "C4" => &mut self.c4,
+            "C5" => &mut self.c5,
+            "C6" => &mut self.c6,
+            "L1" => &mut self.l1,
+            "L2" => &mut self.l2,
+            "L3" => &mut self.l3,
+            "L4" => &mut self.l4,
+            "U0_l" => &mut self.u0_l,
+            "Es_l" => &mut self.es_l,
+            "Ed_l" => &mut self.ed_l,
+            "V0_l" => &mut self.v0_l,
+            "U0_r" => &mut self.u0_r,
+            "Es_r" => &mut self.es_r,
+            "Ed_r" => &mut self.ed_r,
+            "V0_r" => &mut self.v0_r,
+            "t_s" => &mut self.t_s,
+            "t_c" => &mut self.t_c,
+            "dt_max" => &mut self.dt_max,
+            _ => {
+                let i = STATE_NAMES.iter().position(|n| *n == name)?;
+                &mut self.x0[i]
+            }
+        })
+    }
+
+    /// Value of the parameter or initial state `name` (see [`CirculationParams::field_mut`]).
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.clone().field_mut(name).map(|v| *v)
+    }
+
+    /// Sets the parameter or initial state `name` (SI; see [`CirculationParams::field_mut`]).
+    /// Only refuses unknown names; call [`CirculationParams::validate`] for the values.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), CirculationError> {
+        match self.field_mut(name) {
+            Some(v) => {
+                *v = value;
+                Ok(())
+            }
+            None => Err(CirculationError::Parameter {
+                name: name.to_string(),
+                message: "no such parameter".to_string(),
+            }),
+        }
+    }
+
     /// Refuses nonsense, naming the parameter: non-finite values anywhere; R1..R8, C1..C6, L1..L4
     /// <= 0; R_l, R_r, Es, Ed, U0, V0 < 0; t_s <= 0 or t_s >= t_c; dt_max <= 0; negative initial
     /// ventricular volumes (x6, x12).

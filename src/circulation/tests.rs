@@ -558,3 +558,20 @@ fn without_switch_location_the_error_is_much_larger() {
     assert!(errors[0] > 100.0 * state_distance(&one_beat(dts[0]), &reference));
     assert!(errors[3] > 1.0e4 * state_distance(&one_beat(dts[3]), &reference));
 }
+
+#[test]
+fn parameters_by_paper_name() {
+    let mut p = CirculationParams::default();
+    for (name, v) in p.clone().named_values() {
+        assert_eq!(p.get(name), Some(v), "{name}");
+        p.set(name, 2.0 * v).unwrap();
+        assert_eq!(p.get(name), Some(2.0 * v), "{name}");
+    }
+    p.set("x12", 1.0e-4).unwrap();
+    assert_eq!(p.x0[11], 1.0e-4);
+    assert_eq!(p.get("x1"), Some(p.x0[0]));
+    assert!(
+        matches!(p.set("R9", 1.0), Err(CirculationError::Parameter { name, .. }) if name == "R9")
+    );
+    assert_eq!(p.get("nonsense"), None);
+}
