@@ -193,14 +193,12 @@ impl Circulation {
             };
             let span = stop - self.time;
             let n = (span / self.params.dt_max - 1.0e-9).ceil().max(1.0);
-            let dt = span / n;
-            let theta = self.try_step(phase, dt, coupling)?;
+            // The step ends on a representable time and its length is exactly the clock's
+            // increment, so that the state's elapsed time never drifts from the clock.
+            let t_next = if n <= 1.0 { stop } else { self.time + span / n };
+            let (t_new, switched) = self.try_step(phase, t_next, coupling)?;
             self.steps += 1;
-            if theta >= 1.0 {
-                self.time = if n <= 1.0 { stop } else { self.time + dt };
-                stalled = 0;
-            } else {
-                let t_new = self.time + theta * dt;
+            if switched {
                 self.events += 1;
                 if t_new - self.time <= time_eps(&self.params, t_new) {
                     stalled += 1;
@@ -216,8 +214,10 @@ impl Circulation {
                 } else {
                     stalled = 0;
                 }
-                self.time = t_new;
+            } else {
+                stalled = 0;
             }
+            self.time = t_new;
         }
         self.time = t_end;
         Ok(())
@@ -252,29 +252,31 @@ impl Circulation {
         }
     }
 
-    /// One RK4 step of size `dt` from the current state with the valves frozen at their current
+    /// One RK4 step from the current time to `t_next` with the valves frozen at their current
     /// states. If a valve drive changes sign, the state is advanced only to just past the earliest
-    /// crossing; returns the fraction of `dt` taken (1 for the whole step).
+    /// crossing. Returns the time reached and whether it stopped at a crossing.
     fn try_step(
         &mut self,
         phase: Phase,
-        dt: f64,
+        t_next: f64,
         coupling: Option<(f64, f64)>,
-    ) -> Result<f64, CirculationError> {
+    ) -> Result<(f64, bool), CirculationError> {
         let p = &self.params;
         let t0 = self.time;
+        let dt = t_next - t0;
         let x0 = self.x;
         let s = valve_states(&valve_drives(
             p,
             activation(p, phase.systole, t0 - phase.beat_start),
             &x0,
         ));
-        let drives_at = |theta: f64| -> (State, f64, [f64; 4]) {
-            let (x, ex) = rk4_step(p, phase, t0, theta * dt, &s, coupling, &x0);
-            let tau = t0 + theta * dt - phase.beat_start;
+        let state_after = |h: f64| -> (State, f64, [f64; 4]) {
+            let (x, ex) = rk4_step(p, phase, t0, h, &s, coupling, &x0);
+            let tau = t0 + h - phase.beat_start;
             let z = valve_drives(p, activation(p, phase.systole, tau), &x);
             (x, ex, z)
         };
+        let drives_at = |theta: f64| state_after(theta * dt);
         let (x1, ex1, z1) = drives_at(1.0);
         let check = |x: &State| -> Result<(), CirculationError> {
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
@@ -306,7 +308,7 @@ impl Circulation {
             check(&x1)?;
             self.x = x1;
             self.exchanged += ex1;
-            return Ok(1.0);
+            return Ok((t_next, false));
         }
         // Locate each violated valve's crossing; f(theta) <= 0 on the good side, > 0 (closed valve)
         // or >= 0 (open valve) on the violated side.
@@ -346,15 +348,21 @@ impl Circulation {
             }
             theta_min = theta_min.min(hi);
         }
-        let (x, ex, _) = if theta_min >= 1.0 {
-            (x1, ex1, z1)
+        // Land on a representable time at or just past the crossing, and integrate exactly to it.
+        let (t_new, (x, ex, _)) = if theta_min >= 1.0 {
+            (t_next, (x1, ex1, z1))
         } else {
-            drives_at(theta_min)
+            let mut t_ev = t0 + theta_min * dt;
+            if t_ev - t0 < theta_min * dt {
+                t_ev = t_ev.next_up();
+            }
+            let t_ev = t_ev.min(t_next);
+            (t_ev, state_after(t_ev - t0))
         };
         check(&x)?;
         self.x = x;
         self.exchanged += ex;
-        Ok(theta_min)
+        Ok((t_new, true))
     }
 
     // ----- outputs -----

@@ -575,3 +575,30 @@ fn parameters_by_paper_name() {
     );
     assert_eq!(p.get("nonsense"), None);
 }
+
+#[test]
+fn beat_phase_follows_time_mod_t_c_also_far_from_zero() {
+    // The same state started at t = 0 and at t = 1000 t_c gives the same beat (to round-off of the
+    // time arithmetic), and a start mid-beat uses the right phase of a(t).
+    let mut a = default_circ();
+    let mut b = default_circ();
+    b.set_time(1000.0 * 0.8);
+    for _ in 0..8 {
+        a.advance(0.1, None).unwrap();
+        b.advance(0.1, None).unwrap();
+    }
+    let d = state_distance(a.state(), b.state());
+    println!("one beat at t = 0 vs t = 800 s: scaled distance {d:.2e}");
+    // (1.2e-10 before the step length was tied to the clock's representable increment)
+    assert!(d < 1e-11, "{d}");
+    assert_eq!(b.switch_count(), 8);
+    // Mid-beat: advance 0.3 s, then copy the state into a circulation whose clock says 0.3 s.
+    let mut c = default_circ();
+    c.advance(0.3, None).unwrap();
+    let mut e = default_circ();
+    e.set_state(*c.state()).unwrap();
+    e.set_time(0.3);
+    c.advance(0.5, None).unwrap();
+    e.advance(0.5, None).unwrap();
+    assert_eq!(c.state(), e.state());
+}
