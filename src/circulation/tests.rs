@@ -434,7 +434,8 @@ fn nan_and_bad_inputs_refused_without_side_effects() {
     let mut c = default_circ();
     c.advance(0.1, None).unwrap();
     let (t, x) = (c.time(), *c.state());
-    let cases: Vec<(f64, Option<(f64, f64)>, &str)> = vec![
+    type Case = (f64, Option<(f64, f64)>, &'static str);
+    let cases: Vec<Case> = vec![
         (1e-4, Some((f64::NAN, 1.0e4)), "Q_u"),
         (1e-4, Some((1.0e-4, f64::NAN)), "p_d"),
         (1e-4, Some((f64::INFINITY, 1.0e4)), "Q_u"),
