@@ -178,6 +178,12 @@ impl Circulation {
                 }
             }
         }
+        if !self.time.is_finite() {
+            return Err(CirculationError::Input {
+                name: "time".into(),
+                message: format!("current time must be finite, got {} (set_time)", self.time),
+            });
+        }
         let t_end = self.time + h;
         let mut stalled = 0u32;
         loop {

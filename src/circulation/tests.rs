@@ -603,3 +603,39 @@ fn beat_phase_follows_time_mod_t_c_also_far_from_zero() {
     e.advance(0.5, None).unwrap();
     assert_eq!(c.state(), e.state());
 }
+
+#[test]
+fn regression_steady_beat_metrics_of_the_default_set() {
+    // Stored figures of the default set (docs/circulation-parameters.md). A change here means the
+    // model, the integrator or the defaults changed: update the doc with the new figures.
+    let mut c = default_circ();
+    let (m, _) = measure_beat(&mut c, 8000).unwrap();
+    let stored = [
+        ("p_ao_sys", m.p_ao_sys, 118.4296),
+        ("p_ao_dia", m.p_ao_dia, 76.8775),
+        ("p_ao_mean", m.p_ao_mean, 98.1108),
+        ("p_u_sys", m.p_u_sys, 114.6888),
+        ("p_u_dia", m.p_u_dia, 75.3202),
+        ("p_u_mean", m.p_u_mean, 94.4208),
+        ("co", m.co, 5.5351),
+        ("edv", m.edv, 123.8432),
+        ("esv", m.esv, 50.0421),
+        ("p_pa_sys", m.p_pa_sys, 25.4400),
+        ("p_pa_dia", m.p_pa_dia, 10.0176),
+        ("p_sv_mean", m.p_sv_mean, 4.0144),
+        ("p_pv_mean", m.p_pv_mean, 8.3911),
+        ("q_ao_max", m.q_ao_max, 559.0896),
+    ];
+    for (name, got, want) in stored {
+        assert!((got - want).abs() < 1e-3, "{name}: {got} (stored {want})");
+    }
+}
+
+#[test]
+fn non_finite_time_refused() {
+    let mut c = default_circ();
+    c.set_time(f64::NAN);
+    assert!(
+        matches!(c.advance(1e-4, None), Err(CirculationError::Input { name, .. }) if name == "time")
+    );
+}
