@@ -22,11 +22,11 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="Q_u" valueReference="0" causality="input" variability="continuous" description="Inlet flow of the 1D segment (coupled mode, eq. 5.1)">
-      <Real start="1e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="7.69444661543e-5" unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="p_d" valueReference="1" causality="input" variability="continuous" description="Outlet pressure of the 1D segment (coupled mode, eq. 5.2)">
-      <Real start="11000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10528.3197528905" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="p_u" valueReference="2" causality="output" variability="continuous" description="Thoracic aortic pressure x3, inlet pressure of the 1D segment">
@@ -82,119 +82,119 @@
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="R1" valueReference="15" causality="parameter" variability="fixed" description="Aortic root (characteristic) resistance, with R_l in series after the aortic valve">
-      <Real start="6665000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="799934.3244900001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="R2" valueReference="16" causality="parameter" variability="fixed" description="Resistance of the proximal aorta (with L1)">
-      <Real start="6665000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="5332895.496600001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 18 -->
     <ScalarVariable name="R3" valueReference="17" causality="parameter" variability="fixed" description="Systemic peripheral resistance (with L2)">
-      <Real start="133300000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="130655939.66670002" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 19 -->
     <ScalarVariable name="R4" valueReference="18" causality="parameter" variability="fixed" description="Tricuspid valve resistance">
-      <Real start="1333000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="666611.9370750001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable name="R5" valueReference="19" causality="parameter" variability="fixed" description="Pulmonary valve resistance, with R_r">
-      <Real start="1333000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="666611.9370750001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="R6" valueReference="20" causality="parameter" variability="fixed" description="Pulmonary arterial resistance (with L3)">
-      <Real start="6665000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="8665955.181975001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 22 -->
     <ScalarVariable name="R7" valueReference="21" causality="parameter" variability="fixed" description="Pulmonary peripheral resistance (with L4)">
-      <Real start="6665000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="2666447.7483000006" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 23 -->
     <ScalarVariable name="R8" valueReference="22" causality="parameter" variability="fixed" description="Mitral valve resistance">
-      <Real start="1333000.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="666611.9370750001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 24 -->
     <ScalarVariable name="R_l" valueReference="23" causality="parameter" variability="fixed" description="Left ventricular internal (ejection) resistance R in (4.3)">
-      <Real start="0.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="39996716.22450001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="R_r" valueReference="24" causality="parameter" variability="fixed" description="Right ventricular internal (ejection) resistance">
-      <Real start="0.0" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
+      <Real start="666611.9370750001" unit="Pa.s/m3" displayUnit="mmHg.s/ml"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="C1" valueReference="25" causality="parameter" variability="fixed" description="Aortic root compliance">
-      <Real start="2.25e-9" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="2.2501847275369688e-9" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 27 -->
     <ScalarVariable name="C2" valueReference="26" causality="parameter" variability="fixed" description="Thoracic aorta compliance">
-      <Real start="7.5e-9" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="8.25067733430222e-9" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="C3" valueReference="27" causality="parameter" variability="fixed" description="Systemic venous compliance">
-      <Real start="3.7499999999999996e-7" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="3.7503078792282814e-7" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 29 -->
     <ScalarVariable name="C4" valueReference="28" causality="parameter" variability="fixed" description="Pulmonary arterial compliance">
-      <Real start="1.5e-8" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="2.4001970427061005e-8" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 30 -->
     <ScalarVariable name="C5" valueReference="29" causality="parameter" variability="fixed" description="Pulmonary capillary compliance">
-      <Real start="1.5e-8" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="3.7503078792282816e-8" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 31 -->
     <ScalarVariable name="C6" valueReference="30" causality="parameter" variability="fixed" description="Pulmonary venous compliance">
-      <Real start="7.5e-8" unit="m3/Pa" displayUnit="ml/mmHg"/>
+      <Real start="1.1250923637684845e-7" unit="m3/Pa" displayUnit="ml/mmHg"/>
     </ScalarVariable>
     <!-- 32 -->
     <ScalarVariable name="L1" valueReference="31" causality="parameter" variability="fixed" description="Inertance of the proximal aorta">
-      <Real start="100000.0" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
+      <Real start="133322.38741500003" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
     </ScalarVariable>
     <!-- 33 -->
     <ScalarVariable name="L2" valueReference="32" causality="parameter" variability="fixed" description="Inertance of the systemic arteries">
-      <Real start="100000.0" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
+      <Real start="666611.9370750001" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
     </ScalarVariable>
     <!-- 34 -->
     <ScalarVariable name="L3" valueReference="33" causality="parameter" variability="fixed" description="Inertance of the pulmonary arteries">
-      <Real start="100000.0" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
+      <Real start="66661.19370750002" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
     </ScalarVariable>
     <!-- 35 -->
     <ScalarVariable name="L4" valueReference="34" causality="parameter" variability="fixed" description="Inertance of the pulmonary circulation">
-      <Real start="100000.0" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
+      <Real start="66661.19370750002" unit="Pa.s2/m3" displayUnit="mmHg.s2/ml"/>
     </ScalarVariable>
     <!-- 36 -->
     <ScalarVariable name="U0_l" valueReference="35" causality="parameter" variability="fixed" description="Left ventricular isovolumic pressure amplitude U0 (4.3)">
-      <Real start="16000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="0.0" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 37 -->
     <ScalarVariable name="Es_l" valueReference="36" causality="parameter" variability="fixed" description="Left ventricular systolic elastance increment Es">
-      <Real start="150000000.0" unit="Pa/m3" displayUnit="mmHg/ml"/>
+      <Real start="559954027.1430001" unit="Pa/m3" displayUnit="mmHg/ml"/>
     </ScalarVariable>
     <!-- 38 -->
     <ScalarVariable name="Ed_l" valueReference="37" causality="parameter" variability="fixed" description="Left ventricular diastolic elastance Ed">
-      <Real start="10000000.0" unit="Pa/m3" displayUnit="mmHg/ml"/>
+      <Real start="9332567.119050002" unit="Pa/m3" displayUnit="mmHg/ml"/>
     </ScalarVariable>
     <!-- 39 -->
     <ScalarVariable name="V0_l" valueReference="38" causality="parameter" variability="fixed" description="Left ventricular reference volume V0">
-      <Real start="1e-5" unit="m3" displayUnit="ml"/>
+      <Real start="9.999999999999999e-6" unit="m3" displayUnit="ml"/>
     </ScalarVariable>
     <!-- 40 -->
     <ScalarVariable name="U0_r" valueReference="39" causality="parameter" variability="fixed" description="Right ventricular isovolumic pressure amplitude U0">
-      <Real start="3000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="0.0" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 41 -->
     <ScalarVariable name="Es_r" valueReference="40" causality="parameter" variability="fixed" description="Right ventricular systolic elastance increment Es">
-      <Real start="30000000.0" unit="Pa/m3" displayUnit="mmHg/ml"/>
+      <Real start="66661193.70750001" unit="Pa/m3" displayUnit="mmHg/ml"/>
     </ScalarVariable>
     <!-- 42 -->
     <ScalarVariable name="Ed_r" valueReference="41" causality="parameter" variability="fixed" description="Right ventricular diastolic elastance Ed">
-      <Real start="5000000.0" unit="Pa/m3" displayUnit="mmHg/ml"/>
+      <Real start="3999671.6224500006" unit="Pa/m3" displayUnit="mmHg/ml"/>
     </ScalarVariable>
     <!-- 43 -->
     <ScalarVariable name="V0_r" valueReference="42" causality="parameter" variability="fixed" description="Right ventricular reference volume V0">
-      <Real start="1e-5" unit="m3" displayUnit="ml"/>
+      <Real start="1.4999999999999999e-5" unit="m3" displayUnit="ml"/>
     </ScalarVariable>
     <!-- 44 -->
     <ScalarVariable name="t_s" valueReference="43" causality="parameter" variability="fixed" description="Duration of systole">
-      <Real start="0.3" unit="s"/>
+      <Real start="0.4" unit="s"/>
     </ScalarVariable>
     <!-- 45 -->
     <ScalarVariable name="t_c" valueReference="44" causality="parameter" variability="fixed" description="Cardiac period">
@@ -206,51 +206,51 @@
     </ScalarVariable>
     <!-- 47 -->
     <ScalarVariable name="x1_0" valueReference="46" causality="parameter" variability="fixed" description="Initial aortic root pressure x1(0)">
-      <Real start="12000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10615.20702800058" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="x2_0" valueReference="47" causality="parameter" variability="fixed" description="Initial flow x2(0) through L1">
-      <Real start="1e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="1.66013716418e-5" unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="x3_0" valueReference="48" causality="parameter" variability="fixed" description="Initial thoracic aortic pressure x3(0)">
-      <Real start="11000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10528.3197528905" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="x4_0" valueReference="49" causality="parameter" variability="fixed" description="Initial flow x4(0) through L2">
-      <Real start="1e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="7.69444661543e-5" unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 51 -->
     <ScalarVariable name="x5_0" valueReference="50" causality="parameter" variability="fixed" description="Initial systemic venous pressure x5(0)">
-      <Real start="600.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="513.0086934078325" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 52 -->
     <ScalarVariable name="x6_0" valueReference="51" causality="parameter" variability="fixed" description="Initial right ventricular volume x6(0)">
-      <Real start="0.0001" unit="m3" displayUnit="ml"/>
+      <Real start="0.0001364172458196" unit="m3" displayUnit="ml"/>
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="x7_0" valueReference="52" causality="parameter" variability="fixed" description="Initial pulmonary arterial pressure x7(0)">
-      <Real start="2000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="1378.3367955549527" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="x8_0" valueReference="53" causality="parameter" variability="fixed" description="Initial flow x8(0) through L3">
-      <Real start="1e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="2.6381064500699998e-5" unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 55 -->
     <ScalarVariable name="x9_0" valueReference="54" causality="parameter" variability="fixed" description="Initial pulmonary capillary pressure x9(0)">
-      <Real start="1500.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="1156.8169138403478" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 56 -->
     <ScalarVariable name="x10_0" valueReference="55" causality="parameter" variability="fixed" description="Initial flow x10(0) through L4">
-      <Real start="1e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="3.4050417413399995e-5" unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 57 -->
     <ScalarVariable name="x11_0" valueReference="56" causality="parameter" variability="fixed" description="Initial pulmonary venous pressure x11(0)">
-      <Real start="1000.0" unit="Pa" displayUnit="mmHg"/>
+      <Real start="1075.3429374656735" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 58 -->
     <ScalarVariable name="x12_0" valueReference="57" causality="parameter" variability="fixed" description="Initial left ventricular volume x12(0)">
-      <Real start="0.00012" unit="m3" displayUnit="ml"/>
+      <Real start="0.0001238192789435" unit="m3" displayUnit="ml"/>
     </ScalarVariable>
     <!-- 59 -->
     <ScalarVariable name="coupled" valueReference="0" causality="parameter" variability="fixed" description="true: inputs Q_u, p_d replace the C2 and L2 equations (5.1)-(5.2); false: standalone closed loop">

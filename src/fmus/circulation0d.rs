@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::circulation::{Circulation, CirculationParams};
+use crate::circulation::{Circulation, CirculationError, CirculationParams};
 use crate::fmi2::table::{self, BoolParamSpec, InputSpec, OutputSpec, ParamSpec, RealSlot};
 use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
 
@@ -207,7 +207,13 @@ impl CoSimModel for Circulation0D {
     }
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
-        let mut m = Circulation::new(self.settings.params.clone()).map_err(|e| e.to_string())?;
+        let mut m = Circulation::new(self.settings.params.clone()).map_err(|e| match e {
+            // The model names the initial state by the state (x12); the FMU parameter is x12_0.
+            CirculationError::Parameter { name, message } if crate::circulation::STATE_NAMES.contains(&name.as_str()) => {
+                format!("invalid parameter {name}_0: {message}")
+            }
+            other => other.to_string(),
+        })?;
         m.set_time(start_time);
         self.model = Some(m);
         Ok(())
@@ -219,7 +225,7 @@ impl CoSimModel for Circulation0D {
         m.set_time(t);
         match m.advance(h, coupling) {
             Ok(()) => Ok(()),
-            Err(crate::circulation::CirculationError::Solver { time, message }) => {
+            Err(CirculationError::Solver { time, message }) => {
                 Err(StepFailure::Discard { last_good_time: time, message })
             }
             Err(e) => Err(StepFailure::Error(e.to_string())),

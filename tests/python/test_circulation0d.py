@@ -75,9 +75,14 @@ def test_coupled_mode_uses_the_inputs():
         c.set(Q_u=q_d, p_d=p_u + 10 * MMHG)
         for u in (a, b, c):
             u.step(h)
-    pa, pb, pc = a.get("p_u"), b.get("p_u"), c.get("p_u")
+    pa, pb = a.get("p_u"), b.get("p_u")
     assert abs(pb - pa) / pa < 1e-3  # held inputs lag by one step: O(h) coupling error
-    assert abs(pc - pa) / pa > 1e-2
+    qa, qb, qc = a.get("Q_d"), b.get("Q_d"), c.get("Q_d")
+    assert abs(qb - qa) / abs(qa) < 1e-2
+    # 10 mmHg more at the segment's outlet drives 10 mmHg / R3 more through L2, R3 (5.2): the
+    # inertial time constant L2/R3 is milliseconds, the venous pressure x5 barely moves in 0.2 s.
+    r3 = c.get("R3")
+    assert qc - qa == pytest.approx(10 * MMHG / r3, rel=0.05)
 
 
 def test_bad_parameter_is_refused_naming_it():
