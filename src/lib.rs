@@ -4,10 +4,12 @@
 //! - physics and numerics of the models: [`circulation`] (closed-loop 0D circulation with a beating
 //!   heart) and [`artery`] (quasi-1D Zhou-Fung membrane segment);
 //! - [`fmi2`]: the FMI 2.0 co-simulation export layer shared by every FMU (state machine, C ABI,
-//!   FMU state serialisation), and the variable tables that generate `modelDescription/*.xml`.
+//!   FMU state serialisation), and the variable tables that generate `modelDescription/*.xml`;
+//! - [`cosim`]: the co-simulation master (binary `cosim`) that imports and runs FMI 2.0 FMUs.
 
 pub mod artery;
 pub mod circulation;
+pub mod cosim;
 pub mod fmi2;
 pub mod fmus;
 

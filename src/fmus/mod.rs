@@ -2,11 +2,25 @@
 //! The cdylib crates under `fmu/` only call [`crate::export_fmi2!`] on these types.
 
 pub mod circulation0d;
+pub mod windkessel;
 
 pub use circulation0d::Circulation0D;
+pub use windkessel::Windkessel;
 
 /// Model description of every FMU of the project, by model identifier.
 pub fn all_model_infos() -> Vec<crate::fmi2::ModelInfo> {
     use crate::fmi2::CoSimModel;
-    vec![Circulation0D::info()]
+    vec![Circulation0D::info(), Windkessel::info()]
+}
+
+/// A fresh in-process instance of the project's model with this model identifier, behind the
+/// object-safe [`crate::cosim::direct::DirectModel`] (the same Rust code an FMU runs, without the C
+/// boundary). Used by the benchmark `benches/cosim_overhead.rs`; add each new FMU here.
+pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::cosim::direct::DirectModel>> {
+    use crate::fmi2::CoSimModel;
+    match model_identifier {
+        "Circulation0D" => Some(Box::new(Circulation0D::new())),
+        "Windkessel" => Some(Box::new(Windkessel::new())),
+        _ => None,
+    }
 }

@@ -1,0 +1,184 @@
+//! `cosim`: a small FMI 2.0 co-simulation master.
+//!
+//! ```text
+//! cosim run NAME=PATH.fmu [NAME=PATH.fmu ...] [--connect A.x=B.y ...] [--ssd FILE]
+//!           [--set NAME.var=value ...] [--stop T] [--step H]
+//!           [--algorithm gauss-seidel|jacobi|iterative] [--record NAME.var,...] [--out FILE.csv]
+//! cosim info PATH.fmu
+//! ```
+//! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
+//! `circulation=target/fmu/Circulation0D.fmu artery=target/fmu/Artery1D.fmu`.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use artery_cosim::cosim::{Algorithm, CosimError, Master, RunOptions, System, SystemSpec, logging};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "cosim", version, about = "Run FMI 2.0 co-simulation FMUs together (Gauss-Seidel, Jacobi or iterative coupling)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load, connect and run a system of FMUs; writes CSV (SI units) of the recorded variables.
+    Run(RunArgs),
+    /// Print the variables of an FMU (name, causality, type, unit, start).
+    Info {
+        /// The .fmu file.
+        fmu: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// FMUs as NAME=PATH.fmu. Default: circulation=target/fmu/Circulation0D.fmu artery=target/fmu/Artery1D.fmu
+    #[arg(value_name = "NAME=PATH.fmu")]
+    fmus: Vec<String>,
+    /// Connect an output to an input, A.x=B.y (either order). Without any, each input is connected
+    /// to the output of the same name of another FMU.
+    #[arg(long = "connect", value_name = "A.x=B.y")]
+    connect: Vec<String>,
+    /// An SSP 1.0 system structure file (.ssd): components, connections, parameter values.
+    #[arg(long, value_name = "FILE")]
+    ssd: Option<PathBuf>,
+    /// Set a parameter or start value before initialisation, NAME.var=value (SI units).
+    #[arg(long = "set", value_name = "NAME.var=value")]
+    set: Vec<String>,
+    /// Stop time in s (default: 10 beats of 0.8 s).
+    #[arg(long, default_value_t = 8.0)]
+    stop: f64,
+    /// Communication step in s (default: the paper's 1e-4 s).
+    #[arg(long, default_value_t = 1e-4)]
+    step: f64,
+    /// Coupling algorithm.
+    #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
+    algorithm: Algorithm,
+    /// Variables to record, NAME.var,... (repeatable). Default: every output and connected input.
+    #[arg(long, value_name = "NAME.var,...")]
+    record: Vec<String>,
+    /// CSV output file; `-` for standard output.
+    #[arg(long, default_value = "cosim.csv", value_name = "FILE.csv")]
+    out: String,
+    /// Stepping order of a Gauss-Seidel sweep, NAME,NAME,... (default: follows the connections,
+    /// a cycle broken by the order the FMUs were given in).
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',')]
+    order: Option<Vec<String>>,
+    /// iterative: relative change of the exchanged values at which a step has converged.
+    #[arg(long, default_value_t = 1e-10)]
+    tolerance: f64,
+    /// iterative: the most sweeps of one step.
+    #[arg(long, default_value_t = 20)]
+    max_iterations: usize,
+    /// iterative: the sweep that is repeated.
+    #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
+    sweep: Algorithm,
+    /// Turn the FMUs' debug logging on and print all their messages.
+    #[arg(short, long)]
+    verbose: bool,
+    /// Print only errors (no warnings, no summary).
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_fmu_arg(s: &str) -> Result<(String, PathBuf), CosimError> {
+    match s.split_once('=') {
+        Some((n, p)) if !n.is_empty() && !p.is_empty() => Ok((n.to_string(), PathBuf::from(p))),
+        _ => Err(CosimError::Config(format!("`{s}` is not of the form NAME=PATH.fmu"))),
+    }
+}
+
+fn run(a: RunArgs) -> Result<(), CosimError> {
+    logging::init(a.verbose, a.quiet);
+    let mut spec = SystemSpec::default();
+    for f in &a.fmus {
+        spec.fmus.push(parse_fmu_arg(f)?);
+    }
+    if let Some(ssd) = &a.ssd {
+        spec.add_ssd(ssd)?;
+    }
+    if spec.fmus.is_empty() {
+        spec.fmus.push(("circulation".into(), PathBuf::from("target/fmu/Circulation0D.fmu")));
+        spec.fmus.push(("artery".into(), PathBuf::from("target/fmu/Artery1D.fmu")));
+    }
+    for c in &a.connect {
+        let (x, y) = c
+            .split_once('=')
+            .ok_or_else(|| CosimError::Config(format!("--connect {c}: expected A.x=B.y")))?;
+        spec.connections.push((x.trim().to_string(), y.trim().to_string(), "--connect".into()));
+    }
+    for s in &a.set {
+        spec.sets.push((s.clone(), "--set".into()));
+    }
+    spec.order = a.order.clone();
+
+    let system = System::build(&spec)?;
+    if !a.quiet {
+        for w in &system.warnings {
+            eprintln!("cosim: warning: {w}");
+        }
+    }
+    let opts = RunOptions {
+        start: 0.0,
+        stop: a.stop,
+        step: a.step,
+        algorithm: a.algorithm,
+        sweep: a.sweep,
+        tolerance: a.tolerance,
+        max_iterations: a.max_iterations,
+        record: if a.record.is_empty() { None } else { Some(a.record.clone()) },
+        logging_on: a.verbose,
+        progress: std::io::stderr().is_terminal() && !a.quiet,
+    };
+    let mut master = Master::new(system, opts)?;
+    let to_stdout = a.out == "-";
+    let mut out: Box<dyn Write> = if to_stdout {
+        Box::new(std::io::BufWriter::new(std::io::stdout().lock()))
+    } else {
+        let f = std::fs::File::create(&a.out)
+            .map_err(|e| CosimError::Io { path: PathBuf::from(&a.out), message: format!("cannot create the output file: {e}") })?;
+        Box::new(std::io::BufWriter::new(f))
+    };
+    let summary = master.run(&mut *out, &a.out)?;
+    if !a.quiet {
+        let line = format!("cosim: {summary}");
+        if to_stdout { eprintln!("{line}") } else { println!("{line}; results in {}", a.out) }
+    }
+    Ok(())
+}
+
+fn info(path: PathBuf) -> Result<(), CosimError> {
+    let fmu = artery_cosim::cosim::fmu::Fmu::load(&path)?;
+    let md = &fmu.md;
+    println!("{} (FMI {}, modelIdentifier {}, GUID {})", md.model_name, md.fmi_version, md.model_identifier, md.guid);
+    for v in &md.variables {
+        println!(
+            "  {:<12} {:<11} {:<8} {:<10} start={}",
+            v.name,
+            v.causality.as_str(),
+            v.ty.as_str(),
+            v.unit.as_deref().unwrap_or("-"),
+            v.start.as_deref().unwrap_or("-")
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Run(a) => run(a),
+        Command::Info { fmu } => info(fmu),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("cosim: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,25 @@
+//! The co-simulation master behind the `cosim` binary: imports FMI 2.0 co-simulation FMUs (any
+//! FMU, not only this project's), connects them and runs them.
+//!
+//! - [`fmu`]: unzip, read the model description, load the binary (fmi-sys/libloading), and a safe
+//!   [`fmu::Instance`] over the C API;
+//! - [`md`] and [`xmltree`]: the tolerant modelDescription.xml reader; [`ssd`]: SSP 1.0 `.ssd` files;
+//! - [`system`]: FMUs, connections (by name, explicit, or from an .ssd), values to set, stepping
+//!   order, with every name and unit checked;
+//! - [`master`]: initialisation and the coupling algorithms, CSV output and the run summary;
+//! - [`logging`]: the `log` backend that prints the FMUs' messages with their instance names;
+//! - [`direct`]: the project's own models called in-process (the benchmark's baseline).
+
+pub mod direct;
+pub mod error;
+pub mod fmu;
+pub mod logging;
+pub mod master;
+pub mod md;
+pub mod ssd;
+pub mod system;
+pub mod xmltree;
+
+pub use error::{CosimError, Result};
+pub use master::{Algorithm, Master, RunOptions, Summary};
+pub use system::{System, SystemSpec};
