@@ -1,0 +1,246 @@
+//! The `cosim` binary on real FMUs: systems that run, the stepping order, the coupling algorithms
+//! against each other, and the .ssd input.
+
+mod cosim_support;
+use cosim_support::*;
+
+#[test]
+fn circulation_with_windkessel_runs_and_writes_every_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    args.extend(["--stop", "0.8", "--out", out.to_str().unwrap()].map(String::from));
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stdout.contains("simulated 0.8 s (8000 steps of 0.0001 s, gauss-seidel)"), "{}", o.stdout);
+    assert!(o.stdout.contains("time in FMUs: circ ") && o.stdout.contains(", wk "), "{}", o.stdout);
+    assert!(!o.stderr.contains("warning"), "all four inputs are connected: {}", o.stderr);
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header[0], "time");
+    // default record set: every output, then the connected inputs
+    for c in ["circ.p_u", "circ.Q_d", "circ.V_total", "circ.Q_u", "circ.p_d", "wk.p_u", "wk.Q_d", "wk.P_c", "wk.V_in", "wk.Q_u", "wk.p_d"] {
+        assert!(header.iter().any(|h| h == c), "{c} missing from {header:?}");
+    }
+    assert_eq!(rows.len(), 8001);
+    assert_eq!(rows[0][0], 0.0);
+    assert_eq!(rows[8000][0], 0.8);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    // the connected input equals its source (Gauss-Seidel, circ first: wk sees circ's new p_u)
+    let (pu, pd) = (column(&header, &rows, "circ.p_u"), column(&header, &rows, "wk.p_d"));
+    assert_eq!(pu, pd);
+    // wk.V_in integrates the flow it was given
+    let q = column(&header, &rows, "wk.Q_u");
+    let v = column(&header, &rows, "wk.V_in");
+    let integral: f64 = q[1..].iter().map(|x| x * 1e-4).sum();
+    assert!((v[8000] - integral).abs() <= 1e-12 * integral.abs().max(1e-12), "{} vs {integral}", v[8000]);
+}
+
+#[test]
+fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_first() {
+    // The Artery1D interface (a renamed Windkessel) connected to Circulation0D purely by names.
+    let dir = tempfile::tempdir().unwrap();
+    let mock = artery_mock(dir.path());
+    let out = dir.path().join("r.csv");
+    let o = cosim(&[
+        &format!("circulation={}", fmu("Circulation0D")),
+        &format!("artery={mock}"),
+        "--stop",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(!o.stderr.contains("not connected"), "every input is matched by name: {}", o.stderr);
+    let (h, rows) = read_csv(&out);
+    let col = |n: &str| column(&h, &rows, n);
+    // Gauss-Seidel, circulation first: the artery's inputs at t1 are the circulation's outputs at
+    // t1; the circulation's inputs at t1 are the artery's outputs at t0.
+    assert_eq!(col("artery.p_u")[1], col("circulation.p_u")[1]);
+    assert_eq!(col("artery.Q_d")[1], col("circulation.Q_d")[1]);
+    assert_eq!(col("circulation.Q_u")[1], col("artery.Q_u")[0]);
+    assert_eq!(col("circulation.p_d")[1], col("artery.p_d")[0]);
+    // initialisation propagated the circulation's start values x3(0), x4(0) into the artery
+    assert_eq!(col("artery.p_u")[0], col("circulation.p_u")[0]);
+    assert_eq!(col("artery.p_u")[0], 11000.0);
+
+    // an explicit order reverses it
+    let out2 = dir.path().join("r2.csv");
+    let o = cosim(&[
+        &format!("circulation={}", fmu("Circulation0D")),
+        &format!("artery={mock}"),
+        "--stop",
+        "0.01",
+        "--order",
+        "artery,circulation",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    let (h2, rows2) = read_csv(&out2);
+    assert_eq!(column(&h2, &rows2, "circulation.Q_u")[1], column(&h2, &rows2, "artery.Q_u")[1]);
+    assert_eq!(column(&h2, &rows2, "artery.p_u")[1], column(&h2, &rows2, "circulation.p_u")[0]);
+}
+
+#[test]
+fn the_default_system_runs_or_names_the_missing_artery_fmu() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&["--stop", "0.002", "--set", "artery.n_cells=100", "--out", out.to_str().unwrap()]);
+    if has_fmu("Artery1D") {
+        assert!(o.ok, "{}", o.stderr);
+        assert!(o.stdout.contains("time in FMUs: circulation ") && o.stdout.contains(", artery "), "{}", o.stdout);
+        let (_, rows) = read_csv(&out);
+        assert_eq!(rows.len(), 21);
+    } else {
+        eprintln!("SKIPPED part: target/fmu/Artery1D.fmu is absent; checking that the default system names it");
+        assert!(!o.ok);
+        assert!(o.stderr.contains("target/fmu/Artery1D.fmu: no such file"), "{}", o.stderr);
+    }
+}
+
+#[test]
+fn windkessel_in_place_of_the_circulation_drives_artery1d() {
+    if !has_fmu("Artery1D") {
+        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent (built when fmu/artery1d has its model)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&[
+        &format!("circulation={}", fmu("Windkessel")),
+        &format!("artery={}", fmu("Artery1D")),
+        "--stop",
+        "0.05",
+        "--set",
+        "artery.n_cells=100",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(!o.stderr.contains("not connected"), "{}", o.stderr);
+    let (h, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 501);
+    assert!(column(&h, &rows, "artery.p_mid").iter().all(|x| x.is_finite()));
+}
+
+fn run_exchange(dir: &std::path::Path, tag: &str, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>, String) {
+    let out = dir.join(format!("{tag}.csv"));
+    let mut args = circ_wk_args();
+    args.extend(["--stop", "0.4", "--record", "circ.p_u,circ.Q_d,wk.p_u,wk.Q_d", "--out", out.to_str().unwrap()].map(String::from));
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    let (h, r) = read_csv(&out);
+    (h, r, o.stdout)
+}
+
+/// Largest relative difference over the exchanged variables, at the communication points both
+/// runs share (`stride_b` rows of `b` per row of `a`).
+fn diff(a: &(Vec<String>, Vec<Vec<f64>>, String), b: &(Vec<String>, Vec<Vec<f64>>, String), stride_a: usize, stride_b: usize) -> f64 {
+    let mut worst: f64 = 0.0;
+    for name in ["circ.p_u", "circ.Q_d", "wk.Q_d"] {
+        let x: Vec<f64> = column(&a.0, &a.1, name).into_iter().step_by(stride_a).collect();
+        let y: Vec<f64> = column(&b.0, &b.1, name).into_iter().step_by(stride_b).collect();
+        let n = x.len().min(y.len());
+        worst = worst.max(max_rel_diff(&x[..n], &y[..n]));
+    }
+    worst
+}
+
+#[test]
+fn jacobi_and_gauss_seidel_differ_by_the_first_order_coupling_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let gs1 = run_exchange(dir.path(), "gs1", &["--step", "1e-4"]);
+    let ja1 = run_exchange(dir.path(), "ja1", &["--step", "1e-4", "--algorithm", "jacobi"]);
+    let gs2 = run_exchange(dir.path(), "gs2", &["--step", "2e-4"]);
+    let ja2 = run_exchange(dir.path(), "ja2", &["--step", "2e-4", "--algorithm", "jacobi"]);
+    let d1 = diff(&gs1, &ja1, 1, 1);
+    let d2 = diff(&gs2, &ja2, 1, 1);
+    eprintln!("FIGURE jacobi vs gauss-seidel, max relative difference of the exchanged values over 0.4 s: h = 1e-4: {d1:.3e}; h = 2e-4: {d2:.3e}; ratio {:.3}", d2 / d1);
+    assert!(d1 > 0.0, "the two algorithms must differ");
+    assert!(d1 < 1e-2, "difference {d1} too large for a coupling error at h = 1e-4");
+    assert!((1.7..2.3).contains(&(d2 / d1)), "the difference should be O(h): ratio {}", d2 / d1);
+}
+
+#[test]
+fn iterative_converges_and_gauss_seidel_and_jacobi_sweeps_meet() {
+    let dir = tempfile::tempdir().unwrap();
+    let it_gs = run_exchange(dir.path(), "itgs", &["--algorithm", "iterative", "--tolerance", "1e-12", "--max-iterations", "30"]);
+    let it_ja = run_exchange(dir.path(), "itja", &["--algorithm", "iterative", "--sweep", "jacobi", "--tolerance", "1e-12", "--max-iterations", "30"]);
+    let gs = run_exchange(dir.path(), "gs", &[]);
+    let ja = run_exchange(dir.path(), "ja", &["--algorithm", "jacobi"]);
+    for s in [&it_gs.2, &it_ja.2] {
+        assert!(s.contains("(0 steps not converged"), "{s}");
+    }
+    let mean = |s: &str| -> f64 {
+        let i = s.find("iterations per step: mean ").unwrap() + "iterations per step: mean ".len();
+        s[i..].split(',').next().unwrap().parse().unwrap()
+    };
+    let d_iter = diff(&it_gs, &it_ja, 1, 1);
+    let d_plain = diff(&gs, &ja, 1, 1);
+    let d_gs = diff(&gs, &it_gs, 1, 1);
+    let d_ja = diff(&ja, &it_gs, 1, 1);
+    eprintln!(
+        "FIGURE iterative (tol 1e-12): mean iterations per step {:.2} (gauss-seidel sweeps), {:.2} (jacobi sweeps); iterated GS vs iterated Jacobi {d_iter:.3e}; plain GS vs plain Jacobi {d_plain:.3e}; GS vs iterated {d_gs:.3e}; Jacobi vs iterated {d_ja:.3e}",
+        mean(&it_gs.2),
+        mean(&it_ja.2)
+    );
+    assert!(d_iter < 1e-8, "both sweeps must reach the same fixed point: {d_iter}");
+    assert!(d_iter < 1e-4 * d_plain);
+    assert!(d_gs < d_plain && d_ja < d_plain * 1.5);
+}
+
+#[test]
+fn an_ssd_file_gives_the_same_run_as_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssd = dir.path().join("system.ssd");
+    std::fs::write(
+        &ssd,
+        format!(
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="circ-wk">
+  <ssd:System name="root">
+    <ssd:Elements>
+      <ssd:Component name="circ" source="{}" type="application/x-fmu-sharedlibrary"/>
+      <ssd:Component name="wk" source="{}" type="application/x-fmu-sharedlibrary">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="p">
+                <ssv:Parameters>
+                  <ssv:Parameter name="R_c"><ssv:Real value="1e7"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="circ" startConnector="p_u" endElement="wk" endConnector="p_d"/>
+      <ssd:Connection startElement="wk" startConnector="Q_d" endElement="circ" endConnector="Q_u"/>
+      <ssd:Connection startElement="wk" startConnector="p_u" endElement="circ" endConnector="p_d"/>
+      <ssd:Connection startElement="circ" startConnector="Q_d" endElement="wk" endConnector="Q_u"/>
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>"#,
+            fmu("Circulation0D"),
+            fmu("Windkessel")
+        ),
+    )
+    .unwrap();
+    let a = dir.path().join("a.csv");
+    let o = cosim(&["--ssd", ssd.to_str().unwrap(), "--stop", "0.1", "--out", a.to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+    let b = dir.path().join("b.csv");
+    let mut args = circ_wk_args();
+    args.extend(["--set", "wk.R_c=1e7", "--stop", "0.1", "--out", b.to_str().unwrap()].map(String::from));
+    assert!(cosim(&strs(&args)).ok);
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
+    let c = dir.path().join("c.csv");
+    let mut args = circ_wk_args();
+    args.extend(["--stop", "0.1", "--out", c.to_str().unwrap()].map(String::from));
+    assert!(cosim(&strs(&args)).ok);
+    assert_ne!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&c).unwrap(), "the .ssd parameter must take effect");
+}
