@@ -300,18 +300,16 @@ impl Instance {
             return Ok(());
         }
         let mut err = self.failure("fmi2DoStep", s, t);
-        if s == fmi2Status_fmi2Discard {
-            let mut last = f64::NAN;
-            let q = unsafe { self.fmu.binding.fmi2GetRealStatus(self.component, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
-            if let CosimError::Call { message, .. } = &mut err {
-                if q == fmi2Status_fmi2OK && last.is_finite() {
-                    *message = format!("step from t = {t} s by {h} s not completed (last successful time {last} s): {message}");
-                } else {
-                    *message = format!("step from t = {t} s by {h} s not completed: {message}");
-                }
+        if let CosimError::Call { message, .. } = &mut err {
+            if s == fmi2Status_fmi2Discard {
+                let mut last = f64::NAN;
+                // SAFETY: checked to exist at load time; allowed after a Discard.
+                let q = unsafe { self.fmu.binding.fmi2GetRealStatus(self.component, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
+                let last = if q == fmi2Status_fmi2OK && last.is_finite() { format!("; last successful time {last} s") } else { String::new() };
+                *message = format!("step of {h} s not completed{last}; the FMU says: {message}");
+            } else {
+                *message = format!("step of {h} s failed; the FMU says: {message}");
             }
-        } else if let CosimError::Call { message, .. } = &mut err {
-            *message = format!("step from t = {t} s by {h} s failed: {message}");
         }
         Err(err)
     }

@@ -1,0 +1,182 @@
+//! Every way a `cosim run` can go wrong gives a clear message and a non-zero exit (and no panic).
+
+mod cosim_support;
+use cosim_support::*;
+
+fn fails_with(args: &[&str], expected: &[&str]) -> Output {
+    let o = cosim(args);
+    assert!(!o.ok, "expected a failure: {}", o.stdout);
+    assert_eq!(o.code, Some(1), "exit code 1 (not a panic's 101): {}", o.stderr);
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    for e in expected {
+        assert!(o.stderr.contains(e), "expected {e:?} in:\n{}", o.stderr);
+    }
+    o
+}
+
+fn wk() -> String {
+    format!("wk={}", fmu("Windkessel"))
+}
+
+#[test]
+fn missing_fmu_file() {
+    fails_with(&["a=/nonexistent/thing.fmu"], &["cosim: error: /nonexistent/thing.fmu: no such file"]);
+}
+
+#[test]
+fn corrupt_fmu_not_a_zip() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.fmu");
+    std::fs::write(&p, b"this is not a zip archive").unwrap();
+    fails_with(&[&format!("a={}", p.display())], &["bad.fmu: not a valid FMU: not a zip archive"]);
+}
+
+#[test]
+fn corrupt_fmu_without_model_description() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("nomd.fmu");
+    repackage(&fmu("Windkessel"), &p, |n, b| (n != "modelDescription.xml").then(|| (n.to_string(), b)));
+    fails_with(&[&format!("a={}", p.display())], &["nomd.fmu: not a valid FMU: the archive has no modelDescription.xml at its root"]);
+}
+
+#[test]
+fn model_description_missing_a_required_attribute_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("noid.fmu");
+    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(r#"<CoSimulation modelIdentifier="Windkessel""#, "<CoSimulation"));
+    fails_with(&[&format!("a={}", p.display())], &["noid.fmu!modelDescription.xml:4: <CoSimulation> has no required attribute modelIdentifier"]);
+    let p = dir.path().join("novr.fmu");
+    with_model_description(&fmu("Windkessel"), &p, |x| x.replacen(r#"name="p_d" valueReference="1""#, r#"name="p_d""#, 1));
+    fails_with(&[&format!("a={}", p.display())], &["<ScalarVariable> has no required attribute valueReference"]);
+}
+
+#[test]
+fn no_linux64_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("win.fmu");
+    repackage(&fmu("Windkessel"), &p, |n, b| {
+        if n.starts_with("binaries/linux64/") { Some(("binaries/win64/Windkessel.dll".into(), b"MZ".to_vec())) } else { Some((n.to_string(), b)) }
+    });
+    fails_with(
+        &[&format!("a={}", p.display())],
+        &["win.fmu: no binary for linux64: the archive has no binaries/linux64/Windkessel.so (binaries found: binaries/win64/Windkessel.dll)"],
+    );
+}
+
+#[test]
+fn guid_mismatch_between_xml_and_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("guid.fmu");
+    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(artery_cosim::fmus::windkessel::GUID, "{00000000-0000-0000-0000-000000000000}"));
+    fails_with(
+        &[&format!("a={}", p.display()), "--stop", "0.001"],
+        &[
+            "a: fmi2Instantiate failed (GUID {00000000-0000-0000-0000-000000000000} from modelDescription.xml)",
+            "wrong GUID: this binary is {cf16c1fe-c582-4bff-9f10-adf24e9f37eb}",
+        ],
+    );
+}
+
+#[test]
+fn unknown_variables_in_connect_set_and_record() {
+    let circ = format!("circ={}", fmu("Circulation0D"));
+    fails_with(&[&wk(), &circ, "--connect", "wk.p_x=circ.p_d"], &["--connect wk.p_x=circ.p_d: unknown variable `wk.p_x`: wk (Windkessel", "outputs: p_u, Q_d"]);
+    fails_with(&[&wk(), &circ, "--connect", "nope.p_u=circ.p_d"], &["unknown FMU `nope`: the system has wk, circ"]);
+    fails_with(&[&wk(), "--set", "wk.R_x=1"], &["--set wk.R_x=1: unknown variable `wk.R_x`", "parameters: p_sys, p_dia"]);
+    fails_with(&[&wk(), "--record", "wk.p_u,wk.zzz"], &["--record: unknown variable `wk.zzz`"]);
+    fails_with(&[&wk(), "--set", "wk.R_c=abc"], &["--set wk.R_c=abc: `abc` is not a finite number (wk.R_c is Real)"]);
+    fails_with(&[&wk(), "--set", "wk.p_u=1"], &["--set wk.p_u=1: wk.p_u is an output variable and cannot be set"]);
+}
+
+#[test]
+fn output_connected_to_output() {
+    fails_with(
+        &[&wk(), &format!("circ={}", fmu("Circulation0D")), "--connect", "wk.p_u=circ.p_u"],
+        &["output connected to output: wk.p_u and circ.p_u are both outputs"],
+    );
+}
+
+#[test]
+fn unit_mismatch_between_connected_variables() {
+    fails_with(
+        &[&wk(), &format!("circ={}", fmu("Circulation0D")), "--connect", "wk.p_u=circ.Q_u"],
+        &["--connect wk.p_u=circ.Q_u: unit mismatch: wk.p_u is in Pa but circ.Q_u is in m3/s"],
+    );
+    // and when matching by name: a unit changed in one model description
+    let dir = tempfile::tempdir().unwrap();
+    let mock = dir.path().join("kpa.fmu");
+    with_model_description(&artery_mock(dir.path()), &mock, |x| {
+        x.replace(r#"<Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/>"#, r#"<Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit><Unit name="kPa"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/>"#)
+            .replacen(r#"unit="Pa""#, r#"unit="kPa""#, 1)
+    });
+    fails_with(
+        &[&format!("circulation={}", fmu("Circulation0D")), &format!("artery={}", mock.display())],
+        &["unit mismatch: circulation.p_u is in Pa but artery.p_u is in kPa"],
+    );
+}
+
+#[test]
+fn a_discarded_step_reports_the_time_and_the_fmu_message_and_keeps_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    // wk refuses a step once its input p_d (= circ.p_u) exceeds 11200 Pa
+    args.extend(["--set", "wk.p_d_max=11200", "--out", out.to_str().unwrap()].map(String::from));
+    fails_with(
+        &strs(&args),
+        &[
+            "cosim: error: wk: fmi2DoStep returned fmi2Discard at t = 0.0191",
+            "last successful time 0.0191",
+            "input p_d = 11200.8",
+            "is above the plausibility limit p_d_max = 11200 Pa",
+        ],
+    );
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 192, "rows up to t = 0.0191 s are kept");
+    assert!((rows.last().unwrap()[0] - 0.0191).abs() < 1e-12);
+}
+
+#[test]
+fn a_parameter_refused_at_initialisation_is_an_error_with_the_fmu_message() {
+    let mut args = circ_wk_args();
+    args.extend(["--set", "wk.R_c=-1"].map(String::from));
+    fails_with(&strs(&args), &["wk: ", "returned fmi2Error at t = 0 s", "invalid parameter R_c: must be > 0, is -1"]);
+    let mut args = circ_wk_args();
+    args.extend(["--set", "circ.C1=0"].map(String::from));
+    fails_with(&strs(&args), &["circ: ", "returned fmi2Error", "invalid parameter C1: must be > 0, is 0"]);
+}
+
+#[test]
+fn an_unconnected_input_is_a_warning_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&[
+        &format!("circ={}", fmu("Circulation0D")),
+        &wk(),
+        "--connect",
+        "circ.p_u=wk.p_d",
+        "--connect",
+        "wk.Q_d=circ.Q_u",
+        "--stop",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stderr.contains("cosim: warning: input circ.p_d is not connected: it keeps its start value 11000"), "{}", o.stderr);
+    assert!(o.stderr.contains("cosim: warning: input wk.Q_u is not connected"), "{}", o.stderr);
+    assert!(!o.stderr.contains("input wk.p_d is not connected"));
+}
+
+#[test]
+fn bad_command_lines() {
+    fails_with(&["justaname"], &["`justaname` is not of the form NAME=PATH.fmu"]);
+    fails_with(&[&wk(), "--step=-1"], &["--step must be a positive number"]);
+    fails_with(&[&wk(), "--connect", "wk.p_u"], &["--connect wk.p_u: expected A.x=B.y"]);
+    fails_with(&[&wk(), &format!("wk={}", fmu("Windkessel"))], &["the FMU name `wk` is used twice"]);
+    fails_with(&[&wk(), "--order", "wk,other"], &["--order: unknown FMU `other`"]);
+    fails_with(&[&wk(), "--ssd", "/nonexistent/s.ssd"], &["/nonexistent/s.ssd: no such file"]);
+    let o = cosim_raw(&["run", "--algorithm", "magic"]);
+    assert_eq!(o.code, Some(2), "clap's usage error");
+    assert!(o.stderr.contains("invalid value 'magic'"));
+}
