@@ -7,7 +7,12 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash scripts/setup.sh
 echo "== build FMUs =="
-bash scripts/build-fmus.sh
+# Every FMU crate that exports one (a crate still without export_fmi2!, like a placeholder, is left out).
+crates=()
+for d in fmu/*/; do
+  if grep -q 'export_fmi2!' "$d/src/lib.rs" 2>/dev/null; then crates+=("$(basename "$d")"); fi
+done
+bash scripts/build-fmus.sh "${crates[@]}"
 echo "== cargo test (release) =="
 cargo test --release --workspace
 echo "== pytest (fmpy) =="
