@@ -207,12 +207,20 @@ impl Instance {
         CosimError::Call { instance: self.name.clone(), function: function.to_string(), status: status_name(status).to_string(), time, message }
     }
 
+    /// Runs one C call. Setup, initialisation and state calls are timed here; the hot-path calls
+    /// (get/set/doStep) are timed by the master around each FMU's whole exchange, so a step does
+    /// not pay two clock reads per C call.
     #[inline]
     fn timed<T>(&mut self, f: impl FnOnce(&Fmi2Binding, fmi2Component) -> T) -> T {
         let t0 = Instant::now();
         let r = f(&self.fmu.binding, self.component);
         self.busy += t0.elapsed();
         r
+    }
+
+    #[inline]
+    fn call<T>(&self, f: impl FnOnce(&Fmi2Binding, fmi2Component) -> T) -> T {
+        f(&self.fmu.binding, self.component)
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
@@ -242,7 +250,7 @@ impl Instance {
         }
         debug_assert_eq!(vrs.len(), out.len());
         let n = vrs.len().min(out.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2GetReal(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2GetReal(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
         self.check("fmi2GetReal", s)
     }
 
@@ -251,7 +259,7 @@ impl Instance {
             return Ok(());
         }
         let n = vrs.len().min(values.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2SetReal(c, vrs.as_ptr(), n, values.as_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2SetReal(c, vrs.as_ptr(), n, values.as_ptr()) });
         self.check("fmi2SetReal", s)
     }
 
@@ -260,7 +268,7 @@ impl Instance {
             return Ok(());
         }
         let n = vrs.len().min(out.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2GetInteger(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2GetInteger(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
         self.check("fmi2GetInteger", s)
     }
 
@@ -269,7 +277,7 @@ impl Instance {
             return Ok(());
         }
         let n = vrs.len().min(values.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2SetInteger(c, vrs.as_ptr(), n, values.as_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2SetInteger(c, vrs.as_ptr(), n, values.as_ptr()) });
         self.check("fmi2SetInteger", s)
     }
 
@@ -278,7 +286,7 @@ impl Instance {
             return Ok(());
         }
         let n = vrs.len().min(out.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2GetBoolean(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2GetBoolean(c, vrs.as_ptr(), n, out.as_mut_ptr()) });
         self.check("fmi2GetBoolean", s)
     }
 
@@ -287,14 +295,14 @@ impl Instance {
             return Ok(());
         }
         let n = vrs.len().min(values.len());
-        let s = self.timed(|b, c| unsafe { b.fmi2SetBoolean(c, vrs.as_ptr(), n, values.as_ptr()) });
+        let s = self.call(|b, c| unsafe { b.fmi2SetBoolean(c, vrs.as_ptr(), n, values.as_ptr()) });
         self.check("fmi2SetBoolean", s)
     }
 
     /// fmi2DoStep from `t` by `h`. On Discard or worse the error carries the step's start time,
     /// the FMU's last successful time when it answers it, and the FMU's own message.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        let s = self.timed(|b, c| unsafe { b.fmi2DoStep(c, t, h, 0) });
+        let s = self.call(|b, c| unsafe { b.fmi2DoStep(c, t, h, 0) });
         if s == fmi2Status_fmi2OK || s == fmi2Status_fmi2Warning {
             self.time = t + h;
             return Ok(());

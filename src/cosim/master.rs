@@ -362,23 +362,35 @@ impl Master {
             if kind == Algorithm::Jacobi {
                 let snapshot = std::mem::take(&mut self.values);
                 for &k in &order {
-                    self.set_inputs(k, &snapshot)?;
+                    let t0 = Instant::now();
+                    let r = self.set_inputs(k, &snapshot);
+                    self.instances[k].busy += t0.elapsed();
+                    if r.is_err() {
+                        self.values = snapshot;
+                        return r;
+                    }
                 }
                 self.values = snapshot;
                 for &k in &order {
+                    let t0 = Instant::now();
                     self.instances[k].do_step(t, h)?;
+                    self.instances[k].busy += t0.elapsed();
                 }
                 for &k in &order {
+                    let t0 = Instant::now();
                     self.get_outputs(k)?;
+                    self.instances[k].busy += t0.elapsed();
                 }
             } else {
                 for &k in &order {
+                    let t0 = Instant::now();
                     let values = std::mem::take(&mut self.values);
                     let r = self.set_inputs(k, &values);
                     self.values = values;
                     r?;
                     self.instances[k].do_step(t, h)?;
                     self.get_outputs(k)?;
+                    self.instances[k].busy += t0.elapsed();
                 }
             }
             Ok(())
