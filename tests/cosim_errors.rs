@@ -180,3 +180,14 @@ fn bad_command_lines() {
     assert_eq!(o.code, Some(2), "clap's usage error");
     assert!(o.stderr.contains("invalid value 'magic'"));
 }
+
+#[test]
+fn iterative_needs_fmu_state_support() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("nostate.fmu");
+    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(r#"canGetAndSetFMUstate="true""#, r#"canGetAndSetFMUstate="false""#));
+    fails_with(
+        &[&format!("a={}", p.display()), "--algorithm", "iterative"],
+        &["--algorithm iterative needs fmi2GetFMUstate/fmi2SetFMUstate, but a (Windkessel) declares canGetAndSetFMUstate=\"false\""],
+    );
+}

@@ -244,3 +244,26 @@ fn an_ssd_file_gives_the_same_run_as_the_command_line() {
     assert!(cosim(&strs(&args)).ok);
     assert_ne!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&c).unwrap(), "the .ssd parameter must take effect");
 }
+
+#[test]
+fn without_a_cycle_the_fmu_that_feeds_the_other_steps_first() {
+    // wk -> circ only (circ given first): Gauss-Seidel must step wk first, so circ's input p_d at
+    // t1 is wk's p_u at t1.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&[
+        &format!("circ={}", fmu("Circulation0D")),
+        &format!("wk={}", fmu("Windkessel")),
+        "--connect",
+        "wk.p_u=circ.p_d",
+        "--stop",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    let (h, rows) = read_csv(&out);
+    let (pd, pu) = (column(&h, &rows, "circ.p_d"), column(&h, &rows, "wk.p_u"));
+    assert_eq!(pd, pu);
+    assert_ne!(pu[1], pu[0], "the prescribed pressure moves between t0 and t1");
+}
