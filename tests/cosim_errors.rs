@@ -4,7 +4,14 @@ mod cosim_support;
 use cosim_support::*;
 
 fn fails_with(args: &[&str], expected: &[&str]) -> Output {
-    let o = cosim(args);
+    // never write the default cosim.csv into the repository
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    let mut args = args.to_vec();
+    if !args.contains(&"--out") {
+        args.extend(["--out", out.to_str().unwrap()]);
+    }
+    let o = cosim(&args);
     assert!(!o.ok, "expected a failure: {}", o.stdout);
     assert_eq!(o.code, Some(1), "exit code 1 (not a panic's 101): {}", o.stderr);
     assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
@@ -105,10 +112,7 @@ fn unit_mismatch_between_connected_variables() {
     // and when matching by name: a unit changed in one model description
     let dir = tempfile::tempdir().unwrap();
     let mock = dir.path().join("kpa.fmu");
-    with_model_description(&artery_mock(dir.path()), &mock, |x| {
-        x.replace(r#"<Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/>"#, r#"<Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit><Unit name="kPa"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/>"#)
-            .replacen(r#"unit="Pa""#, r#"unit="kPa""#, 1)
-    });
+    with_model_description(&artery_mock(dir.path()), &mock, |x| set_unit(&x, "p_u", "kPa"));
     fails_with(
         &[&format!("circulation={}", fmu("Circulation0D")), &format!("artery={}", mock.display())],
         &["unit mismatch: circulation.p_u is in Pa but artery.p_u is in kPa"],

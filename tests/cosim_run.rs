@@ -267,3 +267,23 @@ fn without_a_cycle_the_fmu_that_feeds_the_other_steps_first() {
     assert_eq!(pd, pu);
     assert_ne!(pu[1], pu[0], "the prescribed pressure moves between t0 and t1");
 }
+
+#[test]
+fn csv_and_set_values_are_in_si_whatever_unit_the_fmu_declares() {
+    // The same binary, its description declaring p_u and P_c0 in kPa: the CSV shows p_u in Pa
+    // (1000 x the FMU's number) and --set P_c0 (Pa) reaches the FMU as kPa.
+    let dir = tempfile::tempdir().unwrap();
+    let kpa = dir.path().join("kpa.fmu");
+    with_model_description(&fmu("Windkessel"), &kpa, |x| set_unit(&set_unit(&x, "p_u", "kPa"), "P_c0", "kPa"));
+    let run = |path: &str, tag: &str, set: &str| {
+        let out = dir.path().join(format!("{tag}.csv"));
+        let o = cosim(&[&format!("wk={path}"), "--stop", "0.001", "--set", set, "--record", "wk.p_u,wk.P_c", "--out", out.to_str().unwrap()]);
+        assert!(o.ok, "{}", o.stderr);
+        read_csv(&out).1
+    };
+    let plain = run(&fmu("Windkessel"), "plain", "wk.P_c0=12000");
+    let scaled = run(kpa.to_str().unwrap(), "kpa", "wk.P_c0=12000");
+    assert_eq!(plain[0][2], 12000.0);
+    assert_eq!(scaled[0][2], 12.0, "P_c0 = 12000 Pa reaches the FMU as 12 kPa");
+    assert_eq!(scaled[3][1], 1000.0 * plain[3][1]);
+}

@@ -1,7 +1,7 @@
 //! The `log` backend of the master. FMU messages arrive through fmi-sys's C variadic logger
 //! (`callback_logger_handler`, which formats them with vsnprintf and forwards them to the `log`
-//! crate with the instance name as target). This backend prints warnings and errors (and, when
-//! verbose, everything) to stderr as `[instance] level: message`, and keeps the last messages of
+//! crate with the instance name as target). This backend prints warnings (and, when verbose,
+//! everything) to stderr as `[instance] level: message`, and keeps the last messages of
 //! each instance so that a failed call can be reported with the FMU's own words.
 
 use std::collections::HashMap;
@@ -30,8 +30,10 @@ impl log::Log for Backend {
     fn log(&self, record: &log::Record) {
         let target = record.target().to_string();
         let message = record.args().to_string();
+        // Errors come with a failed call, whose error message repeats them: printed at once only
+        // when verbose. Warnings do not stop the run: always printed (unless quiet).
         let show = match record.level() {
-            log::Level::Error | log::Level::Warn => !self.quiet.load(Ordering::Relaxed),
+            log::Level::Warn => !self.quiet.load(Ordering::Relaxed),
             _ => self.verbose.load(Ordering::Relaxed),
         };
         if show {

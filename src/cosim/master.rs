@@ -151,6 +151,8 @@ pub struct Master {
     /// CSV column names (without `time`).
     pub columns: Vec<String>,
     row: Vec<f64>,
+    /// Recorded Real columns whose unit is not SI: (column, factor, offset) to SI.
+    si_cols: Vec<(usize, f64, f64)>,
     opts: RunOptions,
     iterations: IterationStats,
     pub time: f64,
@@ -234,6 +236,7 @@ impl Master {
             }
         }
         let mut columns = Vec::new();
+        let mut si_cols = Vec::new();
         for r in &refs {
             let (i, v) = system.lookup(r, "--record")?;
             if columns.contains(r) {
@@ -245,6 +248,10 @@ impl Master {
                 VarType::Real => {
                     p.rec_real.0.push(v.value_reference);
                     p.rec_real.1.push(col);
+                    let (f, o) = system.fmus[i].md.to_si(v.unit.as_deref());
+                    if (f, o) != (1.0, 0.0) {
+                        si_cols.push((col, f, o));
+                    }
                 }
                 VarType::Integer | VarType::Enumeration => {
                     p.rec_int.0.push(v.value_reference);
@@ -271,6 +278,7 @@ impl Master {
         let nslots = slots.len();
         Ok(Master {
             row: vec![0.0; columns.len()],
+            si_cols,
             system,
             instances,
             ports,
@@ -471,13 +479,22 @@ impl Master {
                 self.row[c] = if v != 0 { 1.0 } else { 0.0 };
             }
         }
+        for &(c, f, o) in &self.si_cols {
+            self.row[c] = f * self.row[c] + o;
+        }
         Ok(())
     }
 
     fn write_row(&self, out: &mut dyn Write) -> std::io::Result<()> {
         write!(out, "{}", self.time)?;
-        for v in &self.row {
-            write!(out, ",{v}")?;
+        for &v in &self.row {
+            // shortest round-trip text; exponent notation outside [1e-4, 1e15)
+            let a = v.abs();
+            if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
+                write!(out, ",{v}")?;
+            } else {
+                write!(out, ",{v:e}")?;
+            }
         }
         writeln!(out)
     }

@@ -231,6 +231,12 @@ impl ModelDescription {
         })
     }
 
+    /// (factor, offset) of a unit: value in SI base units = factor * value + offset (FMI 2.0
+    /// BaseUnit); (1, 0) for a unit without a definition.
+    pub fn to_si(&self, unit: Option<&str>) -> (f64, f64) {
+        unit.and_then(|u| self.units.get(u)).map(|b| (b.factor, b.offset)).unwrap_or((1.0, 0.0))
+    }
+
     /// Do two units (of this FMU and of `other`) measure the same quantity on the same scale? Units
     /// defined in both `UnitDefinitions` are compared by base units, factor and offset (so `Pa` and
     /// `N/m2` agree); otherwise by name. A variable without a unit matches anything.

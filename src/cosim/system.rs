@@ -290,7 +290,12 @@ impl System {
         }
         let bad = |what: &str| CosimError::Config(format!("{context}: `{text}` is not {what} ({} is {})", reference.trim(), v.ty.as_str()));
         let value = match v.ty {
-            VarType::Real => SetValue::Real(text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad("a finite number"))?),
+            VarType::Real => {
+                let si = text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad("a finite number"))?;
+                // values are given in SI: convert to the variable's unit
+                let (f, o) = self.fmus[fmu].md.to_si(v.unit.as_deref());
+                SetValue::Real((si - o) / f)
+            }
             VarType::Integer => {
                 // accept 800 and 800.0 for an Integer
                 let x = text.parse::<i64>().ok().or_else(|| text.parse::<f64>().ok().filter(|x| x.fract() == 0.0).map(|x| x as i64));

@@ -135,3 +135,18 @@ pub fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
     let scale = a.iter().chain(b).fold(0.0f64, |m, x| m.max(x.abs()));
     a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale.max(f64::MIN_POSITIVE)
 }
+
+/// Model description text with the `unit` of variable `var` replaced by `unit`, and a `kPa` unit
+/// (factor 1000 to Pa) defined.
+pub fn set_unit(xml: &str, var: &str, unit: &str) -> String {
+    let mut xml = xml.replacen(
+        r#"<Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/>"#,
+        r#"<Unit name="kPa"><BaseUnit kg="1" m="-1" s="-2" factor="1000.0"/></Unit><Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/>"#,
+        1,
+    );
+    let start = xml.find(&format!(r#"name="{var}""#)).unwrap_or_else(|| panic!("no variable {var}"));
+    let rel = xml[start..].find("unit=\"").unwrap() + start + 6;
+    let end = rel + xml[rel..].find('"').unwrap();
+    xml.replace_range(rel..end, unit);
+    xml
+}
