@@ -24,7 +24,7 @@
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="p_d" valueReference="1" causality="input" variability="continuous" description="Outlet pressure of the partner, driving the three-element Windkessel">
-      <Real start="11332.402930275" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10665.7909932" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="p_u" valueReference="2" causality="output" variability="continuous" description="Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t&apos;/t_s) in systole, p_dia in diastole">
@@ -80,7 +80,7 @@
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="P_c0" valueReference="15" causality="parameter" variability="fixed" description="Initial pressure of the compliance C">
-      <Real start="11332.402930275" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10665.7909932" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="p_d_max" valueReference="16" causality="parameter" variability="fixed" description="Plausibility limit: a step with input p_d above it is refused (fmi2Discard)">

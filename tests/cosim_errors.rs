@@ -124,20 +124,20 @@ fn a_discarded_step_reports_the_time_and_the_fmu_message_and_keeps_the_csv() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
     let mut args = circ_wk_args();
-    // wk refuses a step once its input p_d (= circ.p_u) exceeds 11200 Pa
-    args.extend(["--set", "wk.p_d_max=11200", "--out", out.to_str().unwrap()].map(String::from));
+    // wk refuses a step once its input p_d (= circ.p_u) exceeds 11030 Pa
+    args.extend(["--set", "wk.p_d_max=11030", "--out", out.to_str().unwrap()].map(String::from));
     fails_with(
         &strs(&args),
         &[
-            "cosim: error: wk: fmi2DoStep returned fmi2Discard at t = 0.0191",
-            "last successful time 0.0191",
-            "input p_d = 11200.8",
-            "is above the plausibility limit p_d_max = 11200 Pa",
+            "cosim: error: wk: fmi2DoStep returned fmi2Discard at t = 0.0217 s",
+            "last successful time 0.0217 s",
+            "input p_d = 11030.16",
+            "is above the plausibility limit p_d_max = 11030 Pa",
         ],
     );
     let (_, rows) = read_csv(&out);
-    assert_eq!(rows.len(), 192, "rows up to t = 0.0191 s are kept");
-    assert!((rows.last().unwrap()[0] - 0.0191).abs() < 1e-12);
+    assert_eq!(rows.len(), 218, "rows up to t = 0.0217 s are kept");
+    assert!((rows.last().unwrap()[0] - 0.0217).abs() < 1e-12);
 }
 
 #[test]

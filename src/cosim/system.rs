@@ -280,7 +280,7 @@ impl System {
         };
         let (fmu, v) = self.lookup(reference.trim(), &context)?;
         let text = text.trim();
-        if !matches!(v.causality, Causality::Parameter | Causality::Input) && !(v.causality == Causality::Local && v.start.is_some()) {
+        if !matches!(v.causality, Causality::Parameter | Causality::Input) {
             return Err(CosimError::Config(format!(
                 "{context}: {} is a{} {} variable and cannot be set; only parameters and inputs can",
                 reference.trim(),

@@ -50,6 +50,8 @@ impl Default for WindkesselParams {
     /// Typical adult values (Westerhof et al., "The arterial Windkessel", Med Biol Eng Comput 2009):
     /// 120/80 mmHg, t_c = 0.8 s with systole 0.3 s as in the Circulation0D FMU; R_c = 0.05,
     /// R_p = 1.05 mmHg.s/ml (total ~ 1.1 mmHg.s/ml: mean 93 mmHg over ~ 5 l/min), C = 1.5 ml/mmHg.
+    /// P_c0 = p_dia: a segment initialised at rest at the inlet pressure p_u(0) = p_dia has its
+    /// outlet at p_dia too, so the run starts without flow through R_c.
     fn default() -> Self {
         WindkesselParams {
             p_sys: 120.0 * MMHG,
@@ -60,7 +62,7 @@ impl Default for WindkesselParams {
             c: 1.5 * ML / MMHG,
             r_p: 1.05 * MMHG_S_PER_ML,
             p_out: 0.0,
-            p_c0: 85.0 * MMHG,
+            p_c0: 80.0 * MMHG,
             p_d_max: 400.0 * MMHG,
         }
     }
