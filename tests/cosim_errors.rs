@@ -195,3 +195,16 @@ fn iterative_needs_fmu_state_support() {
         &["--algorithm iterative needs fmi2GetFMUstate/fmi2SetFMUstate, but a (Windkessel) declares canGetAndSetFMUstate=\"false\""],
     );
 }
+
+#[test]
+fn an_fmu_returning_error_is_reported_with_its_message() {
+    // A description that does not match its binary: V_in's value reference does not exist there,
+    // so the first fmi2GetReal of the recorded variables returns fmi2Error.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("badvr.fmu");
+    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(r#"name="V_in" valueReference="6""#, r#"name="V_in" valueReference="99""#));
+    fails_with(
+        &[&format!("wk={}", p.display()), "--stop", "0.001"],
+        &["wk: fmi2GetReal returned fmi2Error at t = 0 s: fmi2GetReal: unknown Real value reference 99."],
+    );
+}

@@ -287,3 +287,48 @@ fn csv_and_set_values_are_in_si_whatever_unit_the_fmu_declares() {
     assert_eq!(scaled[0][2], 12.0, "P_c0 = 12000 Pa reaches the FMU as 12 kPa");
     assert_eq!(scaled[3][1], 1000.0 * plain[3][1]);
 }
+
+#[test]
+fn ssd_parameters_from_a_referenced_ssv_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("params.ssv"),
+        r#"<?xml version="1.0"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="p">
+  <ssv:Parameters><ssv:Parameter name="P_c0"><ssv:Real value="9000"/></ssv:Parameter></ssv:Parameters>
+</ssv:ParameterSet>"#,
+    )
+    .unwrap();
+    let ssd = dir.path().join("s.ssd");
+    std::fs::write(
+        &ssd,
+        format!(
+            r#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="s">
+  <ssd:System name="root"><ssd:Elements>
+    <ssd:Component name="wk" source="{}"><ssd:ParameterBindings><ssd:ParameterBinding source="params.ssv"/></ssd:ParameterBindings></ssd:Component>
+  </ssd:Elements></ssd:System>
+</ssd:SystemStructureDescription>"#,
+            fmu("Windkessel")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&["--ssd", ssd.to_str().unwrap(), "--stop", "0.001", "--record", "wk.P_c", "--out", out.to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+    assert_eq!(read_csv(&out).1[0][1], 9000.0);
+    // the command line's --set wins over the .ssd
+    let o = cosim(&["--ssd", ssd.to_str().unwrap(), "--set", "wk.P_c0=9500", "--stop", "0.001", "--record", "wk.P_c", "--out", out.to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+    assert_eq!(read_csv(&out).1[0][1], 9500.0);
+}
+
+#[test]
+fn info_lists_the_variables_of_an_fmu() {
+    let o = cosim_raw(&["info", &fmu("Windkessel")]);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stdout.starts_with("Windkessel (FMI 2.0, modelIdentifier Windkessel, GUID {cf16c1fe-c582-4bff-9f10-adf24e9f37eb})"), "{}", o.stdout);
+    assert!(o.stdout.contains("p_d          input       Real     Pa"), "{}", o.stdout);
+    let o = cosim_raw(&["info", "/nonexistent.fmu"]);
+    assert_eq!(o.code, Some(1));
+    assert!(o.stderr.contains("/nonexistent.fmu: no such file"));
+}
