@@ -61,7 +61,7 @@ fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_firs
     assert_eq!(col("circulation.p_d")[1], col("artery.p_d")[0]);
     // initialisation propagated the circulation's start values x3(0), x4(0) into the artery
     assert_eq!(col("artery.p_u")[0], col("circulation.p_u")[0]);
-    assert_eq!(col("artery.p_u")[0], 11000.0);
+    assert_eq!(col("artery.p_u")[0], artery_cosim::circulation::CirculationParams::default().x0[2]);
 
     // an explicit order reverses it
     let out2 = dir.path().join("r2.csv");
