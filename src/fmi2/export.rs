@@ -79,7 +79,31 @@ pub struct Instance<M: CoSimModel> {
     logging_on: bool,
     categories: Vec<(&'static str, bool)>,
     info: ModelInfo,
+    /// Value reference -> index into `info.variables`, per type (Real, Integer, Boolean).
+    by_vr: [Vec<Option<usize>>; 3],
     pub core: Core<M>,
+}
+
+fn type_slot(ty: VarType) -> usize {
+    match ty {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+    }
+}
+
+/// Dense lookup tables from value reference to variable (value references are small and dense).
+fn index_variables(info: &ModelInfo) -> [Vec<Option<usize>>; 3] {
+    let mut idx: [Vec<Option<usize>>; 3] = Default::default();
+    for (i, v) in info.variables.iter().enumerate() {
+        let t = &mut idx[type_slot(v.var_type())];
+        let vr = v.value_reference as usize;
+        if t.len() <= vr {
+            t.resize(vr + 1, None);
+        }
+        t[vr] = Some(i);
+    }
+    idx
 }
 
 /// Error of an entry point: the status to return (the message was logged already).
@@ -125,8 +149,11 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     fn variable(&self, function: &str, ty: VarType, vr: u32) -> Result<&Variable, Fail> {
-        self.info
-            .find(ty, vr)
+        self.by_vr[type_slot(ty)]
+            .get(vr as usize)
+            .copied()
+            .flatten()
+            .map(|i| &self.info.variables[i])
             .ok_or_else(|| self.error(&format!("{function}: unknown {ty:?} value reference {vr}.")))
     }
 
@@ -241,6 +268,7 @@ pub unsafe fn instantiate<M: CoSimModel>(
             environment: functions.componentEnvironment,
             logging_on: logging_on != 0,
             categories: LOG_CATEGORIES.iter().map(|(c, _)| (*c, true)).collect(),
+            by_vr: index_variables(&info),
             info,
             core: Core::new(),
         };
