@@ -1,0 +1,409 @@
+//! The discrete equations of the segment: residual F(y) and its analytic Jacobian, assembled as a
+//! block-tridiagonal system (4 unknowns a node, 3-node stencil). Solver units (see
+//! [`super::physics::Scales`]). The equations are written out in docs/artery-numerics.md.
+//!
+//! Unknowns at node i: y_i = (u_i, p_i, R_i, S_i) (components 0..3).
+//! Rows at an inner node i: 0 momentum (2.1)-(2.2), 1 mass (conservative control-volume form of
+//! (2.4)), 2 normal equilibrium (2.7b), 3 tangential equilibrium (2.7a).
+//! Ends: node 0: 0 half-cell mass balance, 1 p_0 = p_u, 2 Laplace (5.4), 3 S_0 = 0;
+//! node n: 0 pi R_n^2 u_n = Q_d, 1 half-cell mass balance, 2 Laplace (5.4), 3 S_n = L*.
+//! In the steady mode (static equilibrium, used by `equilibrate`) the mass and momentum rows are
+//! replaced by the exact steady relations pi R_i^2 u_i = Q_d (row 0) and the integrated momentum
+//! balance (Bernoulli with trapezoidal Poiseuille friction) between nodes i-1 and i (row 1).
+
+use super::numerics::BlockTridiag;
+use super::physics::{Material, stretches, tensions};
+use nalgebra::{Matrix4, Vector4};
+use std::f64::consts::PI;
+
+pub const U: usize = 0;
+pub const P: usize = 1;
+pub const R: usize = 2;
+pub const S: usize = 3;
+
+/// Fixed data of the discretisation (solver units).
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub n: usize,
+    pub dx: f64,
+    /// c(x)/c0 at the mid-points xi_j = (j + 1/2) dx, j = 0..n-1
+    pub c_mid: Vec<f64>,
+    /// c(x)/c0 at x = 0 and x = L
+    pub c_end: [f64; 2],
+    /// nondimensional viscosity mu / (rho U0 R*)
+    pub mu: f64,
+    /// L* in units of R*
+    pub l_star: f64,
+    pub mat: Material,
+}
+
+/// Which equations are assembled.
+#[derive(Clone, Copy, Debug)]
+pub enum Mode<'a> {
+    /// One implicit BDF step of size h: time derivatives (a0 y + hist)/h, where hist = a1 y^n + a2 y^{n-1}
+    /// is given for u (`hist_u`) and A = R^2 (`hist_a`).
+    Dynamic { h: f64, a0: f64, hist_u: &'a [f64], hist_a: &'a [f64], p_u: f64, q_d: f64 },
+    /// Static equilibrium for inlet pressure p_u and through-flow q_d.
+    Steady { p_u: f64, q_d: f64 },
+}
+
+/// Tensions at a mid-point and their gradients with respect to (R_a, S_a, R_b, S_b), the R and S of the
+/// left (a = j) and right (b = j + 1) nodes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Mid {
+    pub t1: f64,
+    pub t2: f64,
+    pub g1: [f64; 4],
+    pub g2: [f64; 4],
+}
+
+/// Mid-point stretches (2.6) from averaged neighbours and tensions (2.9), (2.10) with gradients.
+pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Material) -> Result<Mid, String> {
+    let rm = 0.5 * (ya[R] + yb[R]);
+    let rx = (yb[R] - ya[R]) / dx;
+    let sx = (yb[S] - ya[S]) / dx;
+    if !(rm > 0.0) {
+        return Err(format!("wall collapse: mid-point radius {rm:e} R* <= 0"));
+    }
+    if !(sx > 0.0) {
+        return Err(format!("axial fold: S' = {sx:e} <= 0 (lambda1 not positive)"));
+    }
+    let (l1, l2) = stretches(rm, rx, sx);
+    let t = tensions(l1, l2, c, mat);
+    if !(t.t1.is_finite() && t.t2.is_finite() && t.t1_l1.is_finite() && t.t2_l2.is_finite()) {
+        return Err(format!("tension overflow at lambda1 = {l1:e}, lambda2 = {l2:e}"));
+    }
+    let q = (1.0 + rx * rx).sqrt();
+    let dl1_drb = rx / (q * sx * dx);
+    let dl1_dsb = -l1 / (sx * dx);
+    // d lambda / d (Ra, Sa, Rb, Sb)
+    let dl1 = [-dl1_drb, -dl1_dsb, dl1_drb, dl1_dsb];
+    let dl2 = [0.5, 0.0, 0.5, 0.0];
+    let mut g1 = [0.0; 4];
+    let mut g2 = [0.0; 4];
+    for k in 0..4 {
+        g1[k] = t.t1_l1 * dl1[k] + t.t1_l2 * dl2[k];
+        g2[k] = t.t2_l1 * dl1[k] + t.t2_l2 * dl2[k];
+    }
+    Ok(Mid { t1: t.t1, t2: t.t2, g1, g2 })
+}
+
+/// Laplace's law (5.4) at a free end: F = R p - T2(lambda1_end, R), with the end's own axial stretch
+/// lambda1_end = 1/S' (R' = 0 there), S' = (S_b - S_a)/dx from the end cell. Returns F and
+/// dF/d(p, R_end, S_a, S_b).
+fn laplace_end(p: f64, r: f64, sa: f64, sb: f64, dx: f64, c: f64, mat: &Material) -> Result<(f64, [f64; 4]), String> {
+    let sx = (sb - sa) / dx;
+    if !(r > 0.0) {
+        return Err(format!("wall collapse at an end: R = {r:e} R* <= 0"));
+    }
+    if !(sx > 0.0) {
+        return Err(format!("axial fold at an end: S' = {sx:e} <= 0"));
+    }
+    let l1 = 1.0 / sx;
+    let t = tensions(l1, r, c, mat);
+    if !(t.t2.is_finite() && t.t2_l2.is_finite()) {
+        return Err(format!("tension overflow at an end, lambda2 = {r:e}"));
+    }
+    // d l1 / d sa = 1/(sx^2 dx), d l1 / d sb = -1/(sx^2 dx)
+    let d = 1.0 / (sx * sx * dx);
+    Ok((r * p - t.t2, [r, p - t.t2_l2, -t.t2_l1 * d, t.t2_l1 * d]))
+}
+
+/// Assemble rhs = -F(y) and, if `jac`, the Jacobian dF/dy into `sys`. `mids` is scratch (n entries).
+pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
+    let n = g.n;
+    let dx = g.dx;
+    debug_assert_eq!(y.len(), n + 1);
+    mids.clear();
+    for j in 0..n {
+        mids.push(midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat)?);
+    }
+    if jac {
+        sys.clear();
+    }
+    let mu = g.mu;
+
+    // ---------- inner nodes ----------
+    for i in 1..n {
+        let (ym, yi, yp) = (&y[i - 1], &y[i], &y[i + 1]);
+        let (ml, mr) = (&mids[i - 1], &mids[i]);
+        let ri = yi[R];
+        if !(ri > 0.0) {
+            return Err(format!("wall collapse: R = {ri:e} R* <= 0 at node {i}"));
+        }
+        let ui = yi[U];
+        let mut f = Vector4::zeros();
+
+        // local gradients over (R_{i-1}, S_{i-1}, R_i, S_i, R_{i+1}, S_{i+1})
+        let mut g_t1b = [0.0; 6];
+        let mut g_t2b = [0.0; 6];
+        let mut g_dt1 = [0.0; 6];
+        for k in 0..4 {
+            g_t1b[k] += 0.5 * ml.g1[k];
+            g_t2b[k] += 0.5 * ml.g2[k];
+            g_dt1[k] -= ml.g1[k] / dx;
+            g_t1b[k + 2] += 0.5 * mr.g1[k];
+            g_t2b[k + 2] += 0.5 * mr.g2[k];
+            g_dt1[k + 2] += mr.g1[k] / dx;
+        }
+        let t1b = 0.5 * (ml.t1 + mr.t1);
+        let t2b = 0.5 * (ml.t2 + mr.t2);
+        let dt1 = (mr.t1 - ml.t1) / dx;
+        let rx = (yp[R] - ym[R]) / (2.0 * dx);
+        let rxx = (yp[R] - 2.0 * ri + ym[R]) / (dx * dx);
+        let g_rx = [-1.0 / (2.0 * dx), 0.0, 0.0, 0.0, 1.0 / (2.0 * dx), 0.0];
+        let g_rxx = [1.0 / (dx * dx), 0.0, -2.0 / (dx * dx), 0.0, 1.0 / (dx * dx), 0.0];
+        let g_ri = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        let w = 1.0 + rx * rx;
+        let sw = w.sqrt();
+        let w15 = w * sw;
+
+        // tangential equilibrium (2.7a) with tau = 4 mu u / R (2.3):
+        //   R'(T1 - T2) + R T1' - tau R sqrt(1 + R'^2) = 0
+        f[3] = rx * (t1b - t2b) + ri * dt1 - 4.0 * mu * ui * sw;
+        // normal equilibrium (2.7b): -R'' T1/(1 + R'^2)^{3/2} + T2/(R (1 + R'^2)^{1/2}) - p = 0
+        f[2] = -rxx * t1b / w15 + t2b / (ri * sw) - yi[P];
+
+        match mode {
+            Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
+                // momentum (2.1), (2.2): u_t + u u_x + p_x/rho + 8 mu u/(rho R^2) = 0
+                f[0] = (a0 * ui + hist_u[i]) / h + ui * (yp[U] - ym[U]) / (2.0 * dx) + (yp[P] - ym[P]) / (2.0 * dx) + 8.0 * mu * ui / (ri * ri);
+                // mass on the control volume [x_{i-1/2}, x_{i+1/2}], divided by its length dx:
+                //   (R^2)_t + (G_{i+1/2} - G_{i-1/2})/dx = 0, G_{i+1/2} = (R_i^2 u_i + R_{i+1}^2 u_{i+1})/2
+                f[1] = (a0 * ri * ri + hist_a[i]) / h + (yp[R] * yp[R] * yp[U] - ym[R] * ym[R] * ym[U]) / (2.0 * dx);
+            }
+            Mode::Steady { q_d, .. } => {
+                f[0] = ri * ri * ui - q_d / PI;
+                f[1] = yi[P] + 0.5 * ui * ui - ym[P] - 0.5 * ym[U] * ym[U] + 4.0 * mu * dx * (ui / (ri * ri) + ym[U] / (ym[R] * ym[R]));
+            }
+        }
+        sys.rhs[i] = -f;
+
+        if jac {
+            let mut lo = Matrix4::zeros();
+            let mut di = Matrix4::zeros();
+            let mut up = Matrix4::zeros();
+            // tangential and normal rows: R/S gradients scattered to the three blocks
+            let mut g_ft = [0.0; 6];
+            let mut g_fn = [0.0; 6];
+            for k in 0..6 {
+                let g_w = 2.0 * rx * g_rx[k];
+                g_ft[k] = g_rx[k] * (t1b - t2b) + rx * (g_t1b[k] - g_t2b[k]) + g_ri[k] * dt1 + ri * g_dt1[k] - 4.0 * mu * ui * g_w / (2.0 * sw);
+                g_fn[k] = -(g_rxx[k] * t1b + rxx * g_t1b[k]) / w15 + 1.5 * rxx * t1b * g_w / (w15 * w) + g_t2b[k] / (ri * sw)
+                    - t2b * g_ri[k] / (ri * ri * sw)
+                    - 0.5 * t2b * g_w / (ri * w15);
+            }
+            for (blk, off) in [(&mut lo, 0usize), (&mut di, 2), (&mut up, 4)] {
+                blk[(3, R)] = g_ft[off];
+                blk[(3, S)] = g_ft[off + 1];
+                blk[(2, R)] = g_fn[off];
+                blk[(2, S)] = g_fn[off + 1];
+            }
+            di[(3, U)] = -4.0 * mu * sw;
+            di[(2, P)] = -1.0;
+            match mode {
+                Mode::Dynamic { h, a0, .. } => {
+                    lo[(0, U)] = -ui / (2.0 * dx);
+                    up[(0, U)] = ui / (2.0 * dx);
+                    di[(0, U)] = a0 / h + (yp[U] - ym[U]) / (2.0 * dx) + 8.0 * mu / (ri * ri);
+                    di[(0, R)] = -16.0 * mu * ui / (ri * ri * ri);
+                    lo[(0, P)] = -1.0 / (2.0 * dx);
+                    up[(0, P)] = 1.0 / (2.0 * dx);
+                    di[(1, R)] = 2.0 * a0 * ri / h;
+                    up[(1, U)] = yp[R] * yp[R] / (2.0 * dx);
+                    up[(1, R)] = yp[R] * yp[U] / dx;
+                    lo[(1, U)] = -ym[R] * ym[R] / (2.0 * dx);
+                    lo[(1, R)] = -ym[R] * ym[U] / dx;
+                }
+                Mode::Steady { .. } => {
+                    di[(0, U)] = ri * ri;
+                    di[(0, R)] = 2.0 * ri * ui;
+                    di[(1, P)] = 1.0;
+                    di[(1, U)] = ui + 4.0 * mu * dx / (ri * ri);
+                    di[(1, R)] = -8.0 * mu * dx * ui / (ri * ri * ri);
+                    lo[(1, P)] = -1.0;
+                    lo[(1, U)] = -ym[U] + 4.0 * mu * dx / (ym[R] * ym[R]);
+                    lo[(1, R)] = -8.0 * mu * dx * ym[U] / (ym[R] * ym[R] * ym[R]);
+                }
+            }
+            sys.lower[i] = lo;
+            sys.diag[i] = di;
+            sys.upper[i] = up;
+        }
+    }
+
+    // ---------- inlet, node 0 ----------
+    {
+        let (y0, y1) = (&y[0], &y[1]);
+        let (lap, dlap) = laplace_end(y0[P], y0[R], y0[S], y1[S], dx, g.c_end[0], &g.mat)?;
+        let mut f = Vector4::zeros();
+        let p_u = match mode {
+            Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
+        };
+        f[1] = y0[P] - p_u;
+        f[2] = lap;
+        f[3] = y0[S];
+        match mode {
+            Mode::Dynamic { h, a0, hist_a, .. } => {
+                // half cell [0, dx/2], divided by dx/2: (R_0^2)_t + (G_{1/2} - R_0^2 u_0)/(dx/2) = 0
+                f[0] = (a0 * y0[R] * y0[R] + hist_a[0]) / h + (y1[R] * y1[R] * y1[U] - y0[R] * y0[R] * y0[U]) / dx;
+            }
+            Mode::Steady { q_d, .. } => {
+                f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
+            }
+        }
+        sys.rhs[0] = -f;
+        if jac {
+            let di = &mut sys.diag[0];
+            di[(1, P)] = 1.0;
+            di[(2, P)] = dlap[0];
+            di[(2, R)] = dlap[1];
+            di[(2, S)] = dlap[2];
+            sys.upper[0][(2, S)] = dlap[3];
+            di[(3, S)] = 1.0;
+            match mode {
+                Mode::Dynamic { h, a0, .. } => {
+                    di[(0, R)] = 2.0 * a0 * y0[R] / h - 2.0 * y0[R] * y0[U] / dx;
+                    di[(0, U)] = -y0[R] * y0[R] / dx;
+                    sys.upper[0][(0, R)] = 2.0 * y1[R] * y1[U] / dx;
+                    sys.upper[0][(0, U)] = y1[R] * y1[R] / dx;
+                }
+                Mode::Steady { .. } => {
+                    di[(0, R)] = 2.0 * y0[R] * y0[U];
+                    di[(0, U)] = y0[R] * y0[R];
+                }
+            }
+        }
+    }
+
+    // ---------- outlet, node n ----------
+    {
+        let (ym, yn) = (&y[n - 1], &y[n]);
+        let (lap, dlap) = laplace_end(yn[P], yn[R], ym[S], yn[S], dx, g.c_end[1], &g.mat)?;
+        let q_d = match mode {
+            Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
+        };
+        let mut f = Vector4::zeros();
+        f[0] = yn[R] * yn[R] * yn[U] - q_d / PI;
+        f[2] = lap;
+        f[3] = yn[S] - g.l_star;
+        match mode {
+            Mode::Dynamic { h, a0, hist_a, .. } => {
+                // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
+                f[1] = (a0 * yn[R] * yn[R] + hist_a[n]) / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
+            }
+            Mode::Steady { .. } => {
+                f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U] + 4.0 * g.mu * dx * (yn[U] / (yn[R] * yn[R]) + ym[U] / (ym[R] * ym[R]));
+            }
+        }
+        sys.rhs[n] = -f;
+        if jac {
+            let di = &mut sys.diag[n];
+            di[(0, U)] = yn[R] * yn[R];
+            di[(0, R)] = 2.0 * yn[R] * yn[U];
+            di[(2, P)] = dlap[0];
+            di[(2, R)] = dlap[1];
+            sys.lower[n][(2, S)] = dlap[2];
+            di[(2, S)] = dlap[3];
+            di[(3, S)] = 1.0;
+            match mode {
+                Mode::Dynamic { h, a0, .. } => {
+                    di[(1, R)] = 2.0 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
+                    di[(1, U)] = yn[R] * yn[R] / dx;
+                    sys.lower[n][(1, R)] = -2.0 * ym[R] * ym[U] / dx;
+                    sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
+                }
+                Mode::Steady { .. } => {
+                    let mu = g.mu;
+                    di[(1, P)] = 1.0;
+                    di[(1, U)] = yn[U] + 4.0 * mu * dx / (yn[R] * yn[R]);
+                    di[(1, R)] = -8.0 * mu * dx * yn[U] / (yn[R] * yn[R] * yn[R]);
+                    sys.lower[n][(1, P)] = -1.0;
+                    sys.lower[n][(1, U)] = -ym[U] + 4.0 * mu * dx / (ym[R] * ym[R]);
+                    sys.lower[n][(1, R)] = -8.0 * mu * dx * ym[U] / (ym[R] * ym[R] * ym[R]);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_grid(n: usize, mu: f64) -> Grid {
+        let dx = 10.0 / n as f64;
+        Grid {
+            n,
+            dx,
+            c_mid: (0..n).map(|j| crate::artery::physics::stent_profile((j as f64 + 0.5) * dx, 4.0, 5.0, 1.25)).collect(),
+            c_end: [1.0, 1.0],
+            mu,
+            l_star: 10.0 / 1.2,
+            mat: Material { c1: 0.38, c2: 0.26, c3: 0.046 },
+        }
+    }
+
+    /// A smooth, non-uniform, moving state (all terms of every equation active).
+    fn test_state(n: usize, dx: f64) -> Vec<Vector4<f64>> {
+        (0..=n)
+            .map(|i| {
+                let x = i as f64 * dx;
+                Vector4::new(0.1 + 0.05 * (0.7 * x).sin(), 0.4 + 0.02 * (1.3 * x).cos(), 1.3 + 0.1 * (0.9 * x).sin(), x / 1.2 + 0.05 * (0.5 * x).sin())
+            })
+            .collect()
+    }
+
+    fn check_jacobian(mode: Mode, g: &Grid) {
+        let n = g.n;
+        let y = test_state(n, g.dx);
+        let mut sys = BlockTridiag::new(n + 1);
+        let mut mids = Vec::new();
+        assemble(g, mode, &y, &mut sys, &mut mids, true).unwrap();
+        let jac = sys.clone();
+        let mut worst: f64 = 0.0;
+        for j in 0..=n {
+            for c in 0..4 {
+                let h = 1e-6 * y[j][c].abs().max(1e-2);
+                let mut yp = y.clone();
+                yp[j][c] += h;
+                let mut ym = y.clone();
+                ym[j][c] -= h;
+                let mut sp = BlockTridiag::new(n + 1);
+                let mut sm = BlockTridiag::new(n + 1);
+                assemble(g, mode, &yp, &mut sp, &mut mids, false).unwrap();
+                assemble(g, mode, &ym, &mut sm, &mut mids, false).unwrap();
+                // rows i that can depend on node j: j-1, j, j+1
+                for i in j.saturating_sub(1)..=(j + 1).min(n) {
+                    let blk = if i + 1 == j { &jac.upper[i] } else if i == j { &jac.diag[i] } else { &jac.lower[i] };
+                    for r in 0..4 {
+                        // rhs = -F
+                        let fd = -(sp.rhs[i][r] - sm.rhs[i][r]) / (2.0 * h);
+                        let an = blk[(r, c)];
+                        let err = (fd - an).abs() / (1.0 + an.abs());
+                        worst = worst.max(err);
+                        assert!(err < 2e-6, "row {i} eq {r}, col node {j} var {c}: analytic {an:e}, finite difference {fd:e}");
+                    }
+                }
+            }
+        }
+        eprintln!("worst relative Jacobian mismatch {worst:e}");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_dynamic() {
+        let n = 12;
+        let g = test_grid(n, 0.01);
+        let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
+        let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3 };
+        check_jacobian(mode, &g);
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_steady() {
+        let g = test_grid(12, 0.01);
+        check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
+    }
+}

@@ -1,0 +1,148 @@
+//! Numerics: variable-step BDF2 coefficients and the block-tridiagonal linear solve.
+
+use nalgebra::{Matrix4, Vector4};
+
+/// Coefficients (a0, a1, a2) of the variable-step BDF2 derivative
+/// y'(t_{n+1}) ~ (a0 y_{n+1} + a1 y_n + a2 y_{n-1}) / h_n, with omega = h_n / h_{n-1}:
+/// a0 = (1 + 2 omega)/(1 + omega), a1 = -(1 + omega), a2 = omega^2/(1 + omega).
+/// `omega = None` gives BDF1 (implicit Euler): (1, -1, 0). a0 + a1 + a2 = 0 in both cases.
+/// Zero-stable for omega < 1 + sqrt(2); the driver keeps omega <= 2.
+pub fn bdf_coefficients(omega: Option<f64>) -> (f64, f64, f64) {
+    match omega {
+        None => (1.0, -1.0, 0.0),
+        Some(w) => ((1.0 + 2.0 * w) / (1.0 + w), -(1.0 + w), w * w / (1.0 + w)),
+    }
+}
+
+/// A block-tridiagonal system with 4x4 blocks, rows i = 0..=n:
+/// lower[i] x_{i-1} + diag[i] x_i + upper[i] x_{i+1} = rhs[i] (lower[0], upper[n] unused).
+#[derive(Clone, Debug, Default)]
+pub struct BlockTridiag {
+    pub lower: Vec<Matrix4<f64>>,
+    pub diag: Vec<Matrix4<f64>>,
+    pub upper: Vec<Matrix4<f64>>,
+    pub rhs: Vec<Vector4<f64>>,
+}
+
+impl BlockTridiag {
+    pub fn new(rows: usize) -> Self {
+        BlockTridiag {
+            lower: vec![Matrix4::zeros(); rows],
+            diag: vec![Matrix4::zeros(); rows],
+            upper: vec![Matrix4::zeros(); rows],
+            rhs: vec![Vector4::zeros(); rows],
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.diag.len()
+    }
+
+    /// Zero all blocks and the right-hand side.
+    pub fn clear(&mut self) {
+        for i in 0..self.rows() {
+            self.lower[i].fill(0.0);
+            self.diag[i].fill(0.0);
+            self.upper[i].fill(0.0);
+            self.rhs[i].fill(0.0);
+        }
+    }
+
+    /// Block Thomas algorithm (block LU without inter-block pivoting, partial pivoting inside each
+    /// 4x4 diagonal block via nalgebra's LU). O(n) work. Destroys the matrix; the solution is left in
+    /// `rhs`. Returns false if a pivot block is singular or the result is not finite.
+    pub fn solve_in_place(&mut self) -> bool {
+        let n = self.rows();
+        // forward elimination: diag[i] <- diag[i] - lower[i] X_{i-1}, X_{i-1} = diag[i-1]^{-1} upper[i-1]
+        // (stored in upper[i-1]), rhs[i-1] <- diag[i-1]^{-1} rhs[i-1]
+        for i in 0..n {
+            if i > 0 {
+                let l = self.lower[i];
+                let x = self.upper[i - 1];
+                let y = self.rhs[i - 1];
+                self.diag[i] -= l * x;
+                self.rhs[i] -= l * y;
+            }
+            let lu = self.diag[i].lu();
+            match lu.solve(&self.rhs[i]) {
+                Some(v) => self.rhs[i] = v,
+                None => return false,
+            }
+            if i + 1 < n {
+                match lu.solve(&self.upper[i]) {
+                    Some(m) => self.upper[i] = m,
+                    None => return false,
+                }
+            }
+        }
+        // back substitution: x_i = y_i - X_i x_{i+1}
+        for i in (0..n.saturating_sub(1)).rev() {
+            let next = self.rhs[i + 1];
+            let xi = self.rhs[i] - self.upper[i] * next;
+            self.rhs[i] = xi;
+        }
+        self.rhs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn block_thomas_matches_dense_lu() {
+        let n = 7;
+        let mut sys = BlockTridiag::new(n);
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for i in 0..n {
+            for a in 0..4 {
+                for b in 0..4 {
+                    sys.lower[i][(a, b)] = rnd();
+                    sys.upper[i][(a, b)] = rnd();
+                    sys.diag[i][(a, b)] = rnd() + if a == b { 4.0 } else { 0.0 };
+                }
+                sys.rhs[i][a] = rnd();
+            }
+        }
+        let mut dense = DMatrix::<f64>::zeros(4 * n, 4 * n);
+        let mut b = nalgebra::DVector::<f64>::zeros(4 * n);
+        for i in 0..n {
+            for a in 0..4 {
+                b[4 * i + a] = sys.rhs[i][a];
+                for c in 0..4 {
+                    dense[(4 * i + a, 4 * i + c)] = sys.diag[i][(a, c)];
+                    if i > 0 {
+                        dense[(4 * i + a, 4 * (i - 1) + c)] = sys.lower[i][(a, c)];
+                    }
+                    if i + 1 < n {
+                        dense[(4 * i + a, 4 * (i + 1) + c)] = sys.upper[i][(a, c)];
+                    }
+                }
+            }
+        }
+        let x = dense.lu().solve(&b).unwrap();
+        assert!(sys.solve_in_place());
+        for i in 0..n {
+            for a in 0..4 {
+                assert!((sys.rhs[i][a] - x[4 * i + a]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn bdf2_is_exact_for_quadratics() {
+        let w = 0.7;
+        let (a0, a1, a2) = bdf_coefficients(Some(w));
+        let (h, hp) = (0.3, 0.3 / w);
+        let f = |t: f64| 2.0 + 3.0 * t - 1.5 * t * t;
+        let df = |t: f64| 3.0 - 3.0 * t;
+        let t1 = 1.0;
+        let d = (a0 * f(t1) + a1 * f(t1 - h) + a2 * f(t1 - h - hp)) / h;
+        assert!((d - df(t1)).abs() < 1e-12);
+    }
+}
