@@ -58,7 +58,7 @@ pub struct Mid {
 }
 
 /// Mid-point stretches (2.6) from averaged neighbours and tensions (2.9), (2.10) with gradients.
-pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Material) -> Result<Mid, String> {
+pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Material, grad: bool) -> Result<Mid, String> {
     let rm = 0.5 * (ya[R] + yb[R]);
     let rx = (yb[R] - ya[R]) / dx;
     let sx = (yb[S] - ya[S]) / dx;
@@ -72,6 +72,9 @@ pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Mat
     let t = tensions(l1, l2, c, mat);
     if !(t.t1.is_finite() && t.t2.is_finite() && t.t1_l1.is_finite() && t.t2_l2.is_finite()) {
         return Err(format!("tension overflow at lambda1 = {l1:e}, lambda2 = {l2:e}"));
+    }
+    if !grad {
+        return Ok(Mid { t1: t.t1, t2: t.t2, g1: [0.0; 4], g2: [0.0; 4] });
     }
     let q = (1.0 + rx * rx).sqrt();
     let dl1_drb = rx / (q * sx * dx);
@@ -116,7 +119,7 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     debug_assert_eq!(y.len(), n + 1);
     mids.clear();
     for j in 0..n {
-        mids.push(midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat)?);
+        mids.push(midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, jac)?);
     }
     if jac {
         sys.clear();
@@ -134,26 +137,11 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         let ui = yi[U];
         let mut f = Vector4::zeros();
 
-        // local gradients over (R_{i-1}, S_{i-1}, R_i, S_i, R_{i+1}, S_{i+1})
-        let mut g_t1b = [0.0; 6];
-        let mut g_t2b = [0.0; 6];
-        let mut g_dt1 = [0.0; 6];
-        for k in 0..4 {
-            g_t1b[k] += 0.5 * ml.g1[k];
-            g_t2b[k] += 0.5 * ml.g2[k];
-            g_dt1[k] -= ml.g1[k] / dx;
-            g_t1b[k + 2] += 0.5 * mr.g1[k];
-            g_t2b[k + 2] += 0.5 * mr.g2[k];
-            g_dt1[k + 2] += mr.g1[k] / dx;
-        }
         let t1b = 0.5 * (ml.t1 + mr.t1);
         let t2b = 0.5 * (ml.t2 + mr.t2);
         let dt1 = (mr.t1 - ml.t1) / dx;
         let rx = (yp[R] - ym[R]) / (2.0 * dx);
         let rxx = (yp[R] - 2.0 * ri + ym[R]) / (dx * dx);
-        let g_rx = [-1.0 / (2.0 * dx), 0.0, 0.0, 0.0, 1.0 / (2.0 * dx), 0.0];
-        let g_rxx = [1.0 / (dx * dx), 0.0, -2.0 / (dx * dx), 0.0, 1.0 / (dx * dx), 0.0];
-        let g_ri = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
         let w = 1.0 + rx * rx;
         let sw = w.sqrt();
         let w15 = w * sw;
@@ -183,6 +171,21 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             let mut lo = Matrix4::zeros();
             let mut di = Matrix4::zeros();
             let mut up = Matrix4::zeros();
+            // local gradients over (R_{i-1}, S_{i-1}, R_i, S_i, R_{i+1}, S_{i+1})
+            let mut g_t1b = [0.0; 6];
+            let mut g_t2b = [0.0; 6];
+            let mut g_dt1 = [0.0; 6];
+            for k in 0..4 {
+                g_t1b[k] += 0.5 * ml.g1[k];
+                g_t2b[k] += 0.5 * ml.g2[k];
+                g_dt1[k] -= ml.g1[k] / dx;
+                g_t1b[k + 2] += 0.5 * mr.g1[k];
+                g_t2b[k + 2] += 0.5 * mr.g2[k];
+                g_dt1[k + 2] += mr.g1[k] / dx;
+            }
+            let g_rx = [-1.0 / (2.0 * dx), 0.0, 0.0, 0.0, 1.0 / (2.0 * dx), 0.0];
+            let g_rxx = [1.0 / (dx * dx), 0.0, -2.0 / (dx * dx), 0.0, 1.0 / (dx * dx), 0.0];
+            let g_ri = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
             // tangential and normal rows: R/S gradients scattered to the three blocks
             let mut g_ft = [0.0; 6];
             let mut g_fn = [0.0; 6];
@@ -406,4 +409,18 @@ mod tests {
         let g = test_grid(12, 0.01);
         check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
     }
+}
+
+/// The discrete global mass balance of a dynamic step, in solver units:
+/// B = (dx/2) F_0 + dx (F_1 + ... + F_{n-1}) + (dx/2) F_n over the mass rows F_i, which telescopes to
+/// B = (a0 V + hist_V)/(pi h) + R_n^2 u_n - R_0^2 u_0 with V = pi dx (A_0/2 + A_1 + ... + A_n/2).
+/// It is affine in u_0 with slope -R_0^2, so `u_0 += B / R_0^2` closes the balance exactly.
+pub fn mass_balance_residual(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
+    let n = g.n;
+    let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
+    let mut dvdt = 0.5 * (a(0) + a(n));
+    for i in 1..n {
+        dvdt += a(i);
+    }
+    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U] - y[0][R] * y[0][R] * y[0][U]
 }

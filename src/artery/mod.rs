@@ -204,6 +204,8 @@ pub struct SolverStats {
     pub static_iterations: u64,
     /// largest number of Newton iterations of one accepted step
     pub max_iterations_per_step: u32,
+    /// Jacobian evaluations + block factorisations (time steps and static solves)
+    pub jacobians: u64,
 }
 
 /// Scratch space of the solver (not part of the state; rebuilt on demand).
@@ -215,11 +217,17 @@ struct Work {
     y: Vec<Vector4<f64>>,
     hist_u: Vec<f64>,
     hist_a: Vec<f64>,
+    /// `sys` holds valid factors of the Jacobian for the step key below
+    jac: bool,
+    /// (h, a0) of the kept Jacobian (the time-derivative entries depend on them)
+    jac_key: (f64, f64),
 }
 
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
 const NEWTON_TOL: f64 = 1e-10;
 const NEWTON_MAX_IT: usize = 12;
+/// contraction rate above which the kept Jacobian is refreshed
+const REFRESH_RATE: f64 = 0.2;
 /// smallest internal step after rejections, as a fraction of dt_max
 const MIN_STEP_FRACTION: f64 = 1.0 / 64.0;
 
@@ -236,6 +244,10 @@ pub struct Artery {
     s: Vec<f64>,
     /// state one accepted step earlier (BDF2 history, predictor), SI; None after new/equilibrate
     prev: Option<History>,
+    /// state two accepted steps earlier (quadratic predictor only)
+    prev2: Option<History>,
+    /// size of the step before the last one (s)
+    prev_h: Option<f64>,
     /// size of the last accepted step (s); None after new/equilibrate (next step is BDF1)
     last_h: Option<f64>,
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
@@ -279,6 +291,8 @@ impl Artery {
             scales,
             time: 0.0,
             prev: None,
+            prev2: None,
+            prev_h: None,
             last_h: None,
             inflow: 0.0,
             inflow_prev: 0.0,
@@ -314,6 +328,8 @@ impl Artery {
             y: vec![Vector4::zeros(); n + 1],
             hist_u: vec![0.0; n + 1],
             hist_a: vec![0.0; n + 1],
+            jac: false,
+            jac_key: (0.0, 0.0),
         }
     }
 
@@ -407,19 +423,31 @@ impl Artery {
         let (a0, a1, a2) = bdf_coefficients(omega);
         let hs = dt / sc.time;
         let (uv, rv) = (sc.velocity, sc.length);
-        // history terms and predictor
+        // history terms and predictor (extrapolation through the last three, two or one states)
         {
             let Work { y, hist_u, hist_a, .. } = work;
+            let ps = sc.pressure;
+            let nd = |u: f64, p: f64, r: f64, s: f64| Vector4::new(u / uv, p / ps, r / rv, s / rv);
+            let quad = match (&self.prev2, self.prev_h, self.last_h) {
+                (Some(_), Some(h2), Some(h1)) if self.prev.is_some() => {
+                    let h = dt;
+                    Some(((h + h1) * (h + h1 + h2) / (h1 * (h1 + h2)), -h * (h + h1 + h2) / (h1 * h2), h * (h + h1) / ((h1 + h2) * h2)))
+                }
+                _ => None,
+            };
             for i in 0..=n {
                 let (un, rn) = (self.u[i] / uv, self.r[i] / rv);
-                let yn = Vector4::new(un, self.p[i] / sc.pressure, rn, self.s[i] / rv);
+                let yn = nd(self.u[i], self.p[i], self.r[i], self.s[i]);
                 match (&self.prev, omega) {
                     (Some(pv), Some(w)) => {
                         let (um, rm) = (pv.u[i] / uv, pv.r[i] / rv);
                         hist_u[i] = a1 * un + a2 * um;
                         hist_a[i] = a1 * rn * rn + a2 * rm * rm;
-                        let ym = Vector4::new(um, pv.p[i] / sc.pressure, rm, pv.s[i] / rv);
-                        y[i] = yn + (yn - ym) * w;
+                        let ym = nd(pv.u[i], pv.p[i], pv.r[i], pv.s[i]);
+                        y[i] = match (quad, &self.prev2) {
+                            (Some((l0, l1, l2)), Some(p2)) => yn * l0 + ym * l1 + nd(p2.u[i], p2.p[i], p2.r[i], p2.s[i]) * l2,
+                            _ => yn + (yn - ym) * w,
+                        };
                     }
                     _ => {
                         hist_u[i] = a1 * un;
@@ -431,7 +459,27 @@ impl Artery {
             y[0][1] = p_u / sc.pressure;
         }
         let mode = Mode::Dynamic { h: hs, a0, hist_u: &work.hist_u, hist_a: &work.hist_a, p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
-        let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL);
+        let key = (hs, a0);
+        if (key.0 - work.jac_key.0).abs() > 1e-10 * hs || (key.1 - work.jac_key.1).abs() > 1e-10 {
+            work.jac = false;
+        }
+        work.jac_key = key;
+        let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL, &mut work.jac, true, &mut self.stats.jacobians);
+        // Close the global mass balance exactly (to round-off) through the inlet flux: the converged
+        // iterate satisfies the mass rows to the Newton tolerance; their weighted sum B depends on u_0
+        // only through Q_u, so u_0 += B/R_0^2 makes volume change == net boundary flux exactly. The
+        // correction is of the order of the Newton tolerance and is counted in the stats.
+        if its.is_ok() {
+            // the outlet condition pi R_n^2 u_n = Q_d exactly (it holds to the Newton tolerance)
+            let rn = work.y[n][2];
+            work.y[n][0] = q_d / sc.flow / (PI * rn * rn);
+            let b = discrete::mass_balance_residual(&work.grid, hs, a0, &work.hist_a, &work.y);
+            let du = b / (work.y[0][2] * work.y[0][2]);
+            if !(du.abs() <= 1e3 * NEWTON_TOL) {
+                return Err(format!("mass balance closure too large ({du:e}): Newton result inconsistent"));
+            }
+            work.y[0][0] += du;
+        }
         match its {
             Ok(k) => {
                 self.stats.newton_iterations += k as u64;
@@ -443,17 +491,14 @@ impl Artery {
                 return Err(msg);
             }
         }
-        // accept
-        let old = History { u: self.u.clone(), p: self.p.clone(), r: self.r.clone(), s: self.s.clone() };
-        match &mut self.prev {
-            Some(pv) => {
-                pv.u.copy_from_slice(&self.u);
-                pv.p.copy_from_slice(&self.p);
-                pv.r.copy_from_slice(&self.r);
-                pv.s.copy_from_slice(&self.s);
-            }
-            None => self.prev = Some(old),
-        }
+        // accept: rotate the history (prev2 <- prev <- current), reusing buffers
+        let mut h = self.prev2.take().unwrap_or_else(|| History { u: vec![0.0; n + 1], p: vec![0.0; n + 1], r: vec![0.0; n + 1], s: vec![0.0; n + 1] });
+        h.u.copy_from_slice(&self.u);
+        h.p.copy_from_slice(&self.p);
+        h.r.copy_from_slice(&self.r);
+        h.s.copy_from_slice(&self.s);
+        self.prev2 = self.prev.replace(h);
+        self.prev_h = self.last_h;
         self.from_solver(&work.y);
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
@@ -500,7 +545,7 @@ impl Artery {
                 // viscous through-flow: Newton from the uniform state
                 let mode = Mode::Steady { p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
                 let mut y = work.y.clone();
-                if let Ok(k) = newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 30, 1e-11) {
+                if let Ok(k) = newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 30, 1e-11, &mut work.jac, false, &mut self.stats.jacobians) {
                     self.stats.static_iterations += k as u64;
                     work.y = y;
                     return Ok(());
@@ -532,7 +577,7 @@ impl Artery {
                         }
                     }
                     y[0][1] = pp;
-                    match newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 25, 1e-11) {
+                    match newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 25, 1e-11, &mut work.jac, false, &mut self.stats.jacobians) {
                         Ok(k) => {
                             self.stats.static_iterations += k as u64;
                             work.y = y;
@@ -562,6 +607,8 @@ impl Artery {
             Ok(()) => {
                 self.from_solver(&work.y);
                 self.prev = None;
+                self.prev2 = None;
+                self.prev_h = None;
                 self.last_h = None;
                 self.inflow = 0.0;
                 self.inflow_prev = 0.0;
@@ -661,7 +708,7 @@ impl Artery {
         let mut y = vec![Vector4::zeros(); self.params.n_cells + 1];
         self.to_solver(&self.u, &self.p, &self.r, &self.s, &mut y);
         (0..self.params.n_cells)
-            .map(|j| match discrete::midpoint(&y[j], &y[j + 1], w.grid.dx, w.grid.c_mid[j], &w.grid.mat) {
+            .map(|j| match discrete::midpoint(&y[j], &y[j + 1], w.grid.dx, w.grid.c_mid[j], &w.grid.mat, false) {
                 Ok(m) => m.t1 * self.scales.tension,
                 Err(_) => f64::NAN,
             })
@@ -669,30 +716,65 @@ impl Artery {
     }
 }
 
-/// Newton's method on the assembled system. Returns the number of iterations, or the iterations spent
-/// and a reason. Converged when the max-norm of the update is below `tol` (solver units).
-fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64) -> Result<usize, (usize, String)> {
+/// Newton's method on the assembled system, with the analytic Jacobian and its block factorisation
+/// kept between calls while it works (simplified Newton): `jac` tells whether `sys` holds valid
+/// factors. With `reuse = false` the Jacobian is refreshed every iteration (full Newton). With reuse,
+/// it is refreshed at the current iterate when the contraction rate |d_k|/|d_{k-1}| exceeds
+/// `REFRESH_RATE`. Converged when the max-norm of the update is below `tol` (solver units).
+/// Returns the number of iterations, or the iterations spent and a reason.
+#[allow(clippy::too_many_arguments)]
+fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64, jac: &mut bool, reuse: bool, nfac: &mut u64) -> Result<usize, (usize, String)> {
     let mut last = f64::INFINITY;
+    let mut stalls = 0usize;
     for it in 1..=max_it {
-        discrete::assemble(g, mode, y, sys, mids, true).map_err(|m| (it, m))?;
-        if !sys.solve_in_place() {
-            return Err((it, "singular or non-finite Newton linear system".into()));
+        if !reuse {
+            *jac = false;
         }
+        let refresh = !*jac;
+        if let Err(m) = discrete::assemble(g, mode, y, sys, mids, refresh) {
+            *jac = false;
+            return Err((it, m));
+        }
+        if refresh {
+            if !sys.factor() {
+                *jac = false;
+                return Err((it, "singular or non-finite Newton matrix".into()));
+            }
+            *jac = true;
+            *nfac += 1;
+        }
+        let mut b = std::mem::take(&mut sys.rhs);
+        let ok = sys.solve_factored(&mut b);
         let mut norm: f64 = 0.0;
-        for (yi, d) in y.iter_mut().zip(sys.rhs.iter()) {
+        for (yi, d) in y.iter_mut().zip(b.iter()) {
             *yi += d;
             norm = norm.max(d.amax());
         }
-        if !norm.is_finite() {
+        sys.rhs = b;
+        if !ok || !norm.is_finite() {
+            *jac = false;
             return Err((it, "non-finite Newton update".into()));
         }
-        if norm < tol {
+        let rate = norm / last;
+        // converged when the update, or the estimated remaining error rate/(1-rate) |d_k| of the
+        // linearly converging simplified iteration, is below tol
+        if norm < tol || (it >= 2 && rate < 0.5 && rate / (1.0 - rate) * norm < tol) {
             return Ok(it);
         }
-        if it >= 3 && norm > 0.9 * last {
-            return Err((it, format!("Newton not converging (update {norm:.3e} after {it} iterations, previous {last:.3e})")));
+        if rate > 0.9 {
+            stalls += 1;
+            if stalls >= 2 {
+                *jac = false;
+                return Err((it, format!("Newton not converging (update {norm:.3e} after {it} iterations, previous {last:.3e})")));
+            }
+        }
+        if rate > REFRESH_RATE {
+            // kept Jacobian too stale: refresh at the current iterate
+            *jac = false;
         }
         last = norm;
     }
+    *jac = false;
     Err((max_it, format!("Newton did not converge in {max_it} iterations (last update {last:.3e})")))
 }
+

@@ -48,40 +48,57 @@ impl BlockTridiag {
         }
     }
 
-    /// Block Thomas algorithm (block LU without inter-block pivoting, partial pivoting inside each
-    /// 4x4 diagonal block via nalgebra's LU). O(n) work. Destroys the matrix; the solution is left in
-    /// `rhs`. Returns false if a pivot block is singular or the result is not finite.
+    /// Block Thomas algorithm (block LU without inter-block pivoting): factor, then solve for `rhs`.
+    /// O(n) work. The solution is left in `rhs`. Returns false if a pivot block is singular or the
+    /// result is not finite.
     pub fn solve_in_place(&mut self) -> bool {
+        if !self.factor() {
+            return false;
+        }
+        let mut b = std::mem::take(&mut self.rhs);
+        let ok = self.solve_factored(&mut b);
+        self.rhs = b;
+        ok
+    }
+
+    /// Forward elimination of the matrix: diag[i] <- (diag[i] - lower[i] X_{i-1})^{-1},
+    /// upper[i] <- X_i = diag[i] upper[i]; lower[i] is kept. Afterwards `solve_factored` solves for any
+    /// right-hand side in 3 block mat-vecs a row. The 4x4 pivot blocks are inverted in closed form
+    /// (cofactors; invariant under the very different row scales of the equations).
+    pub fn factor(&mut self) -> bool {
         let n = self.rows();
-        // forward elimination: diag[i] <- diag[i] - lower[i] X_{i-1}, X_{i-1} = diag[i-1]^{-1} upper[i-1]
-        // (stored in upper[i-1]), rhs[i-1] <- diag[i-1]^{-1} rhs[i-1]
         for i in 0..n {
             if i > 0 {
                 let l = self.lower[i];
                 let x = self.upper[i - 1];
-                let y = self.rhs[i - 1];
                 self.diag[i] -= l * x;
-                self.rhs[i] -= l * y;
             }
-            let lu = self.diag[i].lu();
-            match lu.solve(&self.rhs[i]) {
-                Some(v) => self.rhs[i] = v,
+            match self.diag[i].try_inverse() {
+                Some(inv) => self.diag[i] = inv,
                 None => return false,
             }
             if i + 1 < n {
-                match lu.solve(&self.upper[i]) {
-                    Some(m) => self.upper[i] = m,
-                    None => return false,
-                }
+                self.upper[i] = self.diag[i] * self.upper[i];
             }
         }
-        // back substitution: x_i = y_i - X_i x_{i+1}
-        for i in (0..n.saturating_sub(1)).rev() {
-            let next = self.rhs[i + 1];
-            let xi = self.rhs[i] - self.upper[i] * next;
-            self.rhs[i] = xi;
+        self.diag.iter().all(|m| m.iter().all(|x| x.is_finite()))
+    }
+
+    /// Solve with the factors of [`BlockTridiag::factor`]; `b` (one vector a row) is overwritten by the solution.
+    pub fn solve_factored(&self, b: &mut [Vector4<f64>]) -> bool {
+        let n = self.rows();
+        for i in 0..n {
+            if i > 0 {
+                let prev = b[i - 1];
+                b[i] -= self.lower[i] * prev;
+            }
+            b[i] = self.diag[i] * b[i];
         }
-        self.rhs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+        for i in (0..n.saturating_sub(1)).rev() {
+            let next = b[i + 1];
+            b[i] -= self.upper[i] * next;
+        }
+        b.iter().all(|v| v.iter().all(|x| x.is_finite()))
     }
 }
 
