@@ -224,7 +224,7 @@ struct Work {
 }
 
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
-const NEWTON_TOL: f64 = 1e-10;
+const NEWTON_TOL: f64 = 1e-9;
 const NEWTON_MAX_IT: usize = 12;
 /// contraction rate above which the kept Jacobian is refreshed
 const REFRESH_RATE: f64 = 0.2;
