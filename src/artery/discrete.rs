@@ -247,9 +247,10 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         f[2] = lap;
         f[3] = y0[S];
         match mode {
-            Mode::Dynamic { h, a0, hist_a, .. } => {
-                // half cell [0, dx/2], divided by dx/2: (R_0^2)_t + (G_{1/2} - R_0^2 u_0)/(dx/2) = 0
-                f[0] = (a0 * y0[R] * y0[R] + hist_a[0]) / h + (y1[R] * y1[R] * y1[U] - y0[R] * y0[R] * y0[U]) / dx;
+            Mode::Dynamic { h, a0, hist_u, .. } => {
+                // momentum (2.1), (2.2) with one-sided differences:
+                //   u_t + u (u_1 - u_0)/dx + (p_1 - p_0)/(rho dx) + 8 mu u/(rho R^2) = 0
+                f[0] = (a0 * y0[U] + hist_u[0]) / h + y0[U] * (y1[U] - y0[U]) / dx + (y1[P] - y0[P]) / dx + 8.0 * g.mu * y0[U] / (y0[R] * y0[R]);
             }
             Mode::Steady { q_d, .. } => {
                 f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
@@ -266,10 +267,12 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             di[(3, S)] = 1.0;
             match mode {
                 Mode::Dynamic { h, a0, .. } => {
-                    di[(0, R)] = 2.0 * a0 * y0[R] / h - 2.0 * y0[R] * y0[U] / dx;
-                    di[(0, U)] = -y0[R] * y0[R] / dx;
-                    sys.upper[0][(0, R)] = 2.0 * y1[R] * y1[U] / dx;
-                    sys.upper[0][(0, U)] = y1[R] * y1[R] / dx;
+                    let mu = g.mu;
+                    di[(0, U)] = a0 / h + (y1[U] - 2.0 * y0[U]) / dx + 8.0 * mu / (y0[R] * y0[R]);
+                    di[(0, R)] = -16.0 * mu * y0[U] / (y0[R] * y0[R] * y0[R]);
+                    di[(0, P)] = -1.0 / dx;
+                    sys.upper[0][(0, U)] = y0[U] / dx;
+                    sys.upper[0][(0, P)] = 1.0 / dx;
                 }
                 Mode::Steady { .. } => {
                     di[(0, R)] = 2.0 * y0[R] * y0[U];
@@ -411,16 +414,18 @@ mod tests {
     }
 }
 
-/// The discrete global mass balance of a dynamic step, in solver units:
-/// B = (dx/2) F_0 + dx (F_1 + ... + F_{n-1}) + (dx/2) F_n over the mass rows F_i, which telescopes to
-/// B = (a0 V + hist_V)/(pi h) + R_n^2 u_n - R_0^2 u_0 with V = pi dx (A_0/2 + A_1 + ... + A_n/2).
-/// It is affine in u_0 with slope -R_0^2, so `u_0 += B / R_0^2` closes the balance exactly.
-pub fn mass_balance_residual(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
+/// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
+/// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
+/// V = pi dx (A_0/2 + A_1 + ... + A_{n-1} + A_n/2), A = R^2. Summing the control-volume balances of the
+/// inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) dA_0/dt, with
+/// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
+/// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
+pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
     let n = g.n;
     let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
     let mut dvdt = 0.5 * (a(0) + a(n));
     for i in 1..n {
         dvdt += a(i);
     }
-    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U] - y[0][R] * y[0][R] * y[0][U]
+    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U]
 }

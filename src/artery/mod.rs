@@ -248,6 +248,8 @@ pub struct Artery {
     prev2: Option<History>,
     /// size of the step before the last one (s)
     prev_h: Option<f64>,
+    /// inlet flow Q_u (m^3/s) of the last accepted step: the inlet flux of the discrete mass balance
+    q_u: f64,
     /// size of the last accepted step (s); None after new/equilibrate (next step is BDF1)
     last_h: Option<f64>,
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
@@ -294,6 +296,7 @@ impl Artery {
             prev2: None,
             prev_h: None,
             last_h: None,
+            q_u: 0.0,
             inflow: 0.0,
             inflow_prev: 0.0,
             volume_ref: 0.0,
@@ -465,20 +468,18 @@ impl Artery {
         }
         work.jac_key = key;
         let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL, &mut work.jac, true, &mut self.stats.jacobians);
-        // Close the global mass balance exactly (to round-off) through the inlet flux: the converged
-        // iterate satisfies the mass rows to the Newton tolerance; their weighted sum B depends on u_0
-        // only through Q_u, so u_0 += B/R_0^2 makes volume change == net boundary flux exactly. The
-        // correction is of the order of the Newton tolerance and is counted in the stats.
+        let mut g_in = 0.0;
         if its.is_ok() {
-            // the outlet condition pi R_n^2 u_n = Q_d exactly (it holds to the Newton tolerance)
+            // the outlet condition pi R_n^2 u_n = Q_d exactly (Newton leaves it to the tolerance)
             let rn = work.y[n][2];
             work.y[n][0] = q_d / sc.flow / (PI * rn * rn);
-            let b = discrete::mass_balance_residual(&work.grid, hs, a0, &work.hist_a, &work.y);
-            let du = b / (work.y[0][2] * work.y[0][2]);
-            if !(du.abs() <= 1e3 * NEWTON_TOL) {
-                return Err(format!("mass balance closure too large ({du:e}): Newton result inconsistent"));
+            // inlet flux of the discrete mass balance (see discrete::inlet_flux)
+            g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
+            let r0 = work.y[0][2];
+            let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0]) + 0.5 * work.grid.dx * (a0 * r0 * r0 + work.hist_a[0]) / hs;
+            if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
+                return Err(format!("inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"));
             }
-            work.y[0][0] += du;
         }
         match its {
             Ok(k) => {
@@ -500,6 +501,7 @@ impl Artery {
         self.prev2 = self.prev.replace(h);
         self.prev_h = self.last_h;
         self.from_solver(&work.y);
+        self.q_u = PI * g_in * sc.flow;
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
         let qnet = self.q_u() - q_d;
@@ -606,6 +608,8 @@ impl Artery {
         let out = match res {
             Ok(()) => {
                 self.from_solver(&work.y);
+                // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
+                self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
                 self.prev = None;
                 self.prev2 = None;
                 self.prev_h = None;
@@ -633,8 +637,15 @@ impl Artery {
     pub fn set_time(&mut self, t: f64) {
         self.time = t;
     }
-    /// Inlet flow Q_u = pi R_0^2 u_0 (m^3/s): exactly the flux of the inlet half cell of the mass balance.
+    /// Inlet flow Q_u (m^3/s): the flux into the inlet half cell [0, dx/2] of the discrete mass
+    /// balance, Q_u = pi ((R_0^2 u_0 + R_1^2 u_1)/2 + (dx/2) d(R_0^2)/dt) (BDF derivative), evaluated
+    /// as dV/dt + Q_d so that the discrete volume changes exactly by the boundary fluxes. It differs
+    /// from pi R_0^2 u_0 by O(dx) (see [`Artery::q_u_node`]). After `equilibrate`: pi R_0^2 u_0 = Q_d.
     pub fn q_u(&self) -> f64 {
+        self.q_u
+    }
+    /// pi R_0^2 u_0 (m^3/s), the inlet node's own flow (diagnostic).
+    pub fn q_u_node(&self) -> f64 {
         PI * self.r[0] * self.r[0] * self.u[0]
     }
     /// Outlet transmural pressure p_d = p_n (Pa).
@@ -716,65 +727,109 @@ impl Artery {
     }
 }
 
-/// Newton's method on the assembled system, with the analytic Jacobian and its block factorisation
-/// kept between calls while it works (simplified Newton): `jac` tells whether `sys` holds valid
-/// factors. With `reuse = false` the Jacobian is refreshed every iteration (full Newton). With reuse,
-/// it is refreshed at the current iterate when the contraction rate |d_k|/|d_{k-1}| exceeds
-/// `REFRESH_RATE`. Converged when the max-norm of the update is below `tol` (solver units).
-/// Returns the number of iterations, or the iterations spent and a reason.
+/// Damped Newton's method (error-oriented, after Deuflhard's NLEQ-ERR) on the assembled system, with
+/// the analytic Jacobian and its block factorisation kept between calls while it works (simplified
+/// Newton). `jac` tells whether `sys` holds valid factors.
+///
+/// Each iteration: correction d = -J^{-1} F(y); trial y + lambda d; simplified correction
+/// d' = -J^{-1} F(y + lambda d) with the same factors. The trial is accepted if the natural
+/// monotonicity test |d'| <= (1 - lambda/4) |d| holds; otherwise the Jacobian is refreshed at y (if
+/// it was not fresh) or lambda is halved (down to 1/64). After acceptance, d' is the next correction
+/// (no new residual needed) unless the contraction rate |d'|/|d| exceeds `REFRESH_RATE` (or
+/// `reuse` is false), in which case the Jacobian is refreshed. Converged when, with a full step,
+/// |d'| < tol or the estimated remaining error rate/(1-rate) |d'| < tol; d' is then applied.
+/// The count returned (and used against `max_it`) is the number of residual evaluations.
 #[allow(clippy::too_many_arguments)]
 fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64, jac: &mut bool, reuse: bool, nfac: &mut u64) -> Result<usize, (usize, String)> {
-    let mut last = f64::INFINITY;
-    let mut stalls = 0usize;
-    for it in 1..=max_it {
-        if !reuse {
-            *jac = false;
-        }
-        let refresh = !*jac;
+    let debug = std::env::var_os("ARTERY_DEBUG").is_some();
+    let norm = |d: &[Vector4<f64>]| d.iter().fold(0.0f64, |m, v| m.max(v.amax()));
+    let mut evals = 0usize;
+    // correction at y, refreshing the Jacobian if asked or needed
+    let mut correction = |y: &[Vector4<f64>], refresh: bool, sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: &mut bool, evals: &mut usize| -> Result<Vec<Vector4<f64>>, String> {
+        let refresh = refresh || !*jac;
+        *evals += 1;
         if let Err(m) = discrete::assemble(g, mode, y, sys, mids, refresh) {
-            *jac = false;
-            return Err((it, m));
+            if refresh {
+                *jac = false;
+            }
+            return Err(m);
         }
         if refresh {
             if !sys.factor() {
                 *jac = false;
-                return Err((it, "singular or non-finite Newton matrix".into()));
+                return Err("singular or non-finite Newton matrix".into());
             }
             *jac = true;
             *nfac += 1;
         }
         let mut b = std::mem::take(&mut sys.rhs);
         let ok = sys.solve_factored(&mut b);
-        let mut norm: f64 = 0.0;
-        for (yi, d) in y.iter_mut().zip(b.iter()) {
-            *yi += d;
-            norm = norm.max(d.amax());
-        }
+        let out = b.clone();
         sys.rhs = b;
-        if !ok || !norm.is_finite() {
+        if ok { Ok(out) } else { Err("non-finite Newton correction".into()) }
+    };
+    let mut fresh = !*jac || !reuse;
+    let mut d = correction(y, !reuse, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+    let mut nd = norm(&d);
+    if nd < tol {
+        for (yi, di) in y.iter_mut().zip(&d) {
+            *yi += di;
+        }
+        return Ok(evals);
+    }
+    let mut lambda: f64 = 1.0;
+    let mut trial = y.to_vec();
+    loop {
+        if evals >= max_it {
             *jac = false;
-            return Err((it, "non-finite Newton update".into()));
+            return Err((evals, format!("Newton did not converge in {max_it} residual evaluations (last correction {nd:.3e})")));
         }
-        let rate = norm / last;
-        // converged when the update, or the estimated remaining error rate/(1-rate) |d_k| of the
-        // linearly converging simplified iteration, is below tol
-        if norm < tol || (it >= 2 && rate < 0.5 && rate / (1.0 - rate) * norm < tol) {
-            return Ok(it);
+        for ((t, yi), di) in trial.iter_mut().zip(y.iter()).zip(&d) {
+            *t = yi + di * lambda;
         }
-        if rate > 0.9 {
-            stalls += 1;
-            if stalls >= 2 {
+        let dbar = correction(&trial, false, sys, mids, jac, &mut evals);
+        let (theta, dbar) = match dbar {
+            Ok(v) => (norm(&v) / nd, Some(v)),
+            Err(_) => (f64::INFINITY, None),
+        };
+        if debug {
+            eprintln!("  newton eval {evals} fresh {fresh} lambda {lambda} |d| {nd:.3e} theta {theta:.3e}");
+        }
+        if theta <= 1.0 - lambda / 4.0 {
+            let dbar = dbar.unwrap();
+            y.copy_from_slice(&trial);
+            let nbar = theta * nd;
+            if lambda == 1.0 && (nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol)) {
+                for (yi, di) in y.iter_mut().zip(&dbar) {
+                    *yi += di;
+                }
+                return Ok(evals);
+            }
+            if theta > REFRESH_RATE || lambda < 1.0 || !reuse {
+                d = correction(y, true, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+                fresh = true;
+            } else {
+                d = dbar;
+                fresh = false;
+            }
+            nd = norm(&d);
+            if nd < tol {
+                for (yi, di) in y.iter_mut().zip(&d) {
+                    *yi += di;
+                }
+                return Ok(evals);
+            }
+            lambda = (2.0 * lambda).min(1.0);
+        } else if !fresh {
+            d = correction(y, true, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+            nd = norm(&d);
+            fresh = true;
+        } else {
+            lambda *= 0.5;
+            if lambda < 1.0 / 64.0 {
                 *jac = false;
-                return Err((it, format!("Newton not converging (update {norm:.3e} after {it} iterations, previous {last:.3e})")));
+                return Err((evals, format!("damped Newton failed: no acceptable step down to lambda = 1/64 (correction {nd:.3e}, contraction {theta:.3e})")));
             }
         }
-        if rate > REFRESH_RATE {
-            // kept Jacobian too stale: refresh at the current iterate
-            *jac = false;
-        }
-        last = norm;
     }
-    *jac = false;
-    Err((max_it, format!("Newton did not converge in {max_it} iterations (last update {last:.3e})")))
 }
-

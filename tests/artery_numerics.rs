@@ -1,0 +1,232 @@
+//! Numerical checks of the 1D segment: (d) discrete mass conservation, (e) observed orders of
+//! convergence in dt and dx, (h) refused parameters and inputs, wall collapse as a clean error, state
+//! cloning and serialisation.
+use artery_cosim::artery::{Artery, ArteryError, ArteryParams};
+use std::f64::consts::PI;
+
+const MMHG: f64 = 133.322;
+
+fn p_inlet(t: f64) -> f64 {
+    let tc = t % 0.8;
+    let pulse = if tc < 0.3 { (PI * tc / 0.3).sin().powi(2) } else { 0.0 };
+    (80.0 + 40.0 * pulse) * MMHG
+}
+
+/// Run the physiological pulse with a resistive outlet, communication steps `hs` (cycled), and
+/// return (volume change, BDF-weighted net inflow, trapezoid integral of Q_u - Q_d over the outputs).
+fn mass_run(n: usize, dt_max: f64, hs: &[f64], t_end: f64) -> (f64, f64, f64) {
+    let params = ArteryParams { n_cells: n, dt_max, ..Default::default() };
+    let r_out = 90.0 * MMHG / 8.3e-5;
+    let mut a = Artery::new(params).unwrap();
+    a.equilibrate(p_inlet(0.0), p_inlet(0.0) / r_out).unwrap();
+    let v0 = a.volume();
+    assert_eq!(v0, a.volume_at_reset());
+    let mut trap = 0.0;
+    let mut q_prev = a.q_u() - p_inlet(0.0) / r_out;
+    let mut k = 0;
+    while a.time() < t_end - 1e-12 {
+        let h = hs[k % hs.len()].min(t_end - a.time());
+        k += 1;
+        let q_d = a.p_d() / r_out;
+        let t_new = a.time() + h;
+        a.advance(h, p_inlet(t_new), q_d).unwrap();
+        let q = a.q_u() - q_d;
+        trap += 0.5 * h * (q + q_prev);
+        q_prev = q;
+    }
+    (a.volume() - v0, a.net_inflow(), trap)
+}
+
+/// (d) the change of V_segment equals the time integral of Q_u - Q_d: exactly (1e-8 relative; measured
+/// ~1e-12) with the scheme's own BDF weights, also with varying communication steps (variable-step
+/// BDF2); the trapezoid rule on the outputs agrees to O(dt^2).
+#[test]
+fn mass_is_conserved() {
+    // a mix of communication steps: fmpy-like 12.8 ms (128 internal steps), the internal step, odd ones
+    let (dv, inflow, _) = mass_run(200, 1e-4, &[0.0128, 1e-4, 3.3e-5, 7.7e-4], 0.35);
+    let rel = (dv - inflow).abs() / dv.abs();
+    eprintln!("variable steps: dV = {dv:.6e} m^3, BDF net inflow = {inflow:.6e} m^3, rel. difference {rel:.2e}");
+    assert!(dv.abs() > 1e-8, "the test needs a real volume change");
+    assert!(rel < 1e-8);
+
+    let (dv1, i1, tr1) = mass_run(100, 2e-4, &[2e-4], 0.3);
+    let (dv2, i2, tr2) = mass_run(100, 1e-4, &[1e-4], 0.3);
+    let (e1, e2) = ((tr1 - dv1).abs() / dv1.abs(), (tr2 - dv2).abs() / dv2.abs());
+    eprintln!("trapezoid vs dV: dt = 2e-4: {e1:.3e}, dt = 1e-4: {e2:.3e} (ratio {:.2}); BDF: {:.1e}, {:.1e}", e1 / e2, (dv1 - i1).abs() / dv1.abs(), (dv2 - i2).abs() / dv2.abs());
+    assert!((dv1 - i1).abs() < 1e-8 * dv1.abs() && (dv2 - i2).abs() < 1e-8 * dv2.abs());
+    assert!(e2 < 1e-3, "trapezoid rule far off: {e2}");
+    assert!(e1 / e2 > 3.0 && e1 / e2 < 5.0, "trapezoid discrepancy not O(dt^2): ratio {}", e1 / e2);
+}
+
+/// A smooth nonlinear problem: prestressed state at 75 mmHg, a 15 mmHg sin^2 pulse of 20 ms, closed
+/// outlet, 25 ms. Returns (R, u, p) at the nodes of the coarsest grid (every `stride`-th node).
+fn smooth_run(n: usize, dt: f64, stride: usize) -> Vec<[f64; 3]> {
+    let params = ArteryParams { n_cells: n, dt_max: dt, ..Default::default() };
+    let p0 = 75.0 * MMHG;
+    let mut a = Artery::new(params).unwrap();
+    a.equilibrate(p0, 0.0).unwrap();
+    let steps = (0.025 / dt).round() as usize;
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let pin = p0 + if t < 0.02 { 15.0 * MMHG * (PI * t / 0.02).sin().powi(2) } else { 0.0 };
+        a.advance(dt, pin, 0.0).unwrap();
+    }
+    (0..=n).step_by(stride).map(|i| [a.r()[i], a.u()[i], a.p()[i]]).collect()
+}
+
+fn diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> [f64; 3] {
+    let mut d = [0.0f64; 3];
+    for (x, y) in a.iter().zip(b) {
+        for k in 0..3 {
+            d[k] = d[k].max((x[k] - y[k]).abs());
+        }
+    }
+    d
+}
+
+/// (e) observed order ~2 in dt (n fixed) and in dx (dt small), from successive differences.
+#[test]
+fn observed_orders_of_convergence() {
+    // time: n = 100, dt = 4e-4 ... 5e-5
+    let dts = [4e-4, 2e-4, 1e-4, 5e-5];
+    let sols: Vec<_> = dts.iter().map(|&dt| smooth_run(100, dt, 1)).collect();
+    let d: Vec<[f64; 3]> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
+    for var in 0..3 {
+        let o1 = (d[0][var] / d[1][var]).log2();
+        let o2 = (d[1][var] / d[2][var]).log2();
+        eprintln!("dt order, {}: differences {:.3e} {:.3e} {:.3e}, orders {o1:.2} {o2:.2}", ["R", "u", "p"][var], d[0][var], d[1][var], d[2][var]);
+        assert!(o2 > 1.7 && o2 < 2.4, "time order {o2}");
+    }
+    // space: n = 50 ... 400 at dt = 2.5e-5, compared on the n = 50 nodes
+    let ns = [50usize, 100, 200, 400];
+    let sols: Vec<_> = ns.iter().map(|&n| smooth_run(n, 2.5e-5, n / 50)).collect();
+    let d: Vec<[f64; 3]> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
+    for var in 0..3 {
+        let o1 = (d[0][var] / d[1][var]).log2();
+        let o2 = (d[1][var] / d[2][var]).log2();
+        eprintln!("dx order, {}: differences {:.3e} {:.3e} {:.3e}, orders {o1:.2} {o2:.2}", ["R", "u", "p"][var], d[0][var], d[1][var], d[2][var]);
+        assert!(o2 > 1.7 && o2 < 2.4, "space order {o2}");
+    }
+}
+
+fn expect_param(p: ArteryParams, name: &str) {
+    match Artery::new(p) {
+        Err(ArteryError::Parameter { name: got, message }) => {
+            assert_eq!(got, name, "{message}");
+            assert!(!message.is_empty());
+        }
+        other => panic!("{name}: expected a parameter error, got {other:?}"),
+    }
+}
+
+/// (h) bad parameters are refused, naming the parameter (FMI variable name).
+#[test]
+fn bad_parameters_are_refused_by_name() {
+    let d = ArteryParams::default;
+    assert!(d().validate().is_ok());
+    expect_param(ArteryParams { n_cells: 3, ..d() }, "n_cells");
+    expect_param(ArteryParams { c0: 0.0, ..d() }, "c0");
+    expect_param(ArteryParams { c0: -1.0, ..d() }, "c0");
+    expect_param(ArteryParams { c0: f64::NAN, ..d() }, "c0");
+    expect_param(ArteryParams { r_star: 0.0, ..d() }, "R_star");
+    expect_param(ArteryParams { c1: 0.0, ..d() }, "c1");
+    expect_param(ArteryParams { c3: 0.4, ..d() }, "c3"); // c1 c2 <= c3^2
+    expect_param(ArteryParams { c2: f64::INFINITY, ..d() }, "c2");
+    expect_param(ArteryParams { rho: 0.0, ..d() }, "rho");
+    expect_param(ArteryParams { mu: -1e-3, ..d() }, "mu");
+    expect_param(ArteryParams { length: 0.0, ..d() }, "L");
+    expect_param(ArteryParams { l_star: -0.08, ..d() }, "L_star");
+    expect_param(ArteryParams { dt_max: 0.0, ..d() }, "dt_max");
+    expect_param(ArteryParams { c_s: 0.0, ..d() }, "c_s");
+    expect_param(ArteryParams { sigma: 0.0, ..d() }, "sigma");
+    expect_param(ArteryParams { x_star: 0.09, ..d() }, "x_star");
+    expect_param(ArteryParams { x_star: -0.01, ..d() }, "x_star");
+    expect_param(ArteryParams { x_star: f64::NAN, ..d() }, "x_star");
+    let e = Artery::new(ArteryParams { n_cells: 2, ..d() }).unwrap_err();
+    assert!(e.to_string().starts_with("invalid parameter n_cells:"), "{e}");
+}
+
+/// (h) NaN/inf inputs and non-positive step sizes are refused (Input error, state untouched).
+#[test]
+fn bad_inputs_are_refused() {
+    let mut a = Artery::new(ArteryParams { n_cells: 20, ..Default::default() }).unwrap();
+    a.equilibrate(1e4, 0.0).unwrap();
+    let r = a.r().to_vec();
+    for (h, p, q, name) in [(1e-3, f64::NAN, 0.0, "p_u"), (1e-3, 1e4, f64::INFINITY, "Q_d"), (0.0, 1e4, 0.0, "h"), (-1.0, 1e4, 0.0, "h"), (f64::NAN, 1e4, 0.0, "h")] {
+        match a.advance(h, p, q) {
+            Err(ArteryError::Input { name: got, .. }) => assert_eq!(got, name),
+            other => panic!("expected input error for {name}, got {other:?}"),
+        }
+    }
+    assert!(matches!(a.equilibrate(f64::NAN, 0.0), Err(ArteryError::Input { .. })));
+    assert_eq!(a.r(), &r[..]);
+    assert_eq!(a.time(), 0.0);
+}
+
+/// (h) a pressure so negative that the wall collapses is an Err(Solver), not a panic, with the state
+/// at the last good internal step, which can be resumed.
+#[test]
+fn wall_collapse_is_a_clean_solver_error() {
+    let params = ArteryParams { n_cells: 50, ..Default::default() };
+    // collapse threshold at the inlet: p < -c2 e^{c2/4} c0/R* (about -6.9 kPa)
+    assert!(params.laplace_radius(-6.0e3).is_some());
+    assert!(params.laplace_radius(-8.0e3).is_none());
+    let mut a = Artery::new(params.clone()).unwrap();
+    a.equilibrate(2e3, 0.0).unwrap();
+    a.advance(0.01, 2e3, 0.0).unwrap();
+    let (t, r) = (a.time(), a.r().to_vec());
+    match a.advance(0.01, -2e4, 0.0) {
+        Err(ArteryError::Solver { time, message }) => {
+            eprintln!("collapse at once: t = {time}: {message}");
+            assert_eq!(time, t);
+        }
+        other => panic!("expected a solver error, got {other:?}"),
+    }
+    assert_eq!(a.time(), t);
+    assert_eq!(a.r(), &r[..]);
+    assert!(a.stats().rejected_steps >= 6);
+    // resumable
+    a.advance(0.01, 2e3, 0.0).unwrap();
+    assert!((a.time() - (t + 0.01)).abs() < 1e-15);
+    assert!(matches!(a.equilibrate(-2e4, 0.0), Err(ArteryError::Solver { .. })));
+
+    // a drop the inlet can carry, but whose reflection at the closed outlet collapses the wall later
+    let mut b = Artery::new(params).unwrap();
+    b.equilibrate(0.0, 0.0).unwrap();
+    let res = b.advance(0.2, -6.0e3, 0.0);
+    eprintln!("delayed collapse: {res:?}, time {}", b.time());
+    match res {
+        Err(ArteryError::Solver { time, .. }) => {
+            assert!(time > 0.0 && time < 0.2, "failure after some good steps: {time}");
+            assert_eq!(b.time(), time);
+            assert!(b.r().iter().all(|r| *r > 0.0 && r.is_finite()));
+            // the state at the last good time is consistent: it can be continued with a sane input
+            b.advance(1e-3, 0.0, 0.0).unwrap();
+        }
+        other => panic!("expected a delayed solver error, got {other:?}"),
+    }
+}
+
+/// The solver state clones (FMU get/set state) and serialises (postcard): the continuation of a
+/// clone is bitwise identical; that of a deserialised copy agrees to the Newton tolerance (its
+/// kept Jacobian is rebuilt).
+#[test]
+fn state_clones_and_serialises() {
+    let mut a = Artery::new(ArteryParams { n_cells: 60, ..Default::default() }).unwrap();
+    a.equilibrate(p_inlet(0.0), 0.0).unwrap();
+    a.advance(0.05, p_inlet(0.05), 0.0).unwrap();
+    let bytes = postcard::to_stdvec(&a).unwrap();
+    let mut b: Artery = postcard::from_bytes(&bytes).unwrap();
+    let mut c = a.clone();
+    for k in 1..=20 {
+        let t = 0.05 + k as f64 * 1e-3;
+        a.advance(1e-3, p_inlet(t), 0.0).unwrap();
+        b.advance(1e-3, p_inlet(t), 0.0).unwrap();
+        c.advance(1e-3, p_inlet(t), 0.0).unwrap();
+    }
+    assert_eq!(a.r(), c.r());
+    assert_eq!(a.time(), b.time());
+    let dr = a.r().iter().zip(b.r()).map(|(x, y)| ((x - y) / x).abs()).fold(0.0, f64::max);
+    eprintln!("serialised state: {} bytes, max rel. R difference after 20 ms: {dr:.2e}", bytes.len());
+    assert!(dr < 1e-8);
+}
