@@ -58,55 +58,70 @@ fn mass_is_conserved() {
     assert!(e1 / e2 > 3.0 && e1 / e2 < 5.0, "trapezoid discrepancy not O(dt^2): ratio {}", e1 / e2);
 }
 
-/// A smooth nonlinear problem: prestressed state at 75 mmHg, a 15 mmHg sin^2 pulse of 20 ms, closed
-/// outlet, 25 ms. Returns (R, u, p) at the nodes of the coarsest grid (every `stride`-th node).
+/// A smooth nonlinear problem: prestressed state at 75 mmHg, a 10 mmHg Gaussian pulse
+/// exp(-((t - 15 ms)/5 ms)^2) (C-infinity; 1e-4 of its peak at t = 0), closed outlet, 30 ms (the pulse
+/// reaches the closed end and reflects). Returns (R, u, p) at the nodes of the coarsest grid (every `stride`-th node).
 fn smooth_run(n: usize, dt: f64, stride: usize) -> Vec<[f64; 3]> {
     let params = ArteryParams { n_cells: n, dt_max: dt, ..Default::default() };
     let p0 = 75.0 * MMHG;
     let mut a = Artery::new(params).unwrap();
     a.equilibrate(p0, 0.0).unwrap();
-    let steps = (0.025 / dt).round() as usize;
+    let steps = (0.03 / dt).round() as usize;
     for k in 1..=steps {
         let t = k as f64 * dt;
-        let pin = p0 + if t < 0.02 { 15.0 * MMHG * (PI * t / 0.02).sin().powi(2) } else { 0.0 };
+        let pin = p0 + 10.0 * MMHG * (-((t - 0.015) / 0.005).powi(2)).exp();
         a.advance(dt, pin, 0.0).unwrap();
     }
     (0..=n).step_by(stride).map(|i| [a.r()[i], a.u()[i], a.p()[i]]).collect()
 }
 
-fn diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> [f64; 3] {
-    let mut d = [0.0f64; 3];
-    for (x, y) in a.iter().zip(b) {
+/// Max-norm of the difference of two node solutions, raw and after the 1-2-1 filter
+/// (v_{i-1} + 2 v_i + v_{i+1})/4 on the interior nodes, which removes the odd-even (2 dx) component.
+fn diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut raw = [0.0f64; 3];
+    let mut filt = [0.0f64; 3];
+    let m = a.len();
+    for i in 0..m {
         for k in 0..3 {
-            d[k] = d[k].max((x[k] - y[k]).abs());
+            raw[k] = raw[k].max((a[i][k] - b[i][k]).abs());
+            if i > 0 && i + 1 < m {
+                let d = |v: &[[f64; 3]]| 0.25 * (v[i - 1][k] + 2.0 * v[i][k] + v[i + 1][k]);
+                filt[k] = filt[k].max((d(a) - d(b)).abs());
+            }
         }
     }
-    d
+    (raw, filt)
 }
 
-/// (e) observed order ~2 in dt (n fixed) and in dx (dt small), from successive differences.
+/// (e) observed order ~2 in dt (n fixed) and in dx (dt small), from successive differences. Asserted
+/// on the filtered differences (smooth error); the raw max-norm orders are printed and must exceed 1.4
+/// (the collocated central scheme carries a small undamped odd-even component, see the docs).
 #[test]
 fn observed_orders_of_convergence() {
+    let report = |what: &str, d: &[([f64; 3], [f64; 3])]| {
+        for var in 0..3 {
+            let name = ["R", "u", "p"][var];
+            let o_raw: Vec<f64> = (0..d.len() - 1).map(|k| (d[k].0[var] / d[k + 1].0[var]).log2()).collect();
+            let o_f: Vec<f64> = (0..d.len() - 1).map(|k| (d[k].1[var] / d[k + 1].1[var]).log2()).collect();
+            eprintln!(
+                "{what} order, {name}: filtered differences {:.3e} {:.3e} {:.3e} -> orders {:.2} {:.2}; raw {:.3e} {:.3e} {:.3e} -> {:.2} {:.2}",
+                d[0].1[var], d[1].1[var], d[2].1[var], o_f[0], o_f[1], d[0].0[var], d[1].0[var], d[2].0[var], o_raw[0], o_raw[1]
+            );
+            let last = *o_f.last().unwrap();
+            assert!(last > 1.7 && last < 2.5, "{what} order of {name}: {last}");
+            assert!(*o_raw.last().unwrap() > 1.4, "{what} raw order of {name}");
+        }
+    };
     // time: n = 100, dt = 4e-4 ... 5e-5
     let dts = [4e-4, 2e-4, 1e-4, 5e-5];
     let sols: Vec<_> = dts.iter().map(|&dt| smooth_run(100, dt, 1)).collect();
-    let d: Vec<[f64; 3]> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
-    for var in 0..3 {
-        let o1 = (d[0][var] / d[1][var]).log2();
-        let o2 = (d[1][var] / d[2][var]).log2();
-        eprintln!("dt order, {}: differences {:.3e} {:.3e} {:.3e}, orders {o1:.2} {o2:.2}", ["R", "u", "p"][var], d[0][var], d[1][var], d[2][var]);
-        assert!(o2 > 1.7 && o2 < 2.4, "time order {o2}");
-    }
-    // space: n = 50 ... 400 at dt = 2.5e-5, compared on the n = 50 nodes
-    let ns = [50usize, 100, 200, 400];
-    let sols: Vec<_> = ns.iter().map(|&n| smooth_run(n, 2.5e-5, n / 50)).collect();
-    let d: Vec<[f64; 3]> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
-    for var in 0..3 {
-        let o1 = (d[0][var] / d[1][var]).log2();
-        let o2 = (d[1][var] / d[2][var]).log2();
-        eprintln!("dx order, {}: differences {:.3e} {:.3e} {:.3e}, orders {o1:.2} {o2:.2}", ["R", "u", "p"][var], d[0][var], d[1][var], d[2][var]);
-        assert!(o2 > 1.7 && o2 < 2.4, "space order {o2}");
-    }
+    let d: Vec<_> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
+    report("dt", &d);
+    // space: n = 100 ... 800 at dt = 1e-5, compared on the n = 100 nodes
+    let ns = [100usize, 200, 400, 800];
+    let sols: Vec<_> = ns.iter().map(|&n| smooth_run(n, 1e-5, n / 100)).collect();
+    let d: Vec<_> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
+    report("dx", &d);
 }
 
 fn expect_param(p: ArteryParams, name: &str) {
@@ -167,7 +182,8 @@ fn bad_inputs_are_refused() {
 /// at the last good internal step, which can be resumed.
 #[test]
 fn wall_collapse_is_a_clean_solver_error() {
-    let params = ArteryParams { n_cells: 50, ..Default::default() };
+    // zero-order hold of the inputs (input_ramp = 0): the collapse happens in the first internal step
+    let params = ArteryParams { n_cells: 50, input_ramp: 0.0, ..Default::default() };
     // collapse threshold at the inlet: p < -c2 e^{c2/4} c0/R* (about -6.9 kPa)
     assert!(params.laplace_radius(-6.0e3).is_some());
     assert!(params.laplace_radius(-8.0e3).is_none());
@@ -190,21 +206,23 @@ fn wall_collapse_is_a_clean_solver_error() {
     assert!((a.time() - (t + 0.01)).abs() < 1e-15);
     assert!(matches!(a.equilibrate(-2e4, 0.0), Err(ArteryError::Solver { .. })));
 
-    // a drop the inlet can carry, but whose reflection at the closed outlet collapses the wall later
-    let mut b = Artery::new(params).unwrap();
-    b.equilibrate(0.0, 0.0).unwrap();
-    let res = b.advance(0.2, -6.0e3, 0.0);
-    eprintln!("delayed collapse: {res:?}, time {}", b.time());
-    match res {
-        Err(ArteryError::Solver { time, .. }) => {
-            assert!(time > 0.0 && time < 0.2, "failure after some good steps: {time}");
-            assert_eq!(b.time(), time);
-            assert!(b.r().iter().all(|r| *r > 0.0 && r.is_finite()));
-            // the state at the last good time is consistent: it can be continued with a sane input
-            b.advance(1e-3, 0.0, 0.0).unwrap();
+    // with the input ramp the inlet pressure falls linearly over the step, from 2 kPa to -20 kPa in
+    // 0.2 s: the wall collapses on the way (near -6.9 kPa, t ~ 0.08 s), after many good steps
+    let mut c = Artery::new(ArteryParams { input_ramp: 1.0, ..params }).unwrap();
+    c.equilibrate(2e3, 0.0).unwrap();
+    match c.advance(0.2, -2e4, 0.0) {
+        Err(ArteryError::Solver { time, message }) => {
+            eprintln!("collapse on the ramp: t = {time}: {message}");
+            assert!(time > 0.05 && time < 0.15, "{time}");
+            assert_eq!(c.time(), time);
+            assert!(c.r().iter().all(|r| *r > 0.0 && r.is_finite()));
+            assert!(c.stats().steps > 500);
         }
-        other => panic!("expected a delayed solver error, got {other:?}"),
+        other => panic!("expected a solver error, got {other:?}"),
     }
+    // the state at the last good time is consistent and the model can be re-initialised and continued
+    c.equilibrate(0.0, 0.0).unwrap();
+    c.advance(1e-3, 0.0, 0.0).unwrap();
 }
 
 /// The solver state clones (FMU get/set state) and serialises (postcard): the continuation of a

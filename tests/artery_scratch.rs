@@ -1,19 +1,16 @@
 use artery_cosim::artery::{Artery, ArteryParams};
 const MMHG: f64 = 133.322;
+fn smooth_run(n: usize, dt: f64, stride: usize) -> Vec<[f64; 4]> {
+    let params = ArteryParams { n_cells: n, dt_max: dt, ..Default::default() };
+    let p0 = 75.0 * MMHG;
+    let mut a = Artery::new(params).unwrap();
+    a.equilibrate(p0, 0.0).unwrap();
+    let steps = (0.03 / dt).round() as usize;
+    for k in 1..=steps { let t = k as f64 * dt; let pin = p0 + 10.0 * MMHG * (-((t - 0.015) / 0.005).powi(2)).exp(); a.advance(dt, pin, 0.0).unwrap(); }
+    (0..=n).step_by(stride).map(|i| [a.r()[i], a.u()[i], a.p()[i], a.s()[i]]).collect()
+}
 #[test]
 fn probe() {
-    for n in [200usize, 800] {
-    for jump in [-5.0, -10.0, 20.0, -20.0] {
-        for ramp in [1e-4, 1e-3, 3e-3] {
-            let params = ArteryParams { n_cells: n, ..Default::default() };
-            let mut a = Artery::new(params).unwrap();
-            a.equilibrate(100.0 * MMHG, 0.0).unwrap();
-            let m = 16;
-            let mut res = Ok(());
-            for k in 1..=m { res = a.advance(ramp / m as f64, (100.0 + jump * k as f64 / m as f64) * MMHG, 0.0); if res.is_err() { break; } }
-            if res.is_ok() { res = a.advance(0.02, (100.0 + jump) * MMHG, 0.0); }
-            eprintln!("n {n} jump {jump} ramp {ramp}: {:?} t {} rejected {}", res.as_ref().err().map(|e| e.to_string().chars().take(150).collect::<String>()), a.time(), a.stats().rejected_steps);
-        }
-    }
-    }
+    let s: Vec<_> = [200usize, 400, 800].iter().map(|&n| smooth_run(n, 1e-5, n / 100)).collect();
+    for i in (0..=100).step_by(4) { eprintln!("{i} R {:+.3e} {:+.3e}   S {:+.3e} {:+.3e}", s[0][i][0]-s[1][i][0], s[1][i][0]-s[2][i][0], s[0][i][3]-s[1][i][3], s[1][i][3]-s[2][i][3]); }
 }

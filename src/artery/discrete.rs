@@ -296,7 +296,9 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         match mode {
             Mode::Dynamic { h, a0, hist_a, .. } => {
                 // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
-                f[1] = (a0 * yn[R] * yn[R] + hist_a[n]) / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
+                // with the half-cell average A_bar = (3 A_n + A_{n-1})/4 (linear profile over the half cell)
+                let abar = 0.25 * (a0 * (3.0 * yn[R] * yn[R] + ym[R] * ym[R]) + 3.0 * hist_a[n] + hist_a[n - 1]);
+                f[1] = abar / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
             }
             Mode::Steady { .. } => {
                 f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U] + 4.0 * g.mu * dx * (yn[U] / (yn[R] * yn[R]) + ym[U] / (ym[R] * ym[R]));
@@ -314,9 +316,9 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             di[(3, S)] = 1.0;
             match mode {
                 Mode::Dynamic { h, a0, .. } => {
-                    di[(1, R)] = 2.0 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
+                    di[(1, R)] = 1.5 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
                     di[(1, U)] = yn[R] * yn[R] / dx;
-                    sys.lower[n][(1, R)] = -2.0 * ym[R] * ym[U] / dx;
+                    sys.lower[n][(1, R)] = 0.5 * a0 * ym[R] / h - 2.0 * ym[R] * ym[U] / dx;
                     sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
                 }
                 Mode::Steady { .. } => {
@@ -416,16 +418,32 @@ mod tests {
 
 /// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
 /// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
-/// V = pi dx (A_0/2 + A_1 + ... + A_{n-1} + A_n/2), A = R^2. Summing the control-volume balances of the
-/// inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) dA_0/dt, with
+/// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]). Summing the control-volume balances of
+/// the inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) d/dt (3 A_0 + A_1)/4, with
 /// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
 /// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
 pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
     let n = g.n;
     let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
-    let mut dvdt = 0.5 * (a(0) + a(n));
-    for i in 1..n {
-        dvdt += a(i);
+    let mut dvdt = 0.0;
+    for (i, w) in volume_weights(n) {
+        dvdt += w * a(i);
     }
     g.dx * dvdt + y[n][R] * y[n][R] * y[n][U]
+}
+
+/// Quadrature weights (in units of dx) of the discrete volume V = pi dx sum_i w_i R_i^2: 1 on the
+/// inner control volumes, and the half cells at the ends with the average (3 A_end + A_next)/4 of a
+/// linear profile: w_0 = w_n = 3/8, w_1 = w_{n-1} = 1 + 1/8. Sum = n.
+pub fn volume_weights(n: usize) -> impl Iterator<Item = (usize, f64)> {
+    (0..=n).map(move |i| {
+        let w = if i == 0 || i == n {
+            0.375
+        } else if i == 1 || i == n - 1 {
+            1.125
+        } else {
+            1.0
+        };
+        (i, w)
+    })
 }

@@ -53,6 +53,16 @@ pub struct ArteryParams {
     pub x_star: f64,
     /// stent half-length sigma (m): 0.01
     pub sigma: f64,
+    /// input ramp T_r (s), not in the paper: within one `advance(h, ..)` the inputs go linearly from
+    /// the previously applied values to the new ones over the first min(T_r, h) seconds, then stay
+    /// constant. The BDF step evaluates the inputs at its end, so when h <= dt_max (one internal step,
+    /// e.g. the paper's coupling at 1e-4 s) this is exactly zero-order hold. With large
+    /// communication steps it replaces the staircase of held inputs by a continuous, piecewise-linear
+    /// input lagging by h: a step in p_u makes the inlet radius jump, which the discrete free-end
+    /// conditions cannot follow, and staircases of ~5 mmHg steps (fmpy-size steps of 12.8 ms) excite
+    /// oscillations that drive the axial tension at the inlet below zero (see docs/artery-numerics.md).
+    /// 0 = pure zero-order hold always. Default 1 s (i.e. ramp over the whole communication step).
+    pub input_ramp: f64,
 }
 
 impl Default for ArteryParams {
@@ -72,6 +82,7 @@ impl Default for ArteryParams {
             c_s: 200.0,
             x_star: 0.04,
             sigma: 0.01,
+            input_ramp: 1.0,
         }
     }
 }
@@ -97,6 +108,7 @@ impl ArteryParams {
             ("c_s", self.c_s),
             ("x_star", self.x_star),
             ("sigma", self.sigma),
+            ("input_ramp", self.input_ramp),
         ];
         for (name, v) in reals {
             if !v.is_finite() {
@@ -124,6 +136,9 @@ impl ArteryParams {
             if !(v > 0.0) {
                 return Err(perr(name, format!("must be > 0, got {v} {unit}").trim_end().to_string()));
             }
+        }
+        if !(self.input_ramp >= 0.0) {
+            return Err(perr("input_ramp", format!("must be >= 0, got {} s", self.input_ramp)));
         }
         if !(self.mu >= 0.0) {
             return Err(perr("mu", format!("must be >= 0, got {} Pa s", self.mu)));
@@ -250,6 +265,9 @@ pub struct Artery {
     prev_h: Option<f64>,
     /// inlet flow Q_u (m^3/s) of the last accepted step: the inlet flux of the discrete mass balance
     q_u: f64,
+    /// inputs applied in the last accepted step (start of the input ramp of the next `advance`)
+    p_u_applied: f64,
+    q_d_applied: f64,
     /// size of the last accepted step (s); None after new/equilibrate (next step is BDF1)
     last_h: Option<f64>,
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
@@ -297,6 +315,8 @@ impl Artery {
             prev_h: None,
             last_h: None,
             q_u: 0.0,
+            p_u_applied: 0.0,
+            q_d_applied: 0.0,
             inflow: 0.0,
             inflow_prev: 0.0,
             volume_ref: 0.0,
@@ -379,6 +399,8 @@ impl Artery {
         let dt_min = dt_max * MIN_STEP_FRACTION;
         let mut done = 0.0;
         let mut fail_cap = f64::INFINITY;
+        let (p_from, q_from) = (self.p_u_applied, self.q_d_applied);
+        let t_ramp = self.params.input_ramp.min(h);
         let mut work = self.take_work();
         let result = loop {
             let remaining = h - done;
@@ -391,8 +413,13 @@ impl Artery {
             }
             let m = (remaining / cap * (1.0 - 1e-12)).ceil().max(1.0);
             let dt = remaining / m;
-            match self.step(&mut work, dt, p_u, q_d) {
+            // input ramp (see ArteryParams::input_ramp): weight 1 = the new inputs
+            let w = if m == 1.0 || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
+            let (p_app, q_app) = if w == 1.0 { (p_u, q_d) } else { (p_from + w * (p_u - p_from), q_from + w * (q_d - q_from)) };
+            match self.step(&mut work, dt, p_app, q_app) {
                 Ok(()) => {
+                    self.p_u_applied = p_app;
+                    self.q_d_applied = q_app;
                     done = if m == 1.0 { h } else { done + dt };
                     self.time = if m == 1.0 { t0 + h } else { t0 + done };
                     // let the step grow back after a rejection (ratio <= 2 is enforced via last_h)
@@ -403,7 +430,7 @@ impl Artery {
                     if dt * 0.5 < dt_min {
                         break Err(ArteryError::Solver {
                             time: self.time,
-                            message: format!("Newton failed with internal step {dt:e} s (smallest allowed {dt_min:e} s = dt_max/64): {msg}"),
+                            message: format!("Newton failed with internal step {dt:e} s (smallest allowed {dt_min:e} s = dt_max/64): {msg}{}", self.compression_note()),
                         });
                     }
                     fail_cap = dt * 0.5;
@@ -476,7 +503,7 @@ impl Artery {
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
             g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
             let r0 = work.y[0][2];
-            let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0]) + 0.5 * work.grid.dx * (a0 * r0 * r0 + work.hist_a[0]) / hs;
+            let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0]) + 0.5 * work.grid.dx * 0.25 * (a0 * (3.0 * r0 * r0 + work.y[1][2] * work.y[1][2]) + 3.0 * work.hist_a[0] + work.hist_a[1]) / hs;
             if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
                 return Err(format!("inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"));
             }
@@ -610,6 +637,8 @@ impl Artery {
                 self.from_solver(&work.y);
                 // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
                 self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
+                self.p_u_applied = p_u;
+                self.q_d_applied = q_d;
                 self.prev = None;
                 self.prev2 = None;
                 self.prev_h = None;
@@ -668,14 +697,15 @@ impl Artery {
     pub fn s_mid(&self) -> f64 {
         self.mid(&self.s)
     }
-    /// Discrete segment volume V = pi dx (R_0^2/2 + R_1^2 + ... + R_{n-1}^2 + R_n^2/2) (m^3): the sum
-    /// over the control volumes (half cells at the ends) of the mass balance, the quantity it conserves.
+    /// Discrete segment volume V = pi dx sum_i w_i R_i^2 (m^3), w = (3/8, 9/8, 1, ..., 1, 9/8, 3/8): the
+    /// sum over the control volumes of the mass balance (inner cells [x_{i-1/2}, x_{i+1/2}], end half
+    /// cells with the average of a linear profile), the quantity it conserves.
     pub fn volume(&self) -> f64 {
         let n = self.params.n_cells;
         let dx = self.params.length / n as f64;
-        let mut s = 0.5 * (self.r[0] * self.r[0] + self.r[n] * self.r[n]);
-        for i in 1..n {
-            s += self.r[i] * self.r[i];
+        let mut s = 0.0;
+        for (i, w) in discrete::volume_weights(n) {
+            s += w * self.r[i] * self.r[i];
         }
         PI * dx * s
     }
@@ -710,6 +740,19 @@ impl Artery {
     }
     pub fn stats(&self) -> SolverStats {
         self.stats
+    }
+
+    /// A note for error messages when the last good state has (almost) no axial tension somewhere.
+    fn compression_note(&self) -> String {
+        let t1 = self.axial_tension();
+        let (j, tmin) = t1.iter().enumerate().fold((0, f64::INFINITY), |m, (j, &v)| if v < m.1 { (j, v) } else { m });
+        let tmax = t1.iter().cloned().fold(0.0f64, f64::max);
+        if tmin < 0.05 * tmax {
+            let x = (j as f64 + 0.5) * self.params.length / self.params.n_cells as f64;
+            format!("; at the last good time the axial tension T1 is {tmin:.3e} N/m at x = {x:.4e} m (max {tmax:.3e} N/m): a membrane without axial tension is ill-posed (-R'' T1 anti-diffusive); an axial prestretch L_star < L keeps T1 > 0")
+        } else {
+            String::new()
+        }
     }
 
     /// Axial tension T1 (N/m) at the n mid-points of the current state (diagnostic: T1 < 0 means axial
