@@ -75,53 +75,47 @@ fn smooth_run(n: usize, dt: f64, stride: usize) -> Vec<[f64; 3]> {
     (0..=n).step_by(stride).map(|i| [a.r()[i], a.u()[i], a.p()[i]]).collect()
 }
 
-/// Max-norm of the difference of two node solutions, raw and after the 1-2-1 filter
-/// (v_{i-1} + 2 v_i + v_{i+1})/4 on the interior nodes, which removes the odd-even (2 dx) component.
-fn diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
-    let mut raw = [0.0f64; 3];
-    let mut filt = [0.0f64; 3];
-    let m = a.len();
-    for i in 0..m {
-        for k in 0..3 {
-            raw[k] = raw[k].max((a[i][k] - b[i][k]).abs());
-            if i > 0 && i + 1 < m {
-                let d = |v: &[[f64; 3]]| 0.25 * (v[i - 1][k] + 2.0 * v[i][k] + v[i + 1][k]);
-                filt[k] = filt[k].max((d(a) - d(b)).abs());
+/// Max-norm errors of (R, u, p) of each solution against a reference solution (same nodes).
+fn errors(sols: &[Vec<[f64; 3]>], reference: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    sols.iter()
+        .map(|s| {
+            let mut e = [0.0f64; 3];
+            for (x, y) in s.iter().zip(reference) {
+                for k in 0..3 {
+                    e[k] = e[k].max((x[k] - y[k]).abs());
+                }
             }
-        }
-    }
-    (raw, filt)
+            e
+        })
+        .collect()
 }
 
-/// (e) observed order ~2 in dt (n fixed) and in dx (dt small), from successive differences. Asserted
-/// on the filtered differences (smooth error); the raw max-norm orders are printed and must exceed 1.4
-/// (the collocated central scheme carries a small undamped odd-even component, see the docs).
+/// Observed orders: per refinement pair, and the mean over the whole range log2(e_0/e_last)/(levels-1).
+fn report(what: &str, e: &[[f64; 3]]) {
+    for var in 0..3 {
+        let name = ["R", "u", "p"][var];
+        let pairs: Vec<String> = (0..e.len() - 1).map(|k| format!("{:.2}", (e[k][var] / e[k + 1][var]).log2())).collect();
+        let mean = (e[0][var] / e[e.len() - 1][var]).log2() / (e.len() - 1) as f64;
+        let errs: Vec<String> = e.iter().map(|x| format!("{:.3e}", x[var])).collect();
+        eprintln!("{what} convergence of {name}: max errors {} -> pair orders {} -> mean order {mean:.2}", errs.join(" "), pairs.join(" "));
+        assert!(mean > 1.8 && mean < 2.3, "{what}: mean observed order of {name} = {mean}");
+    }
+}
+
+/// (e) observed order ~2 in dt (n = 100 fixed, dt = 4e-4 ... 5e-5, reference dt = 1.25e-5) and in dx
+/// (dt = 1e-5, n = 100 ... 800, reference n = 1600, compared on the n = 100 nodes), max-norm errors of
+/// R, u, p at the final time against the reference solution. Individual pairs scatter (dispersive
+/// wave phase errors); the mean order over the range is asserted.
 #[test]
 fn observed_orders_of_convergence() {
-    let report = |what: &str, d: &[([f64; 3], [f64; 3])]| {
-        for var in 0..3 {
-            let name = ["R", "u", "p"][var];
-            let o_raw: Vec<f64> = (0..d.len() - 1).map(|k| (d[k].0[var] / d[k + 1].0[var]).log2()).collect();
-            let o_f: Vec<f64> = (0..d.len() - 1).map(|k| (d[k].1[var] / d[k + 1].1[var]).log2()).collect();
-            eprintln!(
-                "{what} order, {name}: filtered differences {:.3e} {:.3e} {:.3e} -> orders {:.2} {:.2}; raw {:.3e} {:.3e} {:.3e} -> {:.2} {:.2}",
-                d[0].1[var], d[1].1[var], d[2].1[var], o_f[0], o_f[1], d[0].0[var], d[1].0[var], d[2].0[var], o_raw[0], o_raw[1]
-            );
-            let last = *o_f.last().unwrap();
-            assert!(last > 1.7 && last < 2.5, "{what} order of {name}: {last}");
-            assert!(*o_raw.last().unwrap() > 1.4, "{what} raw order of {name}");
-        }
-    };
-    // time: n = 100, dt = 4e-4 ... 5e-5
     let dts = [4e-4, 2e-4, 1e-4, 5e-5];
     let sols: Vec<_> = dts.iter().map(|&dt| smooth_run(100, dt, 1)).collect();
-    let d: Vec<_> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
-    report("dt", &d);
-    // space: n = 100 ... 800 at dt = 1e-5, compared on the n = 100 nodes
+    let reference = smooth_run(100, 1.25e-5, 1);
+    report("dt", &errors(&sols, &reference));
     let ns = [100usize, 200, 400, 800];
     let sols: Vec<_> = ns.iter().map(|&n| smooth_run(n, 1e-5, n / 100)).collect();
-    let d: Vec<_> = (0..3).map(|k| diff(&sols[k], &sols[k + 1])).collect();
-    report("dx", &d);
+    let reference = smooth_run(1600, 1e-5, 16);
+    report("dx", &errors(&sols, &reference));
 }
 
 fn expect_param(p: ArteryParams, name: &str) {

@@ -6,18 +6,19 @@ use std::f64::consts::PI;
 
 const MMHG: f64 = 133.322;
 
-/// (a) constant p_u and Q_d = 0, from the unstressed state, with viscous damping: the segment settles
-/// to the uniform radius of Laplace's law R p = T2 (scalar root), rel. error < 1e-4.
+/// (a) constant p_u and Q_d = 0 with viscous damping: from the equilibrium at 6 kPa the inlet pressure
+/// is raised to 10 kPa (linear ramp over 50 ms, the default input ramp) and held; the segment settles
+/// to the uniform radius of Laplace's law R p = T2 (scalar root), rel. error < 1e-4. (Starting from the
+/// unstressed state itself is avoided: there T1 = 0, and a fast inflation compresses the wall axially.)
 #[test]
 fn static_state_settles_to_laplace_radius() {
     let params = ArteryParams { n_cells: 40, mu: 0.5, dt_max: 5e-4, ..Default::default() };
     let p_u = 10_000.0;
     let r_lap = params.laplace_radius(p_u).unwrap();
     let mut a = Artery::new(params).unwrap();
-    // ramp the inlet pressure over 20 ms, then hold for 1.5 s
-    for k in 1..=40 {
-        a.advance(5e-4, p_u * k as f64 / 40.0, 0.0).unwrap();
-    }
+    a.equilibrate(6_000.0, 0.0).unwrap();
+    assert!((a.r_mid() / r_lap - 1.0).abs() > 0.05, "the test must start away from the answer");
+    a.advance(0.05, p_u, 0.0).unwrap();
     a.advance(1.5, p_u, 0.0).unwrap();
     let worst_r = a.r().iter().map(|r| ((r - r_lap) / r_lap).abs()).fold(0.0, f64::max);
     let worst_p = a.p().iter().map(|p| ((p - p_u) / p_u).abs()).fold(0.0, f64::max);

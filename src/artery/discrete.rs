@@ -248,9 +248,12 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         f[3] = y0[S];
         match mode {
             Mode::Dynamic { h, a0, hist_u, .. } => {
-                // momentum (2.1), (2.2) with one-sided differences:
-                //   u_t + u (u_1 - u_0)/dx + (p_1 - p_0)/(rho dx) + 8 mu u/(rho R^2) = 0
-                f[0] = (a0 * y0[U] + hist_u[0]) / h + y0[U] * (y1[U] - y0[U]) / dx + (y1[P] - y0[P]) / dx + 8.0 * g.mu * y0[U] / (y0[R] * y0[R]);
+                // momentum (2.1), (2.2) on the box [0, dx] (second order at x = dx/2, nodes 0 and 1 only):
+                //   (u_0 + u_1)_t/2 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_m/(rho R_m^2) = 0,
+                //   u_m = (u_0 + u_1)/2, R_m = (R_0 + R_1)/2
+                let um = 0.5 * (y0[U] + y1[U]);
+                let rm = 0.5 * (y0[R] + y1[R]);
+                f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h) + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx) + (y1[P] - y0[P]) / dx + 8.0 * g.mu * um / (rm * rm);
             }
             Mode::Steady { q_d, .. } => {
                 f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
@@ -268,10 +271,13 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             match mode {
                 Mode::Dynamic { h, a0, .. } => {
                     let mu = g.mu;
-                    di[(0, U)] = a0 / h + (y1[U] - 2.0 * y0[U]) / dx + 8.0 * mu / (y0[R] * y0[R]);
-                    di[(0, R)] = -16.0 * mu * y0[U] / (y0[R] * y0[R] * y0[R]);
+                    let um = 0.5 * (y0[U] + y1[U]);
+                    let rm = 0.5 * (y0[R] + y1[R]);
+                    di[(0, U)] = a0 / (2.0 * h) - y0[U] / dx + 4.0 * mu / (rm * rm);
+                    sys.upper[0][(0, U)] = a0 / (2.0 * h) + y1[U] / dx + 4.0 * mu / (rm * rm);
+                    di[(0, R)] = -8.0 * mu * um / (rm * rm * rm);
+                    sys.upper[0][(0, R)] = -8.0 * mu * um / (rm * rm * rm);
                     di[(0, P)] = -1.0 / dx;
-                    sys.upper[0][(0, U)] = y0[U] / dx;
                     sys.upper[0][(0, P)] = 1.0 / dx;
                 }
                 Mode::Steady { .. } => {
