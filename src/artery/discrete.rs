@@ -60,8 +60,9 @@ pub struct Mid {
 /// Mid-point stretches (2.6) from averaged neighbours and tensions (2.9), (2.10) with gradients.
 pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Material, grad: bool) -> Result<Mid, String> {
     let rm = 0.5 * (ya[R] + yb[R]);
-    let rx = (yb[R] - ya[R]) / dx;
-    let sx = (yb[S] - ya[S]) / dx;
+    let idx = 1.0 / dx;
+    let rx = (yb[R] - ya[R]) * idx;
+    let sx = (yb[S] - ya[S]) * idx;
     if !(rm > 0.0) {
         return Err(format!("wall collapse: mid-point radius {rm:e} R* <= 0"));
     }
@@ -125,6 +126,9 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         sys.clear();
     }
     let mu = g.mu;
+    let idx = 1.0 / dx;
+    let i2dx = 0.5 / dx;
+    let idx2 = idx * idx;
 
     // ---------- inner nodes ----------
     for i in 1..n {
@@ -139,26 +143,29 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
 
         let t1b = 0.5 * (ml.t1 + mr.t1);
         let t2b = 0.5 * (ml.t2 + mr.t2);
-        let dt1 = (mr.t1 - ml.t1) / dx;
-        let rx = (yp[R] - ym[R]) / (2.0 * dx);
-        let rxx = (yp[R] - 2.0 * ri + ym[R]) / (dx * dx);
+        let dt1 = (mr.t1 - ml.t1) * idx;
+        let rx = (yp[R] - ym[R]) * i2dx;
+        let rxx = (yp[R] - 2.0 * ri + ym[R]) * idx2;
         let w = 1.0 + rx * rx;
         let sw = w.sqrt();
         let w15 = w * sw;
+        let inv_sw = 1.0 / sw;
+        let inv_ri = 1.0 / ri;
 
         // tangential equilibrium (2.7a) with tau = 4 mu u / R (2.3):
         //   R'(T1 - T2) + R T1' - tau R sqrt(1 + R'^2) = 0
         f[3] = rx * (t1b - t2b) + ri * dt1 - 4.0 * mu * ui * sw;
         // normal equilibrium (2.7b): -R'' T1/(1 + R'^2)^{3/2} + T2/(R (1 + R'^2)^{1/2}) - p = 0
-        f[2] = -rxx * t1b / w15 + t2b / (ri * sw) - yi[P];
+        f[2] = -rxx * t1b * inv_sw * inv_sw * inv_sw + t2b * inv_ri * inv_sw - yi[P];
 
         match mode {
             Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
+                let ih = 1.0 / h;
                 // momentum (2.1), (2.2): u_t + u u_x + p_x/rho + 8 mu u/(rho R^2) = 0
-                f[0] = (a0 * ui + hist_u[i]) / h + ui * (yp[U] - ym[U]) / (2.0 * dx) + (yp[P] - ym[P]) / (2.0 * dx) + 8.0 * mu * ui / (ri * ri);
+                f[0] = (a0 * ui + hist_u[i]) * ih + (ui * (yp[U] - ym[U]) + (yp[P] - ym[P])) * i2dx + 8.0 * mu * ui * inv_ri * inv_ri;
                 // mass on the control volume [x_{i-1/2}, x_{i+1/2}], divided by its length dx:
                 //   (R^2)_t + (G_{i+1/2} - G_{i-1/2})/dx = 0, G_{i+1/2} = (R_i^2 u_i + R_{i+1}^2 u_{i+1})/2
-                f[1] = (a0 * ri * ri + hist_a[i]) / h + (yp[R] * yp[R] * yp[U] - ym[R] * ym[R] * ym[U]) / (2.0 * dx);
+                f[1] = (a0 * ri * ri + hist_a[i]) * ih + (yp[R] * yp[R] * yp[U] - ym[R] * ym[R] * ym[U]) * i2dx;
             }
             Mode::Steady { q_d, .. } => {
                 f[0] = ri * ri * ui - q_d / PI;

@@ -236,6 +236,10 @@ struct Work {
     jac: bool,
     /// (h, a0) of the kept Jacobian (the time-derivative entries depend on them)
     jac_key: (f64, f64),
+    /// last observed contraction rate of the simplified Newton iteration (1 = unknown)
+    theta: f64,
+    /// steps since the contraction rate was last measured
+    since_theta: u32,
 }
 
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
@@ -243,6 +247,8 @@ const NEWTON_TOL: f64 = 1e-9;
 const NEWTON_MAX_IT: usize = 12;
 /// contraction rate above which the kept Jacobian is refreshed
 const REFRESH_RATE: f64 = 0.2;
+/// steps between measurements of the Newton contraction rate
+const THETA_REFRESH: u32 = 8;
 /// smallest internal step after rejections, as a fraction of dt_max
 const MIN_STEP_FRACTION: f64 = 1.0 / 64.0;
 
@@ -353,6 +359,8 @@ impl Artery {
             hist_a: vec![0.0; n + 1],
             jac: false,
             jac_key: (0.0, 0.0),
+            theta: 1.0,
+            since_theta: 0,
         }
     }
 
@@ -456,8 +464,8 @@ impl Artery {
         // history terms and predictor (extrapolation through the last three, two or one states)
         {
             let Work { y, hist_u, hist_a, .. } = work;
-            let ps = sc.pressure;
-            let nd = |u: f64, p: f64, r: f64, s: f64| Vector4::new(u / uv, p / ps, r / rv, s / rv);
+            let (iu, ip, ir) = (1.0 / uv, 1.0 / sc.pressure, 1.0 / rv);
+            let nd = |u: f64, p: f64, r: f64, s: f64| Vector4::new(u * iu, p * ip, r * ir, s * ir);
             let quad = match (&self.prev2, self.prev_h, self.last_h) {
                 (Some(_), Some(h2), Some(h1)) if self.prev.is_some() => {
                     let h = dt;
@@ -466,14 +474,14 @@ impl Artery {
                 _ => None,
             };
             for i in 0..=n {
-                let (un, rn) = (self.u[i] / uv, self.r[i] / rv);
                 let yn = nd(self.u[i], self.p[i], self.r[i], self.s[i]);
+                let (un, rn) = (yn[0], yn[2]);
                 match (&self.prev, omega) {
                     (Some(pv), Some(w)) => {
-                        let (um, rm) = (pv.u[i] / uv, pv.r[i] / rv);
+                        let ym = nd(pv.u[i], pv.p[i], pv.r[i], pv.s[i]);
+                        let (um, rm) = (ym[0], ym[2]);
                         hist_u[i] = a1 * un + a2 * um;
                         hist_a[i] = a1 * rn * rn + a2 * rm * rm;
-                        let ym = nd(pv.u[i], pv.p[i], pv.r[i], pv.s[i]);
                         y[i] = match (quad, &self.prev2) {
                             (Some((l0, l1, l2)), Some(p2)) => yn * l0 + ym * l1 + nd(p2.u[i], p2.p[i], p2.r[i], p2.s[i]) * l2,
                             _ => yn + (yn - ym) * w,
@@ -494,7 +502,14 @@ impl Artery {
             work.jac = false;
         }
         work.jac_key = key;
-        let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL, &mut work.jac, true, &mut self.stats.jacobians);
+        // the one-correction acceptance relies on the measured contraction rate: re-measure it (no
+        // early acceptance) every THETA_REFRESH steps
+        work.since_theta += 1;
+        if work.since_theta >= THETA_REFRESH {
+            work.theta = 1.0;
+            work.since_theta = 0;
+        }
+        let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL, &mut work.jac, true, &mut self.stats.jacobians, &mut work.theta);
         let mut g_in = 0.0;
         if its.is_ok() {
             // the outlet condition pi R_n^2 u_n = Q_d exactly (Newton leaves it to the tolerance)
@@ -574,7 +589,7 @@ impl Artery {
                 // viscous through-flow: Newton from the uniform state
                 let mode = Mode::Steady { p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
                 let mut y = work.y.clone();
-                if let Ok(k) = newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 30, 1e-11, &mut work.jac, false, &mut self.stats.jacobians) {
+                if let Ok(k) = newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 30, 1e-11, &mut work.jac, false, &mut self.stats.jacobians, &mut work.theta) {
                     self.stats.static_iterations += k as u64;
                     work.y = y;
                     return Ok(());
@@ -606,7 +621,7 @@ impl Artery {
                         }
                     }
                     y[0][1] = pp;
-                    match newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 25, 1e-11, &mut work.jac, false, &mut self.stats.jacobians) {
+                    match newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 25, 1e-11, &mut work.jac, false, &mut self.stats.jacobians, &mut work.theta) {
                         Ok(k) => {
                             self.stats.static_iterations += k as u64;
                             work.y = y;
@@ -783,12 +798,11 @@ impl Artery {
 /// |d'| < tol or the estimated remaining error rate/(1-rate) |d'| < tol; d' is then applied.
 /// The count returned (and used against `max_it`) is the number of residual evaluations.
 #[allow(clippy::too_many_arguments)]
-fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64, jac: &mut bool, reuse: bool, nfac: &mut u64) -> Result<usize, (usize, String)> {
-    let debug = std::env::var_os("ARTERY_DEBUG").is_some();
+fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64, jac: &mut bool, reuse: bool, nfac: &mut u64, theta_prev: &mut f64) -> Result<usize, (usize, String)> {
     let norm = |d: &[Vector4<f64>]| d.iter().fold(0.0f64, |m, v| m.max(v.amax()));
     let mut evals = 0usize;
-    // correction at y, refreshing the Jacobian if asked or needed
-    let mut correction = |y: &[Vector4<f64>], refresh: bool, sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: &mut bool, evals: &mut usize| -> Result<Vec<Vector4<f64>>, String> {
+    // the correction -J^{-1} F(y) into `out`, refreshing the Jacobian if asked or needed
+    let mut correction = |y: &[Vector4<f64>], refresh: bool, sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: &mut bool, evals: &mut usize, out: &mut Vec<Vector4<f64>>| -> Result<(), String> {
         let refresh = refresh || !*jac;
         *evals += 1;
         if let Err(m) = discrete::assemble(g, mode, y, sys, mids, refresh) {
@@ -807,21 +821,27 @@ fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, 
         }
         let mut b = std::mem::take(&mut sys.rhs);
         let ok = sys.solve_factored(&mut b);
-        let out = b.clone();
+        std::mem::swap(out, &mut b);
         sys.rhs = b;
-        if ok { Ok(out) } else { Err("non-finite Newton correction".into()) }
+        if ok { Ok(()) } else { Err("non-finite Newton correction".into()) }
     };
+    let m = y.len();
+    let mut d = vec![Vector4::zeros(); m];
+    let mut dbar = vec![Vector4::zeros(); m];
+    let mut trial = vec![Vector4::zeros(); m];
     let mut fresh = !*jac || !reuse;
-    let mut d = correction(y, !reuse, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+    correction(y, !reuse, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
     let mut nd = norm(&d);
-    if nd < tol {
+    // first correction: accept with the contraction rate of the previous iterations (Hairer & Wanner's
+    // estimate eta |d|, eta = theta/(1 - theta)) when the kept Jacobian is in use
+    let th = *theta_prev;
+    if nd < tol || (reuse && !fresh && th < 0.5 && th / (1.0 - th) * nd < tol) {
         for (yi, di) in y.iter_mut().zip(&d) {
             *yi += di;
         }
         return Ok(evals);
     }
     let mut lambda: f64 = 1.0;
-    let mut trial = y.to_vec();
     loop {
         if evals >= max_it {
             *jac = false;
@@ -830,16 +850,14 @@ fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, 
         for ((t, yi), di) in trial.iter_mut().zip(y.iter()).zip(&d) {
             *t = yi + di * lambda;
         }
-        let dbar = correction(&trial, false, sys, mids, jac, &mut evals);
-        let (theta, dbar) = match dbar {
-            Ok(v) => (norm(&v) / nd, Some(v)),
-            Err(_) => (f64::INFINITY, None),
+        let theta = match correction(&trial, false, sys, mids, jac, &mut evals, &mut dbar) {
+            Ok(()) => norm(&dbar) / nd,
+            Err(_) => f64::INFINITY,
         };
-        if debug {
-            eprintln!("  newton eval {evals} fresh {fresh} lambda {lambda} |d| {nd:.3e} theta {theta:.3e}");
+        if lambda == 1.0 && theta.is_finite() {
+            *theta_prev = theta.min(1.0);
         }
         if theta <= 1.0 - lambda / 4.0 {
-            let dbar = dbar.unwrap();
             y.copy_from_slice(&trial);
             let nbar = theta * nd;
             if lambda == 1.0 && (nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol)) {
@@ -849,10 +867,10 @@ fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, 
                 return Ok(evals);
             }
             if theta > REFRESH_RATE || lambda < 1.0 || !reuse {
-                d = correction(y, true, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+                correction(y, true, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
                 fresh = true;
             } else {
-                d = dbar;
+                std::mem::swap(&mut d, &mut dbar);
                 fresh = false;
             }
             nd = norm(&d);
@@ -864,7 +882,7 @@ fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, 
             }
             lambda = (2.0 * lambda).min(1.0);
         } else if !fresh {
-            d = correction(y, true, sys, mids, jac, &mut evals).map_err(|m| (evals, m))?;
+            correction(y, true, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
             nd = norm(&d);
             fresh = true;
         } else {

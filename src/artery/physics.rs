@@ -82,8 +82,9 @@ pub fn tensions(l1: f64, l2: f64, c: f64, m: &Material) -> Tensions {
     let k = 2.0 * c * q.exp();
     let a = m.c1 * e1 + m.c3 * e2;
     let b = m.c3 * e1 + m.c2 * e2;
-    let r12 = l1 / l2;
-    let r21 = l2 / l1;
+    let inv = 1.0 / (l1 * l2);
+    let r12 = l1 * l1 * inv;
+    let r21 = l2 * l2 * inv;
     Tensions {
         t1: k * r12 * a,
         t2: k * r21 * b,
