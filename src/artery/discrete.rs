@@ -349,6 +349,38 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     Ok(())
 }
 
+/// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
+/// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
+/// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]). Summing the control-volume balances of
+/// the inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) d/dt (3 A_0 + A_1)/4, with
+/// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
+/// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
+pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
+    let n = g.n;
+    let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
+    let mut dvdt = 0.0;
+    for (i, w) in volume_weights(n) {
+        dvdt += w * a(i);
+    }
+    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U]
+}
+
+/// Quadrature weights (in units of dx) of the discrete volume V = pi dx sum_i w_i R_i^2: 1 on the
+/// inner control volumes, and the half cells at the ends with the average (3 A_end + A_next)/4 of a
+/// linear profile: w_0 = w_n = 3/8, w_1 = w_{n-1} = 1 + 1/8. Sum = n.
+pub fn volume_weights(n: usize) -> impl Iterator<Item = (usize, f64)> {
+    (0..=n).map(move |i| {
+        let w = if i == 0 || i == n {
+            0.375
+        } else if i == 1 || i == n - 1 {
+            1.125
+        } else {
+            1.0
+        };
+        (i, w)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -427,36 +459,4 @@ mod tests {
         let g = test_grid(12, 0.01);
         check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
     }
-}
-
-/// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
-/// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
-/// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]). Summing the control-volume balances of
-/// the inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) d/dt (3 A_0 + A_1)/4, with
-/// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
-/// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
-pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
-    let n = g.n;
-    let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
-    let mut dvdt = 0.0;
-    for (i, w) in volume_weights(n) {
-        dvdt += w * a(i);
-    }
-    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U]
-}
-
-/// Quadrature weights (in units of dx) of the discrete volume V = pi dx sum_i w_i R_i^2: 1 on the
-/// inner control volumes, and the half cells at the ends with the average (3 A_end + A_next)/4 of a
-/// linear profile: w_0 = w_n = 3/8, w_1 = w_{n-1} = 1 + 1/8. Sum = n.
-pub fn volume_weights(n: usize) -> impl Iterator<Item = (usize, f64)> {
-    (0..=n).map(move |i| {
-        let w = if i == 0 || i == n {
-            0.375
-        } else if i == 1 || i == n - 1 {
-            1.125
-        } else {
-            1.0
-        };
-        (i, w)
-    })
 }

@@ -11,6 +11,9 @@
 //! SI units at this API. Internally the solver works in nondimensional units
 //! ([`physics::Scales`]), converted once on the way in and out. See docs/artery-numerics.md.
 
+// Comparisons are written `!(x > 0.0)` on purpose throughout: they also refuse NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod discrete;
 pub mod numerics;
 pub mod physics;
@@ -378,7 +381,7 @@ impl Artery {
         }
     }
 
-    fn from_solver(&mut self, y: &[Vector4<f64>]) {
+    fn store_solver(&mut self, y: &[Vector4<f64>]) {
         let sc = self.scales;
         for i in 0..y.len() {
             self.u[i] = y[i][0] * sc.velocity;
@@ -542,7 +545,7 @@ impl Artery {
         h.s.copy_from_slice(&self.s);
         self.prev2 = self.prev.replace(h);
         self.prev_h = self.last_h;
-        self.from_solver(&work.y);
+        self.store_solver(&work.y);
         self.q_u = PI * g_in * sc.flow;
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
@@ -649,7 +652,7 @@ impl Artery {
         })();
         let out = match res {
             Ok(()) => {
-                self.from_solver(&work.y);
+                self.store_solver(&work.y);
                 // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
                 self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
                 self.p_u_applied = p_u;
@@ -698,7 +701,7 @@ impl Artery {
     }
     fn mid(&self, v: &[f64]) -> f64 {
         let n = self.params.n_cells;
-        if n % 2 == 0 { v[n / 2] } else { 0.5 * (v[n / 2] + v[n / 2 + 1]) }
+        if n.is_multiple_of(2) { v[n / 2] } else { 0.5 * (v[n / 2] + v[n / 2 + 1]) }
     }
     pub fn u_mid(&self) -> f64 {
         self.mid(&self.u)
