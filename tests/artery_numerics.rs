@@ -151,6 +151,7 @@ fn bad_parameters_are_refused_by_name() {
     expect_param(ArteryParams { x_star: 0.09, ..d() }, "x_star");
     expect_param(ArteryParams { x_star: -0.01, ..d() }, "x_star");
     expect_param(ArteryParams { x_star: f64::NAN, ..d() }, "x_star");
+    expect_param(ArteryParams { input_ramp: -1e-3, ..d() }, "input_ramp");
     let e = Artery::new(ArteryParams { n_cells: 2, ..d() }).unwrap_err();
     assert!(e.to_string().starts_with("invalid parameter n_cells:"), "{e}");
 }
