@@ -111,6 +111,10 @@
       <Real start="0.01" unit="m" displayUnit="cm"/>
     </ScalarVariable>
     <!-- 23 -->
+    <ScalarVariable name="input_ramp" valueReference="22" causality="parameter" variability="fixed" description="Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h &lt;= dt_max">
+      <Real start="1.0" unit="s" displayUnit="ms"/>
+    </ScalarVariable>
+    <!-- 24 -->
     <ScalarVariable name="n_cells" valueReference="0" causality="parameter" variability="fixed" description="Number n of grid cells (n + 1 nodes)">
       <Integer start="800" min="4"/>
     </ScalarVariable>

@@ -65,6 +65,7 @@ pub const PARAMS: &[ParamSpec<ArteryParams>] = &[
     p!("c_s", c_s, "N/m", DYN, "Stent stiffness c_s of (7.1) (c_s = c0: no stent)"),
     p!("x_star", x_star, "m", CM, "Centre x* of the stent"),
     p!("sigma", sigma, "m", CM, "Half-length sigma of the stent"),
+    p!("input_ramp", input_ramp, "s", Some("ms"), "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"),
 ];
 
 pub const INTS: &[IntParamSpec<ArteryParams>] = &[IntParamSpec {
