@@ -220,9 +220,9 @@ fn wall_collapse_is_a_clean_solver_error() {
     c.advance(1e-3, 0.0, 0.0).unwrap();
 }
 
-/// The solver state clones (FMU get/set state) and serialises (postcard): the continuation of a
-/// clone is bitwise identical; that of a deserialised copy agrees to the Newton tolerance (its
-/// kept Jacobian is rebuilt).
+/// The solver state clones (FMU get/set state) and serialises (postcard, with the kept Jacobian
+/// factors of the simplified Newton iteration): the continuations of a clone and of a deserialised
+/// copy are both bitwise identical to the original's.
 #[test]
 fn state_clones_and_serialises() {
     let mut a = Artery::new(ArteryParams { n_cells: 60, ..Default::default() }).unwrap();
@@ -239,7 +239,9 @@ fn state_clones_and_serialises() {
     }
     assert_eq!(a.r(), c.r());
     assert_eq!(a.time(), b.time());
-    let dr = a.r().iter().zip(b.r()).map(|(x, y)| ((x - y) / x).abs()).fold(0.0, f64::max);
-    eprintln!("serialised state: {} bytes, max rel. R difference after 20 ms: {dr:.2e}", bytes.len());
-    assert!(dr < 1e-8);
+    eprintln!("serialised state at n = 60: {} bytes", bytes.len());
+    assert_eq!(a.r(), b.r());
+    assert_eq!(a.u(), b.u());
+    assert_eq!(a.p(), b.p());
+    assert_eq!(a.s(), b.s());
 }

@@ -22,7 +22,7 @@ pub const R: usize = 2;
 pub const S: usize = 3;
 
 /// Fixed data of the discretisation (solver units).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Grid {
     pub n: usize,
     pub dx: f64,
@@ -49,7 +49,7 @@ pub enum Mode<'a> {
 
 /// Tensions at a mid-point and their gradients with respect to (R_a, S_a, R_b, S_b), the R and S of the
 /// left (a = j) and right (b = j + 1) nodes.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Mid {
     pub t1: f64,
     pub t2: f64,

@@ -227,7 +227,9 @@ pub struct SolverStats {
 }
 
 /// Scratch space of the solver (not part of the state; rebuilt on demand).
-#[derive(Clone, Debug)]
+/// Solver workspace, serialised with the state so that a restored FMU state continues bit for bit
+/// (the kept Jacobian factors of the simplified Newton iteration shape the next iterates).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct Work {
     grid: Grid,
     sys: BlockTridiag,
@@ -285,7 +287,6 @@ pub struct Artery {
     /// discrete volume at the last reset (m^3)
     volume_ref: f64,
     stats: SolverStats,
-    #[serde(skip)]
     work: Option<Box<Work>>,
 }
 

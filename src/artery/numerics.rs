@@ -16,7 +16,7 @@ pub fn bdf_coefficients(omega: Option<f64>) -> (f64, f64, f64) {
 
 /// A block-tridiagonal system with 4x4 blocks, rows i = 0..=n:
 /// lower[i] x_{i-1} + diag[i] x_i + upper[i] x_{i+1} = rhs[i] (lower[0], upper[n] unused).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct BlockTridiag {
     pub lower: Vec<Matrix4<f64>>,
     pub diag: Vec<Matrix4<f64>>,

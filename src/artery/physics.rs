@@ -41,7 +41,7 @@ impl Scales {
 }
 
 /// Zhou-Fung constants (2.8): w = c (e^Q - 1), Q = c1 E1^2 + c2 E2^2 + 2 c3 E1 E2.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     pub c1: f64,
     pub c2: f64,
