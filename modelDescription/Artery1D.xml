@@ -99,7 +99,7 @@
       <Real start="0.0001" unit="s" displayUnit="ms"/>
     </ScalarVariable>
     <!-- 20 -->
-    <ScalarVariable name="c_s" valueReference="19" causality="parameter" variability="fixed" description="Stent stiffness c_s of (7.1) (c_s = c0: no stent)">
+    <ScalarVariable name="c_s" valueReference="19" causality="parameter" variability="fixed" description="Stent stiffness c_s of (7.1); while it is not set it follows c0 (no stent)">
       <Real start="200.0" unit="N/m" displayUnit="dyn/cm"/>
     </ScalarVariable>
     <!-- 21 -->

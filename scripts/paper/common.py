@@ -40,8 +40,23 @@ RECORD = [
 ]
 
 
+def _file_hash(path) -> str:
+    h = hashlib.sha1()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def case_fmus(case: dict) -> dict:
+    return case.get("fmus", {"circulation": str(FMU_DIR / "Circulation0D.fmu"), "artery": str(FMU_DIR / "Artery1D.fmu")})
+
+
 def case_id(case: dict) -> str:
-    return hashlib.sha1(json.dumps(case, sort_keys=True).encode()).hexdigest()[:16]
+    """Content hash of the case and of the FMUs (and master) it runs with: a cached result is reused
+    only for the same binaries."""
+    key = {"case": case, "fmus": {k: _file_hash(v) for k, v in case_fmus(case).items()}, "cosim": _file_hash(COSIM)}
+    return hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def run_case(case: dict, out_dir: pathlib.Path = RUNS, force: bool = False) -> dict:
@@ -53,7 +68,7 @@ def run_case(case: dict, out_dir: pathlib.Path = RUNS, force: bool = False) -> d
     cid = case_id(case)
     csv_path = out_dir / f"{cid}.csv"
     if force or not csv_path.exists():
-        fmus = case.get("fmus", {"circulation": str(FMU_DIR / "Circulation0D.fmu"), "artery": str(FMU_DIR / "Artery1D.fmu")})
+        fmus = case_fmus(case)
         cmd = [str(COSIM), "run"] + [f"{k}={v}" for k, v in fmus.items()]
         for k, v in case.get("set", {}).items():
             cmd += ["--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]

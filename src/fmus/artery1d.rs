@@ -62,7 +62,7 @@ pub const PARAMS: &[ParamSpec<ArteryParams>] = &[
     p!("rho", rho, "kg/m3", Some("g/cm3"), "Blood density"),
     p!("mu", mu, "Pa.s", Some("P"), "Blood viscosity (0: inviscid, as in the paper)"),
     p!("dt_max", dt_max, "s", Some("ms"), "Largest internal time step"),
-    p!("c_s", c_s, "N/m", DYN, "Stent stiffness c_s of (7.1) (c_s = c0: no stent)"),
+    p!("c_s", c_s, "N/m", DYN, "Stent stiffness c_s of (7.1); while it is not set it follows c0 (no stent)"),
     p!("x_star", x_star, "m", CM, "Centre x* of the stent"),
     p!("sigma", sigma, "m", CM, "Half-length sigma of the stent"),
     p!("input_ramp", input_ramp, "s", Some("ms"), "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"),
@@ -83,7 +83,14 @@ pub struct Artery1D {
     /// `n_cells` as set through FMI (kept apart so a negative value is reported, not wrapped).
     pub n_cells_set: i32,
     pub inputs: [f64; 2],
+    /// Whether `c_s` was set; until then it follows `c0` (the default is no stent, whatever c0 is).
+    pub c_s_set: bool,
     pub model: Option<Artery>,
+}
+
+/// Index of `c_s` in [`PARAMS`].
+fn c_s_index() -> usize {
+    PARAMS.iter().position(|p| p.name == "c_s").expect("c_s is a parameter")
 }
 
 /// Inlet pressure start value: a mean aortic pressure.
@@ -112,7 +119,7 @@ impl CoSimModel for Artery1D {
 
     fn new() -> Self {
         let params = ArteryParams::default();
-        Artery1D { n_cells_set: params.n_cells as i32, params, inputs: [P_U_START, 0.0], model: None }
+        Artery1D { n_cells_set: params.n_cells as i32, params, inputs: [P_U_START, 0.0], c_s_set: false, model: None }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -122,6 +129,7 @@ impl CoSimModel for Artery1D {
                 let m = self.model.as_ref().ok_or("the segment is not initialised")?;
                 Ok((OUTPUTS[i].get)(m))
             }
+            Some(RealSlot::Param(i)) if i == c_s_index() && !self.c_s_set => Ok(self.params.c0),
             Some(RealSlot::Param(i)) => Ok((PARAMS[i].get)(&self.params)),
             None => Err(format!("no Real variable with value reference {vr}")),
         }
@@ -130,7 +138,10 @@ impl CoSimModel for Artery1D {
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
             Some(RealSlot::Input(i)) => self.inputs[i] = value,
-            Some(RealSlot::Param(i)) => (PARAMS[i].set)(&mut self.params, value),
+            Some(RealSlot::Param(i)) => {
+                (PARAMS[i].set)(&mut self.params, value);
+                self.c_s_set |= i == c_s_index();
+            }
             _ => return Err(format!("no settable Real variable with value reference {vr}")),
         }
         Ok(())
@@ -157,6 +168,9 @@ impl CoSimModel for Artery1D {
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         if self.n_cells_set < 4 {
             return Err(format!("invalid parameter n_cells: must be at least 4, is {}", self.n_cells_set));
+        }
+        if !self.c_s_set {
+            self.params.c_s = self.params.c0;
         }
         let mut a = Artery::new(self.params.clone()).map_err(|e| e.to_string())?;
         a.equilibrate(self.inputs[0], self.inputs[1]).map_err(|e| format!("static equilibrium for the initial inputs: {e}"))?;

@@ -114,3 +114,16 @@ def test_a_collapsing_wall_is_a_discard_with_the_last_good_time():
     r = u.get("R_mid")
     assert math.isfinite(r) and r > 0
     u.free()
+
+
+def test_c_s_follows_c0_until_it_is_set():
+    # setting only c0 must not leave a "stent" of the default c_s behind
+    u = Unit("Artery1D")
+    u.start(n_cells=40, c0=100.0, p_u=95 * MMHG, Q_d=0.0)
+    assert u.get("c_s") == 100.0
+    v = Unit("Artery1D", name="stented")
+    v.start(n_cells=40, c0=100.0, c_s=1000.0, p_u=95 * MMHG, Q_d=0.0)
+    assert v.get("c_s") == 1000.0
+    assert v.get("R_mid") < 0.9 * u.get("R_mid")  # the stent stiffens the middle
+    u.free()
+    v.free()
