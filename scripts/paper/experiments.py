@@ -144,14 +144,15 @@ def fig5(cfg: Config):
     t_in = foot_time(t, b["circulation.p_u"])
     t_out = foot_time(t, b["artery.p_d"])
     c_ff = L / (t_out - t_in) if t_out > t_in else float("nan")
+    # flow: inlet to mid-length (the outlet flow is imposed by the 0D side, not a wave measurement)
     t_uin = foot_time(t, b["artery.Q_u"])
-    t_uout = foot_time(t, b["circulation.Q_d"])
-    c_ff_u = L / (t_uout - t_uin) if t_uout > t_uin else float("nan")
+    t_umid = foot_time(t, b["artery.u_mid"])
+    c_ff_u = (L / 2) / (t_umid - t_uin) if t_umid > t_uin else float("nan")
     p_mean = float(np.mean(p))
     summary = {
         "pu_loop_slope_speed_m_s": float(c_pu),
         "foot_to_foot_speed_p_m_s": float(c_ff),
-        "foot_to_foot_speed_flow_m_s": float(c_ff_u),
+        "foot_to_foot_speed_flow_inlet_to_mid_m_s": float(c_ff_u),
         "linear_unstressed_speed_m_s": float(gamma_linear(c0)),
         "mean_pressure_mmHg": p_mean / MMHG,
         "beat_to_beat_change": beat_change(r),
@@ -276,7 +277,7 @@ def main():
 
 
 # The stent remedy chosen in the Artery1D issue (docs/artery-numerics.md): set per run.
-STENT_REMEDY: dict = {}
+STENT_REMEDY: dict = {"L_star": 0.08 / 1.2}
 
 if __name__ == "__main__":
     main()
