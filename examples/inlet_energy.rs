@@ -1,0 +1,60 @@
+//! Growth of the segment's acoustic ringing with a mean through-flow (docs/artery-numerics.md,
+//! "Stability of the coupled system"). Constant inlet pressure p0 plus a short pulse, constant outlet
+//! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
+//! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
+//! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
+//! usage: cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+use artery_cosim::artery::{Artery, ArteryParams};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(200);
+    let dt: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1e-4);
+    let ls: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1.0);
+    let qs: Vec<f64> = if args.len() > 4 { args[4..].iter().map(|s| s.parse().unwrap()).collect() } else { vec![-100.0, 0.0, 50.0, 100.0, 200.0] };
+    let p0 = 95.0 * 133.322;
+    for q0 in qs {
+        let q = q0 * 1e-6;
+        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, ..Default::default() };
+        let mut a = Artery::new(prm).unwrap();
+        a.equilibrate(p0, q).unwrap();
+        let r0 = a.r()[0];
+        let u0 = q / (std::f64::consts::PI * r0 * r0);
+        let (c, _) = a.params().laplace_wave_speed(p0).unwrap();
+        let steps = (1.2 / dt).round() as usize;
+        let win = (0.1 / dt).round() as usize;
+        let mut amps = Vec::new();
+        let mut amax: f64 = 0.0;
+        let mut ok = true;
+        for k in 1..=steps {
+            let t = k as f64 * dt;
+            let pu = if t < 0.01 { p0 + 20.0 * (std::f64::consts::PI * t / 0.01).sin().powi(2) } else { p0 };
+            if let Err(e) = a.advance(dt, pu, q) {
+                println!("Q0 {q0} ml/s: failed at {t}: {e}");
+                ok = false;
+                break;
+            }
+            amax = amax.max((a.p_d() - p0).abs());
+            if k % win == 0 {
+                amps.push(amax);
+                amax = 0.0;
+            }
+        }
+        if !ok {
+            continue;
+        }
+        // least-squares slope of ln(amplitude) over windows 2..12 (0.2-1.2 s)
+        let pts: Vec<(f64, f64)> = amps.iter().enumerate().skip(2).map(|(i, &v)| ((i as f64 + 0.5) * 0.1, v.ln())).collect();
+        let m = pts.len() as f64;
+        let (sx, sy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+        let (mx, my) = (sx / m, sy / m);
+        let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+        println!(
+            "n {n} dt {dt:e} L*/L {ls} Q0 {q0:7.1} ml/s u0 {u0:.4} m/s M {:.4}: growth {slope:+.3} 1/s (u0/L = {:+.3}); amp 0.2 s {:.3} Pa, 1.2 s {:.3} Pa",
+            u0 / c,
+            u0 / 0.08,
+            amps[1],
+            amps[amps.len() - 1]
+        );
+    }
+}
