@@ -21,6 +21,7 @@ fn main() {
         let r0 = a.r()[0];
         let u0 = q / (std::f64::consts::PI * r0 * r0);
         let (c, _) = a.params().laplace_wave_speed(p0).unwrap();
+        let pd0 = a.p_d();
         let steps = (1.2 / dt).round() as usize;
         let win = (0.1 / dt).round() as usize;
         let mut amps = Vec::new();
@@ -34,7 +35,7 @@ fn main() {
                 ok = false;
                 break;
             }
-            amax = amax.max((a.p_d() - p0).abs());
+            amax = amax.max((a.p_d() - pd0).abs());
             if k % win == 0 {
                 amps.push(amax);
                 amax = 0.0;

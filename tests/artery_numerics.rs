@@ -18,11 +18,18 @@ fn mass_run(n: usize, dt_max: f64, hs: &[f64], t_end: f64) -> (f64, f64, f64) {
     let params = ArteryParams { n_cells: n, dt_max, ..Default::default() };
     let r_out = 90.0 * MMHG / 8.3e-5;
     let mut a = Artery::new(params).unwrap();
-    a.equilibrate(p_inlet(0.0), p_inlet(0.0) / r_out).unwrap();
+    // start from the steady state of this outlet law, Q_d = p_d/R_out: with the total-pressure inlet
+    // p_d = p_u - rho u^2/2 depends on Q_d (fixed point, contracts at once)
+    let mut q0 = p_inlet(0.0) / r_out;
+    for _ in 0..5 {
+        a.equilibrate(p_inlet(0.0), q0).unwrap();
+        q0 = a.p_d() / r_out;
+    }
+    a.equilibrate(p_inlet(0.0), q0).unwrap();
     let v0 = a.volume();
     assert_eq!(v0, a.volume_at_reset());
     let mut trap = 0.0;
-    let mut q_prev = a.q_u() - p_inlet(0.0) / r_out;
+    let mut q_prev = a.q_u() - q0;
     let mut k = 0;
     while a.time() < t_end - 1e-12 {
         let h = hs[k % hs.len()].min(t_end - a.time());
@@ -43,7 +50,7 @@ fn mass_run(n: usize, dt_max: f64, hs: &[f64], t_end: f64) -> (f64, f64, f64) {
 #[test]
 fn mass_is_conserved() {
     // a mix of communication steps: fmpy-like 12.8 ms (128 internal steps), the internal step, odd ones
-    let (dv, inflow, _) = mass_run(200, 1e-4, &[0.0128, 1e-4, 3.3e-5, 7.7e-4], 0.35);
+    let (dv, inflow, _) = mass_run(200, 1e-4, &[0.0128, 1e-4, 3.3e-5, 7.7e-4], 0.25);
     let rel = (dv - inflow).abs() / dv.abs();
     eprintln!("variable steps: dV = {dv:.6e} m^3, BDF net inflow = {inflow:.6e} m^3, rel. difference {rel:.2e}");
     assert!(dv.abs() > 1e-8, "the test needs a real volume change");

@@ -33,13 +33,21 @@ fn static_state_settles_to_laplace_radius() {
 }
 
 /// (a') equilibrate gives the Laplace root itself, and it is an exact steady state of the scheme
-/// (inviscid, with through-flow).
+/// (inviscid, with through-flow). The inlet condition takes p_u as the total pressure of the inflow,
+/// so the uniform static pressure is p = p_u - rho u^2/2 with u = Q_d/(pi R^2), R the Laplace root at p.
 #[test]
 fn equilibrate_is_laplace_state_and_steady() {
     let params = ArteryParams { n_cells: 100, ..Default::default() };
     let p_u = 95.0 * MMHG;
     let q_d = 5e-5;
-    let r_lap = params.laplace_radius(p_u).unwrap();
+    let mut p = p_u;
+    let mut r_lap = params.laplace_radius(p).unwrap();
+    for _ in 0..20 {
+        let u = q_d / (std::f64::consts::PI * r_lap * r_lap);
+        p = p_u - 0.5 * params.rho * u * u;
+        r_lap = params.laplace_radius(p).unwrap();
+    }
+    assert!(p_u - p > 1.0 && p_u - p < 5.0, "dynamic head {} Pa", p_u - p);
     let mut a = Artery::new(params).unwrap();
     a.equilibrate(p_u, q_d).unwrap();
     assert!(((a.r_mid() - r_lap) / r_lap).abs() < 1e-14);
@@ -48,7 +56,7 @@ fn equilibrate_is_laplace_state_and_steady() {
     let drift = a.r().iter().map(|r| ((r - r_lap) / r_lap).abs()).fold(0.0, f64::max);
     assert!(drift < 1e-9, "drift {drift}");
     assert!(((a.q_u() - q_d) / q_d).abs() < 1e-8);
-    assert!(((a.p_d() - p_u) / p_u).abs() < 1e-9);
+    assert!(((a.p_d() - p) / p).abs() < 1e-9);
 }
 
 struct Probe {

@@ -5,7 +5,8 @@
 //! Unknowns at node i: y_i = (u_i, p_i, R_i, S_i) (components 0..3).
 //! Rows at an inner node i: 0 momentum (2.1)-(2.2), 1 mass (conservative control-volume form of
 //! (2.4)), 2 normal equilibrium (2.7b), 3 tangential equilibrium (2.7a).
-//! Ends: node 0: 0 half-cell mass balance, 1 p_0 = p_u, 2 Laplace (5.4), 3 S_0 = 0;
+//! Ends: node 0: 0 box momentum on [0, dx], 1 p_0 + max(u_0, 0)^2 rho/2 = p_u (total pressure of an
+//! inflow), 2 Laplace (5.4), 3 S_0 = 0;
 //! node n: 0 pi R_n^2 u_n = Q_d, 1 half-cell mass balance, 2 Laplace (5.4), 3 S_n = L*.
 //! In the steady mode (static equilibrium, used by `equilibrate`) the mass and momentum rows are
 //! replaced by the exact steady relations pi R_i^2 u_i = Q_d (row 0) and the integrated momentum
@@ -111,6 +112,18 @@ fn laplace_end(p: f64, r: f64, sa: f64, sb: f64, dx: f64, c: f64, mat: &Material
     // d l1 / d sa = 1/(sx^2 dx), d l1 / d sb = -1/(sx^2 dx)
     let d = 1.0 / (sx * sx * dx);
     Ok((r * p - t.t2, [r, p - t.t2_l2, -t.t2_l1 * d, t.t2_l1 * d]))
+}
+
+/// Dynamic head of the inlet condition (solver units, rho = 1): h(u) = max(u, 0)^2/2 and h'(u).
+/// The inlet row is p_0 + h(u_0) = p_u: for an inflow the partner's pressure p_u is the total pressure
+/// p + rho u^2/2 at the entrance (Bernoulli from a compartment at rest), for an outflow the static
+/// pressure (the jet's kinetic energy is lost in the compartment, Borda-Carnot). With a mean inflow
+/// u0 > 0 the static condition p_0 = p_u feeds the acoustic energy flux rho u0 u'^2 into the segment
+/// (amplitude growth u0/L against a reflecting outlet); the total-pressure condition makes that flux
+/// zero, and for an outflow it is -rho |u0| u'^2 (dissipative). See docs/artery-numerics.md section 11.
+#[inline]
+pub fn inlet_head(u: f64) -> (f64, f64) {
+    if u > 0.0 { (0.5 * u * u, u) } else { (0.0, 0.0) }
 }
 
 /// Assemble rhs = -F(y) and, if `jac`, the Jacobian dF/dy into `sys`. `mids` is scratch (n entries).
@@ -250,7 +263,10 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         let p_u = match mode {
             Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
         };
-        f[1] = y0[P] - p_u;
+        // total pressure of an inflow (Bernoulli from the partner's compartment, rho = 1 here):
+        //   p_0 + max(u_0, 0)^2/2 = p_u; static pressure p_0 = p_u for an outflow (Borda-Carnot)
+        let (head, dhead) = inlet_head(y0[U]);
+        f[1] = y0[P] + head - p_u;
         f[2] = lap;
         f[3] = y0[S];
         match mode {
@@ -270,6 +286,7 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         if jac {
             let di = &mut sys.diag[0];
             di[(1, P)] = 1.0;
+            di[(1, U)] = dhead;
             di[(2, P)] = dlap[0];
             di[(2, R)] = dlap[1];
             di[(2, S)] = dlap[2];

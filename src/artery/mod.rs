@@ -498,7 +498,7 @@ impl Artery {
                     }
                 }
             }
-            y[0][1] = p_u / sc.pressure;
+            y[0][1] = p_u / sc.pressure - discrete::inlet_head(y[0][0]).0;
         }
         let mode = Mode::Dynamic { h: hs, a0, hist_u: &work.hist_u, hist_a: &work.hist_a, p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
         let key = (hs, a0);
@@ -581,11 +581,26 @@ impl Artery {
             let lap = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat);
             let uniform_ok = pr.stent_delta() == 0.0;
             if uniform_ok {
-                let l2 = lap.ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
-                let u = q_d / sc.flow / (PI * l2 * l2);
+                let mut l2 = lap.ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
+                // inflow: p_u is the total pressure at the inlet, p = p_u - rho u^2/2 with u = Q_d/(pi R^2)
+                // (fixed point; the dynamic head is ~1e-3 of p, so it contracts at once)
+                let pt = p_u / sc.pressure;
+                let mut u = q_d / sc.flow / (PI * l2 * l2);
+                let mut p = pt - discrete::inlet_head(u).0;
+                for _ in 0..100 {
+                    let l2n = physics::laplace_stretch(p, l1, 1.0, &mat)
+                        .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p = {} Pa (p_u = {p_u} Pa minus the dynamic head)", p * sc.pressure))?;
+                    let done = (l2n - l2).abs() <= 1e-15 * l2;
+                    l2 = l2n;
+                    u = q_d / sc.flow / (PI * l2 * l2);
+                    p = pt - discrete::inlet_head(u).0;
+                    if done {
+                        break;
+                    }
+                }
                 let ls = pr.l_star / sc.length;
                 for i in 0..=n {
-                    work.y[i] = Vector4::new(u, p_u / sc.pressure, l2, ls * i as f64 / n as f64);
+                    work.y[i] = Vector4::new(u, p, l2, ls * i as f64 / n as f64);
                 }
                 if pr.mu == 0.0 {
                     return Ok(());
