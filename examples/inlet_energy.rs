@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -15,12 +15,14 @@ fn main() {
     let p0 = 95.0 * 133.322;
     for q0 in qs {
         let q = q0 * 1e-6;
-        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, ..Default::default() };
+        // optional stent: CS=c_s/c0 in the environment
+        let cs: f64 = std::env::var("CS").ok().map(|v| v.parse().unwrap()).unwrap_or(1.0);
+        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, ..Default::default() };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(p0, q).unwrap();
         let r0 = a.r()[0];
         let u0 = q / (std::f64::consts::PI * r0 * r0);
-        let (c, _) = a.params().laplace_wave_speed(p0).unwrap();
+        let (c, _) = a.params().laplace_wave_speed(p0).unwrap(); // of the unstented wall
         let pd0 = a.p_d();
         let steps = (1.2 / dt).round() as usize;
         let win = (0.1 / dt).round() as usize;
@@ -51,7 +53,7 @@ fn main() {
         let (mx, my) = (sx / m, sy / m);
         let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
         println!(
-            "n {n} dt {dt:e} L*/L {ls} Q0 {q0:7.1} ml/s u0 {u0:.4} m/s M {:.4}: growth {slope:+.3} 1/s (u0/L = {:+.3}); amp 0.2 s {:.3} Pa, 1.2 s {:.3} Pa",
+            "c_s/c0 {cs} n {n} dt {dt:e} L*/L {ls} Q0 {q0:7.1} ml/s u0 {u0:.4} m/s M {:.4}: growth {slope:+.3} 1/s (u0/L = {:+.3}); amp 0.2 s {:.3} Pa, 1.2 s {:.3} Pa",
             u0 / c,
             u0 / 0.08,
             amps[1],

@@ -23,7 +23,7 @@
   <DefaultExperiment startTime="0.0" stopTime="1.0" stepSize="0.0001"/>
   <ModelVariables>
     <!-- 1 -->
-    <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet transmural pressure (from the 0D side, x3)">
+    <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow">
       <Real start="12665.626804425001" unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 2 -->

@@ -394,8 +394,9 @@ impl Artery {
 
     // ------------------------------------------------------------------ time stepping
 
-    /// Advance by `h` > 0 seconds with the inputs held constant: inlet transmural pressure `p_u` (Pa),
-    /// outlet flow `q_d` (m^3/s). Internal steps are equal, at most dt_max, at most twice the previous
+    /// Advance by `h` > 0 seconds with the inputs held constant: inlet pressure `p_u` (Pa; the total
+    /// pressure p + rho u^2/2 of an inflow, the transmural pressure of an outflow, see
+    /// [`discrete::inlet_head`]), outlet flow `q_d` (m^3/s). Internal steps are equal, at most dt_max, at most twice the previous
     /// step (BDF2 zero-stability), and land exactly on time + h. A step whose Newton iteration fails is
     /// retried with half the step, down to dt_max/64; if that fails, returns `Err(Solver)` with the state
     /// at the last accepted internal step (see [`Artery::time`]), which is consistent and resumable.

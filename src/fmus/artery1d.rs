@@ -1,6 +1,7 @@
 //! FMI glue of the `Artery1D` FMU: the quasi-1D Zhou-Fung membrane segment of [`crate::artery`].
 //!
-//! Inputs `p_u` (inlet transmural pressure) and `Q_d` (outlet flow) from the partner; outputs `Q_u`
+//! Inputs `p_u` (inlet pressure: the total pressure p + rho u^2/2 of an inflow, see
+//! docs/artery-numerics.md section 11) and `Q_d` (outlet flow) from the partner; outputs `Q_u`
 //! (inlet flow) and `p_d` (outlet pressure), the mid-length values and the segment volume. At the
 //! end of initialisation mode the segment takes the static equilibrium for the current inputs (the
 //! paper's initialisation), so a master reading `Q_u`, `p_d` in initialisation mode gets the
@@ -37,7 +38,7 @@ const CM: Option<&str> = Some("cm");
 const DYN: Option<&str> = Some("dyn/cm");
 
 pub const INPUTS: &[InputSpec] = &[
-    InputSpec { name: "p_u", unit: "Pa", display: Some("mmHg"), description: "Inlet transmural pressure (from the 0D side, x3)" },
+    InputSpec { name: "p_u", unit: "Pa", display: Some("mmHg"), description: "Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow" },
     InputSpec { name: "Q_d", unit: "m3/s", display: Some("ml/s"), description: "Outlet volume flow (from the 0D side, x4)" },
 ];
 
