@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: [CS=c_s/c0] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -17,13 +17,15 @@ fn main() {
         let q = q0 * 1e-6;
         // optional stent: CS=c_s/c0 in the environment
         let cs: f64 = std::env::var("CS").ok().map(|v| v.parse().unwrap()).unwrap_or(1.0);
-        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, ..Default::default() };
+        let mu: f64 = std::env::var("MU").ok().map(|v| v.parse().unwrap()).unwrap_or(0.0);
+        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, ..Default::default() };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(p0, q).unwrap();
         let r0 = a.r()[0];
         let u0 = q / (std::f64::consts::PI * r0 * r0);
         let (c, _) = a.params().laplace_wave_speed(p0).unwrap(); // of the unstented wall
         let pd0 = a.p_d();
+        let (p_init, u_init) = (a.p().to_vec(), a.u().to_vec());
         let steps = (1.2 / dt).round() as usize;
         let win = (0.1 / dt).round() as usize;
         let mut amps = Vec::new();
@@ -45,6 +47,12 @@ fn main() {
         }
         if !ok {
             continue;
+        }
+        // DUMP=1: the final perturbation profile (x, p - p(0), u - u(0), R) every n/40 nodes
+        if std::env::var("DUMP").is_ok() {
+            for i in (0..=n).step_by((n / 40).max(1)) {
+                println!("  x {:.4} dp {:+9.3} Pa du {:+.5} m/s R {:.3} mm", a.x()[i], a.p()[i] - p_init[i], a.u()[i] - u_init[i], a.r()[i] * 1e3);
+            }
         }
         // least-squares slope of ln(amplitude) over windows 2..12 (0.2-1.2 s)
         let pts: Vec<(f64, f64)> = amps.iter().enumerate().skip(2).map(|(i, &v)| ((i as f64 + 0.5) * 0.1, v.ln())).collect();
