@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] [T_END=s] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -26,7 +26,8 @@ fn main() {
         let (c, _) = a.params().laplace_wave_speed(p0).unwrap(); // of the unstented wall
         let pd0 = a.p_d();
         let (p_init, u_init) = (a.p().to_vec(), a.u().to_vec());
-        let steps = (1.2 / dt).round() as usize;
+        let t_end: f64 = std::env::var("T_END").ok().map(|v| v.parse().unwrap()).unwrap_or(1.2);
+        let steps = (t_end / dt).round() as usize;
         let win = (0.1 / dt).round() as usize;
         let mut amps = Vec::new();
         let mut amax: f64 = 0.0;
@@ -55,6 +56,10 @@ fn main() {
             }
         }
         // least-squares slope of ln(amplitude) over windows 2..12 (0.2-1.2 s)
+        if std::env::var("T_END").is_ok() {
+            let every: Vec<String> = amps.iter().step_by(5).map(|v| format!("{v:.1}")).collect();
+            println!("  amplitude every 0.5 s (Pa): {}", every.join(" "));
+        }
         let pts: Vec<(f64, f64)> = amps.iter().enumerate().skip(2).map(|(i, &v)| ((i as f64 + 0.5) * 0.1, v.ln())).collect();
         let m = pts.len() as f64;
         let (sx, sy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
