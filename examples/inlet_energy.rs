@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] [T_END=s] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] [T_END=s] [SERIES=file.csv] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -32,6 +32,8 @@ fn main() {
         let mut amps = Vec::new();
         let mut amax: f64 = 0.0;
         let mut ok = true;
+        // SERIES=file: write t, p_mid, p_d, u_mid per step (for spectra)
+        let mut series = std::env::var("SERIES").ok().map(|p| std::io::BufWriter::new(std::fs::File::create(p).unwrap()));
         for k in 1..=steps {
             let t = k as f64 * dt;
             let pu = if t < 0.01 { p0 + 20.0 * (std::f64::consts::PI * t / 0.01).sin().powi(2) } else { p0 };
@@ -41,6 +43,10 @@ fn main() {
                 break;
             }
             amax = amax.max((a.p_d() - pd0).abs());
+            if let Some(w) = series.as_mut() {
+                use std::io::Write;
+                writeln!(w, "{t},{},{},{}", a.p_mid(), a.p_d(), a.u_mid()).unwrap();
+            }
             if k % win == 0 {
                 amps.push(amax);
                 amax = 0.0;
