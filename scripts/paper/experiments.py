@@ -148,9 +148,12 @@ def fig5(cfg: Config):
     t_uin = foot_time(t, b["artery.Q_u"])
     t_umid = foot_time(t, b["artery.u_mid"])
     c_ff_u = (L / 2) / (t_umid - t_uin) if t_umid > t_uin else float("nan")
+    # sum-of-squares single-point estimate over the beat (Davies et al. 2006): c = sqrt(sum dp^2 / sum du^2) / rho
+    c_ss = float(np.sqrt(np.sum(np.diff(p) ** 2) / np.sum(np.diff(u) ** 2)) / RHO)
     p_mean = float(np.mean(p))
     summary = {
         "pu_loop_slope_speed_m_s": float(c_pu),
+        "sum_of_squares_speed_m_s": c_ss,
         "foot_to_foot_speed_p_m_s": float(c_ff),
         "foot_to_foot_speed_flow_inlet_to_mid_m_s": float(c_ff_u),
         "linear_unstressed_speed_m_s": float(gamma_linear(c0)),
