@@ -3,6 +3,13 @@ and the `cosim` master, writing PNG figures and a JSON of measured numbers per f
 
 Usage:
   python scripts/paper/experiments.py [fig3 fig4 fig5 fig6 fig7 grid | all] [--small] [--out DIR]
+         [--serial | --scheduler tcp://HOST:PORT | --workers N] [--store DIR] [--retry-failed]
+
+Every figure's runs go through the sweep runner (scripts/sweep.py): a Dask LocalCluster with one
+worker a core by default, an existing cluster with --scheduler, or one after the other in this
+process with --serial (the same results). Finished runs are kept in the results store
+(results/sweeps/paper by default, one JSON a run keyed by its content hash), so a re-run only runs
+what is missing.
 
 --small runs every experiment on a coarse grid and few beats (the test of the scripts); the
 defaults are the paper's resolution (n = 800, dt = 1e-4 s) and 10 beats, which reach periodic
@@ -14,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import sys
 
 import matplotlib
 
@@ -21,26 +29,44 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from common import DYN_PER_CM, MMHG, ROOT, T_C, beat_change, foot_time, gamma_linear, last_beats, run_cases
+from common import DYN_PER_CM, MMHG, ROOT, T_C, foot_time, gamma_linear, last_beats
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+import sweep  # noqa: E402  (scripts/sweep.py)
 
 RHO = 1050.0
 R_STAR = 0.008
 
 
 class Config:
-    def __init__(self, small: bool, out: pathlib.Path, workers: int):
+    """Resolution and where the runs go: client None and serial True runs them here, one after the
+    other; else on the Dask client's cluster. Both write the same results store."""
+
+    def __init__(self, small: bool, out: pathlib.Path, client=None, serial: bool = False, store=None, retry_failed=False, progress=True):
         self.small = small
         self.out = out
-        self.workers = workers
+        self.client = client
+        self.serial = serial or client is None
+        self.store = store or (ROOT / "results" / "sweeps" / "paper")
+        self.retry_failed = retry_failed
+        self.progress = progress
         self.n = 100 if small else 800
         self.step = 4e-4 if small else 1e-4
         self.beats = 3 if small else 10
 
-    def case(self, **artery):
+    def case(self, measure="mid_stats", **artery):
         s = {"artery.n_cells": artery.pop("n_cells", self.n), "artery.dt_max": artery.pop("dt_max", self.step)}
         step = s["artery.dt_max"]
         s.update({f"artery.{k}": v for k, v in artery.items()})
-        return {"set": s, "stop": self.beats * T_C, "step": step}
+        return {"set": s, "stop": self.beats * T_C, "step": step, "measure": measure}
+
+    def run(self, cases, desc):
+        """The measures of every case (a list of {measure: values}); a failed case stops the figure
+        with every failure's cosim message."""
+        s = sweep.run_sweep(cases, self.store, self.client, self.serial, self.retry_failed, progress=self.progress, desc=desc)
+        c = s.counts
+        print(f"{desc}: {c['total']} runs, {c['ran']} run now ({c['failed']} failed), {c['skipped_ok']} from the store", file=sys.stderr)
+        return s.measures()
 
     def save(self, name, fig, summary):
         self.out.mkdir(parents=True, exist_ok=True)
@@ -52,38 +78,28 @@ class Config:
         print(f"== {name}\n{json.dumps(summary, indent=1)}")
 
 
-def mid_stats(r):
-    b = last_beats(r)
-    R = b["artery.R_mid"]
-    r_hat = 0.5 * (R.max() + R.min())
-    return {
-        "beat_to_beat_change": beat_change(r),
-        "lambda2_hat": float(r_hat / R_STAR),
-        "A_hat": float((R.max() - r_hat) / R_STAR),
-        "R_max_cm": float(R.max() * 100),
-        "R_min_cm": float(R.min() * 100),
-        "p_max_mmHg": float(b["artery.p_mid"].max() / MMHG),
-        "p_min_mmHg": float(b["artery.p_mid"].min() / MMHG),
-        "u_max_cm_s": float(b["artery.u_mid"].max() * 100),
-        "S_max_cm": float(b["artery.S_mid"].max() * 100),
-        "S_min_cm": float(b["artery.S_mid"].min() * 100),
-    }
+mid_stats = sweep.measure_mid_stats  # the "mid_stats" measure of the sweep registry
+
+
+def series(m):
+    """The "last_beats" or "last_beat_mid" measure's columns as numpy arrays."""
+    return {k: np.asarray(v) for k, v in m["series"].items()}
 
 
 def fig3(cfg: Config):
     c0s = [1e5, 2e5, 5e6]
     style = ["-.", "-", "--"]
-    runs = run_cases([cfg.case(c0=c0 * DYN_PER_CM) for c0 in c0s], cfg.workers)
+    runs = cfg.run([cfg.case(["mid_stats", "last_beats"], c0=c0 * DYN_PER_CM) for c0 in c0s], "fig3")
     fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
     summary = {}
-    for c0, st, r in zip(c0s, style, runs):
-        b = last_beats(r)
+    for c0, st, m in zip(c0s, style, runs):
+        b = series(m["last_beats"])
         t = b["time"] - b["time"][0]
         ax[0].plot(t, b["artery.u_mid"] * 100, st, label=f"c0 = {c0:.0e} dyn/cm")
         ax[1].plot(t, b["artery.p_mid"] / MMHG, st)
         ax[2].plot(t, b["artery.R_mid"] * 100, st)
         ax[3].plot(t, b["artery.S_mid"] * 100, st)
-        summary[f"c0={c0:.0e}"] = mid_stats(r)
+        summary[f"c0={c0:.0e}"] = m["mid_stats"]
     for axis, lab in zip(ax, ["u (cm/s)", "p (mmHg)", "R (cm)", "S (cm)"]):
         axis.set_ylabel(lab)
         axis.grid(alpha=0.3)
@@ -96,8 +112,8 @@ def fig3(cfg: Config):
 
 def fig4(cfg: Config):
     c0s = np.logspace(5, 7, 5 if cfg.small else 9)
-    runs = run_cases([cfg.case(c0=float(c0) * DYN_PER_CM) for c0 in c0s], cfg.workers)
-    stats = [mid_stats(r) for r in runs]
+    runs = cfg.run([cfg.case(c0=float(c0) * DYN_PER_CM) for c0 in c0s], "fig4")
+    stats = [m["mid_stats"] for m in runs]
     lam = np.array([s["lambda2_hat"] for s in stats])
     amp = np.array([s["A_hat"] for s in stats])
     summary = {
@@ -130,8 +146,8 @@ def prestressed_speed(p, c0, c1=0.38, c2=0.26, c3=0.046, rho=RHO, r_star=R_STAR,
 
 def fig5(cfg: Config):
     c0 = 2e5 * DYN_PER_CM
-    (r,) = run_cases([cfg.case(c0=c0)], cfg.workers)
-    b = last_beats(r, 1)
+    (m,) = cfg.run([cfg.case("last_beats", c0=c0)], "fig5")
+    b = last_beats(series(m["last_beats"]), 1)
     t, u, p = b["time"], b["artery.u_mid"], b["artery.p_mid"]
     # early systole: from the foot of the pressure upstroke to 30 % of the rise in u
     i0 = int(np.argmin(p[: int(np.argmax(p)) + 1]))
@@ -154,7 +170,7 @@ def fig5(cfg: Config):
         "foot_to_foot_speed_flow_m_s": float(c_ff_u),
         "linear_unstressed_speed_m_s": float(gamma_linear(c0)),
         "mean_pressure_mmHg": p_mean / MMHG,
-        "beat_to_beat_change": beat_change(r),
+        "beat_to_beat_change": m["last_beats"]["beat_to_beat_change"],
     }
     try:
         summary["prestressed_linear_speed_m_s"] = float(prestressed_speed(p_mean, c0))
@@ -172,14 +188,14 @@ def fig5(cfg: Config):
     return summary
 
 
-def stent_case(cfg, ratio, c0=2e5 * DYN_PER_CM, **remedy):
-    return cfg.case(c0=c0, c_s=ratio * c0, x_star=0.04, sigma=0.01, **remedy)
+def stent_case(cfg, ratio, c0=2e5 * DYN_PER_CM, measure="mid_stats", **remedy):
+    return cfg.case(measure, c0=c0, c_s=ratio * c0, x_star=0.04, sigma=0.01, **remedy)
 
 
 def fig6(cfg: Config, remedy: dict):
     ratios = [1, 10, 100, 1000, 5000] if cfg.small else [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 5000]
-    runs = run_cases([stent_case(cfg, q, **remedy) for q in ratios], cfg.workers)
-    st = [mid_stats(r) for r in runs]
+    runs = cfg.run([stent_case(cfg, q, **remedy) for q in ratios], "fig6")
+    st = [m["mid_stats"] for m in runs]
     base = st[0]
     rR = [s["R_max_cm"] / base["R_max_cm"] for s in st]
     rp = [s["p_max_mmHg"] / base["p_max_mmHg"] for s in st]
@@ -202,18 +218,20 @@ def fig6(cfg: Config, remedy: dict):
 
 
 def fig7(cfg: Config, remedy: dict):
-    runs = run_cases([stent_case(cfg, 1, **remedy), stent_case(cfg, 1000, **remedy)], cfg.workers)
+    both = ["mid_stats", "last_beats"]
+    runs = cfg.run([stent_case(cfg, 1, measure=both, **remedy), stent_case(cfg, 1000, measure=both, **remedy)], "fig7")
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     summary = {"remedy": remedy}
-    for r, lab, lw in zip(runs, ["unstented", "c_s = 1000 c0"], [1, 2.5]):
-        b = last_beats(r)
+    for m, lab, lw in zip(runs, ["unstented", "c_s = 1000 c0"], [1, 2.5]):
+        r = series(m["last_beats"])
+        b = r
         t = b["time"] - b["time"][0]
         ax[0].plot(t, b["artery.u_mid"] * 100, lw=lw, label=lab)
         ax[1].plot(t, b["artery.p_mid"] / MMHG, lw=lw)
         b1 = last_beats(r, 1)
         tt = b1["time"]
         crossing = foot_time(tt, b1["artery.p_d"]) - foot_time(tt, b1["circulation.p_u"])
-        summary[lab] = {"crossing_time_ms": float(crossing * 1e3), **mid_stats(r)}
+        summary[lab] = {"crossing_time_ms": float(crossing * 1e3), **m["mid_stats"]}
     a, s = summary["unstented"]["crossing_time_ms"], summary["c_s = 1000 c0"]["crossing_time_ms"]
     summary["crossing_time_ratio_unstented_over_stented"] = a / s if s > 0 else float("nan")
     ax[0].set_ylabel("u (cm/s)")
@@ -232,14 +250,14 @@ def grid(cfg: Config):
     dts = [4e-4, 2e-4] if cfg.small else [4e-4, 2e-4, 1e-4]
     c0 = 2e5 * DYN_PER_CM
     keys = [(n, dt) for n in ns for dt in dts]
-    runs = run_cases([cfg.case(c0=c0, n_cells=n, dt_max=dt) for n, dt in keys], cfg.workers)
+    runs = cfg.run([cfg.case("last_beat_mid", c0=c0, n_cells=n, dt_max=dt) for n, dt in keys], "grid")
     ref_key = (ns[-1], dts[-1])
-    ref = last_beats(runs[keys.index(ref_key)], 1)
+    ref = series(runs[keys.index(ref_key)]["last_beat_mid"])
     tref = ref["time"]
     summary = {"reference": {"n_cells": ref_key[0], "dt": ref_key[1]}, "cases": []}
-    for (n, dt), r in zip(keys, runs):
-        b = last_beats(r, 1)
-        row = {"n_cells": n, "dt": dt, "beat_to_beat_change": beat_change(r)}
+    for (n, dt), m in zip(keys, runs):
+        b = series(m["last_beat_mid"])
+        row = {"n_cells": n, "dt": dt, "beat_to_beat_change": m["last_beat_mid"]["beat_to_beat_change"]}
         for name in ("artery.p_mid", "artery.u_mid", "artery.R_mid"):
             y = np.interp(tref, b["time"], b[name])
             row[f"max_rel_diff_{name.split('.')[1]}"] = float(np.max(np.abs(y - ref[name])) / np.max(np.abs(ref[name])))
@@ -262,21 +280,30 @@ def main():
     ap.add_argument("which", nargs="*", default=["all"])
     ap.add_argument("--small", action="store_true", help="coarse grid and 3 beats (test of the scripts)")
     ap.add_argument("--out", default=None, help="output folder (default docs/figures, or results/small with --small)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one a core)")
+    ap.add_argument("--serial", action="store_true", help="run the cases one after the other in this process (no Dask)")
+    ap.add_argument("--scheduler", help="an existing Dask scheduler, tcp://HOST:PORT")
+    ap.add_argument("--store", default=None, help="results store (default results/sweeps/paper)")
+    ap.add_argument("--retry-failed", action="store_true", help="run again the cases the store has as failed")
     a = ap.parse_args()
     out = pathlib.Path(a.out) if a.out else (ROOT / "results" / "small" if a.small else ROOT / "docs" / "figures")
-    cfg = Config(a.small, out, a.workers)
     which = ["fig3", "fig4", "fig5", "fig6", "fig7", "grid"] if "all" in a.which else a.which
+    unknown = [w for w in which if w not in FIGURES]
+    if unknown:
+        ap.error(f"unknown experiment(s) {unknown}: choose from {', '.join(FIGURES)} or all")
     remedy = STENT_REMEDY
-    for w in which:
-        if w in ("fig6", "fig7"):
-            globals()[w](cfg, remedy)
-        else:
-            globals()[w](cfg)
+    with sweep.sweep_client(a.serial, a.scheduler, a.workers) as client:
+        cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed)
+        for w in which:
+            if w in ("fig6", "fig7"):
+                FIGURES[w](cfg, remedy)
+            else:
+                FIGURES[w](cfg)
 
 
 # The stent remedy chosen in the Artery1D issue (docs/artery-numerics.md): set per run.
 STENT_REMEDY: dict = {}
+FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "grid": grid}
 
 if __name__ == "__main__":
     main()
