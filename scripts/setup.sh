@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need on a fresh machine: libclang for bindgen (fmi-sys),
-# and a Python virtual environment .venv with fmpy, pytest, numpy and matplotlib.
+# and a Python virtual environment .venv with fmpy, pytest, numpy, matplotlib and dask (sweeps).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -12,7 +12,7 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libclang.*\.so'; then
     exit 1
   fi
 fi
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, pytest, numpy, matplotlib' 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, pytest, numpy, matplotlib, dask.distributed, tqdm, bokeh' 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt
 fi
