@@ -480,7 +480,10 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix):
     pending = set(futures)
     last = 0.0
     while pending:
-        done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+        try:
+            done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+        except TimeoutError:  # nothing finished in 0.5 s: refresh the progress bar
+            done = set()
         for f in done:
             k = futures[f]
             try:
