@@ -208,16 +208,21 @@ except ImportError:  # serial runs work without dask
 
 
 class ShipFiles(WorkerPlugin):
-    """Carries the bytes of the FMUs and of cosim to every worker (also workers that join or are
-    restarted later: the scheduler keeps registered plugins) and writes them to the worker's cache."""
+    """Carries the bytes of the FMUs and of cosim (none with --shared-path) and this module's code
+    to every worker, also to workers that join or are restarted later (the scheduler keeps
+    registered plugins); setup writes the files to the worker's cache. Tasks call run() on the
+    worker's copy, so each task sends only its case, not the code."""
 
-    def __init__(self, blobs: dict):
+    def __init__(self, blobs: dict, tag: str = ""):
         self.blobs = blobs  # digest -> (basename, bytes)
-        self.name = "artery-sweep-files-" + hashlib.sha256("".join(sorted(blobs)).encode()).hexdigest()[:12]
+        self.name = "artery-sweep-" + hashlib.sha256((tag + "".join(sorted(blobs))).encode()).hexdigest()[:12]
 
     def setup(self, worker=None):
         for digest, (basename, data) in self.blobs.items():
             write_cached(digest, basename, data)
+
+    def run(self, case, manifest):
+        return execute_case(case, manifest)
 
 
 _verified: dict = {}
@@ -468,15 +473,26 @@ def run_sweep(
 
 def _dask_loop(client, todo, assets, shared_path, finish, postfix):
     from distributed import wait
+    from distributed.scheduler import KilledWorker
 
-    _register_by_value()
-    if not shared_path:
-        blobs = {assets.hashes[n]: (p.name, p.read_bytes()) for n, p in assets.paths.items()}
-        plugin = ShipFiles(blobs)
-        client.register_plugin(plugin, name=plugin.name)
+    _register_by_value()  # the plugin's class travels by value: workers need no copy of scripts/
+    blobs = {} if shared_path else {assets.hashes[n]: (p.name, p.read_bytes()) for n, p in assets.paths.items()}
+    code_tag = hashlib.sha256(pathlib.Path(__file__).read_bytes() + pathlib.Path(common.__file__).read_bytes()).hexdigest()
+    plugin = ShipFiles(blobs, tag=code_tag)
+    client.register_plugin(plugin, name=plugin.name)
     manifest = assets.manifest(shared=shared_path)
     nonce = uuid.uuid4().hex[:8]
-    futures = {client.submit(execute_case, c, manifest, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
+    name = plugin.name
+
+    def task(case, manifest):  # local and free of module globals: pickled by value, a few hundred bytes
+        from distributed import get_worker
+
+        w = get_worker()
+        if name not in w.plugins:
+            raise RuntimeError(f"worker {w.address} has no plugin {name} (registration failed? see the worker log)")
+        return w.plugins[name].run(case, manifest)
+
+    futures = {client.submit(task, c, manifest, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
     pending = set(futures)
     last = 0.0
     while pending:
@@ -488,8 +504,12 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix):
             k = futures[f]
             try:
                 result = f.result()
-            except Exception as e:  # KilledWorker after allowed-failures deaths, or a resolve() error
-                result = {"status": "failed", "error": f"{type(e).__name__}: {e}", "meta": {}}
+            except KilledWorker as e:  # the case took allowed-failures workers down with it
+                result = {"status": "failed", "error": f"KilledWorker: {e}", "meta": {}}
+            except Exception as e:  # not the case's fault (environment, missing files): stop, store nothing
+                for g in pending:
+                    g.cancel()
+                raise SweepError(f"sweep: case {k} ({todo[k]['set']}) could not run on the cluster: {type(e).__name__}: {e}") from e
             finish(k, result)
             f.release()
         now = time.time()
