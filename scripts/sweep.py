@@ -562,7 +562,7 @@ def cases_from_args(a):
     return out
 
 
-def main(argv=None):
+def build_parser():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("cases", nargs="?", help="JSON file: a list of cases (or {\"cases\": [...]})")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME.var=v1,v2,...", help="a swept value (repeatable: Cartesian product)")
@@ -579,7 +579,11 @@ def main(argv=None):
     ap.add_argument("--fmu-dir", default=str(common.FMU_DIR))
     ap.add_argument("--cosim", default=str(common.COSIM))
     ap.add_argument("--no-dashboard", action="store_true")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None):
+    a = build_parser().parse_args(argv)
     cases = cases_from_args(a)
     with sweep_client(a.serial, a.scheduler, a.workers, dashboard=not a.no_dashboard) as client:
         s = run_sweep(cases, a.store, client, a.serial, a.retry_failed, a.shared_path, a.fmu_dir, a.cosim)

@@ -243,3 +243,41 @@ def test_killed_worker_case_retried_elsewhere(client, tmp_path):
     ser = sweep.run_sweep(cases, tmp_path / "serial", serial=True, progress=False)
     assert strip(dsk.records) == strip(ser.records)
     print(f"\nkill test: killed worker pid {killed['pid']} during case {killed['key']}; 6/6 cases ok, identical to serial; sweep wall {wall:.1f} s")
+
+
+def test_existing_cluster_via_scheduler_option(tmp_path):
+    """`--scheduler`: a `dask scheduler` and a `dask worker` started in another folder, without
+    scripts/ on their path and with their own cache; the CLI ships the code and the FMUs to them."""
+    dask = pathlib.Path(sys.executable).parent / "dask"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env[sweep.CACHE_ENV] = str(tmp_path / "remote-cache")
+    port = 18786 + os.getpid() % 1000
+    procs = []
+    try:
+        procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(subprocess.Popen([str(dask), "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--nworkers", "1", "--no-dashboard"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(f"tcp://127.0.0.1:{port}", timeout=30) as c:
+            c.wait_for_workers(1, timeout=30)
+        args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", f"tcp://127.0.0.1:{port}", "--store", str(tmp_path / "store")]
+        args += ["--vary", "artery.n_cells=2,8", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
+        r = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert json.loads(r.stdout.splitlines()[0]) == {"total": 2, "skipped_ok": 0, "skipped_failed": 0, "ran": 2, "ok": 1, "failed": 1}, r.stderr
+        assert f"tcp://127.0.0.1:{port}, 1 workers" in r.stderr
+        assert "must be at least 4, is 2" in r.stderr
+        assert len(list((tmp_path / "remote-cache").glob("*/Artery1D.fmu"))) == 1
+        # the same cases serially: the same records
+        ser = sweep.run_sweep(sweep.cases_from_args(sweep.build_parser().parse_args(["--vary", "artery.n_cells=2,8", "--stop", "0.4", "--step", "4e-4", "--measure", "final"])), tmp_path / "serial", serial=True, progress=False)
+        remote = [json.loads((tmp_path / "store" / f"{rec['key']}.json").read_text()) for rec in ser.records]
+        assert strip(remote) == strip(ser.records)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=20)
+
+
+def test_dashboard_note_without_bokeh(monkeypatch):
+    monkeypatch.setattr(sweep, "bokeh_available", lambda: False)
+    assert sweep.dashboard_note(None) == "Dask dashboard: unavailable (bokeh is not installed here: pip install bokeh)"
