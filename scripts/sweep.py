@@ -371,9 +371,7 @@ def start_local_cluster(n_workers=None, dashboard=True, quiet=False):
     from distributed import Client, LocalCluster
 
     n_workers = n_workers or os.cpu_count() or 1
-    # workers import this module and scripts/paper/common.py by name
-    extra = os.pathsep.join([str(HERE), str(HERE / "paper")])
-    os.environ["PYTHONPATH"] = extra + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else "")
+    # (the code reaches the workers by value, as on a remote cluster: no PYTHONPATH needed)
     # a worker takes one case at a time, so "running" in the progress bar is what runs
     config.set({"distributed.scheduler.worker-saturation": 1.0})
     dash = ":8787" if (dashboard and bokeh_available()) else None

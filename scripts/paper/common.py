@@ -2,7 +2,9 @@
 master, read its CSV, cut the last beats, measure periodicity and the paper's quantities.
 
 Every run is a case: a dict of `--set` values (FMU-qualified names, SI units), a stop time, a
-communication step. Cases run as separate `cosim` processes, two at a time by default (one per core).
+communication step. Cases run as separate `cosim` processes. experiments.py runs them through the
+sweep runner (scripts/sweep.py: Dask, results store); run_case/run_cases here are the direct path
+(CSV kept in results/runs), used by the tests as the reference.
 """
 
 from __future__ import annotations
