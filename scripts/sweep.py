@@ -221,8 +221,8 @@ class ShipFiles(WorkerPlugin):
         for digest, (basename, data) in self.blobs.items():
             write_cached(digest, basename, data)
 
-    def run(self, case, manifest):
-        return execute_case(case, manifest)
+    def run(self, case, manifest, timeout=None):
+        return execute_case(case, manifest, timeout)
 
 
 _verified: dict = {}
@@ -265,9 +265,10 @@ def _die_with_parent():  # the cosim child must not outlive a killed worker
         pass
 
 
-def execute_case(case: dict, manifest: dict) -> dict:
+def execute_case(case: dict, manifest: dict, timeout: float | None = None) -> dict:
     """Runs one normalised case with cosim and computes its measures. Never raises for a cosim
-    failure or a failing measure: returns {"status": "failed", "error": message} instead."""
+    failure, a cosim run longer than timeout seconds (killed) or a failing measure: returns
+    {"status": "failed", "error": message} instead."""
     t0 = time.time()
     meta = {"host": socket.gethostname(), "pid": os.getpid()}
     paths = resolve(manifest)
@@ -279,7 +280,11 @@ def execute_case(case: dict, manifest: dict) -> dict:
             cmd += ["--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]
         cmd += ["--stop", repr(case["stop"]), "--step", repr(case["step"]), "--record", ",".join(case["record"])]
         cmd += ["--out", str(out)]
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work, preexec_fn=_die_with_parent)
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work, preexec_fn=_die_with_parent, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            msg = f"cosim did not finish within the case timeout of {timeout:g} s wall (killed)"
+            return {"status": "failed", "error": msg, "returncode": None, "meta": meta}
         meta["cosim_wall_s"] = round(time.time() - t0, 4)
         if proc.returncode != 0:
             msg = proc.stderr.strip() or f"cosim exited with status {proc.returncode} and no message"
@@ -414,9 +419,11 @@ def run_sweep(
     progress=True,
     desc="sweep",
     on_record=None,
+    timeout=None,
 ):
     """Runs the cases not already in the store (serially here, or on client's cluster) and returns a
-    Sweep with one record a case. A case's record is written to the store as soon as it finishes."""
+    Sweep with one record a case. A case's record is written to the store as soon as it finishes.
+    timeout: wall seconds a cosim run may take before it is killed and the case recorded as failed."""
     store = store if isinstance(store, Store) else Store(store)
     norm = [normalize(c) for c in cases]
     assets = Assets(sorted({f for c in norm for f in c["fmus"].values()}), fmu_dir, cosim)
@@ -455,10 +462,10 @@ def run_sweep(
             manifest = assets.manifest(shared=True)
             for k, c in todo.items():
                 postfix(1)
-                finish(k, execute_case(c, manifest))
+                finish(k, execute_case(c, manifest, timeout))
             postfix(0)
         elif todo:
-            _dask_loop(client, todo, assets, shared_path, finish, postfix)
+            _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout)
     finally:
         if bar:
             bar.close()
@@ -469,7 +476,7 @@ def run_sweep(
     return Sweep(records, counts, store)
 
 
-def _dask_loop(client, todo, assets, shared_path, finish, postfix):
+def _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout):
     from distributed import wait
     from distributed.scheduler import KilledWorker
 
@@ -482,15 +489,15 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix):
     nonce = uuid.uuid4().hex[:8]
     name = plugin.name
 
-    def task(case, manifest):  # local and free of module globals: pickled by value, a few hundred bytes
+    def task(case, manifest, timeout):  # local, free of module globals: pickled by value, < 1 kB
         from distributed import get_worker
 
         w = get_worker()
         if name not in w.plugins:
             raise RuntimeError(f"worker {w.address} has no plugin {name} (registration failed? see the worker log)")
-        return w.plugins[name].run(case, manifest)
+        return w.plugins[name].run(case, manifest, timeout)
 
-    futures = {client.submit(task, c, manifest, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
+    futures = {client.submit(task, c, manifest, timeout, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
     pending = set(futures)
     last = 0.0
     while pending:
@@ -576,6 +583,7 @@ def build_parser():
     ap.add_argument("--shared-path", action="store_true", help="workers read the FMUs and cosim from the client's paths (shared filesystem) instead of receiving them")
     ap.add_argument("--fmu-dir", default=str(common.FMU_DIR))
     ap.add_argument("--cosim", default=str(common.COSIM))
+    ap.add_argument("--case-timeout", type=float, default=None, metavar="SECONDS", help="kill a cosim run after this wall time and record its case as failed (default: no limit)")
     ap.add_argument("--no-dashboard", action="store_true")
     return ap
 
@@ -584,7 +592,7 @@ def main(argv=None):
     a = build_parser().parse_args(argv)
     cases = cases_from_args(a)
     with sweep_client(a.serial, a.scheduler, a.workers, dashboard=not a.no_dashboard) as client:
-        s = run_sweep(cases, a.store, client, a.serial, a.retry_failed, a.shared_path, a.fmu_dir, a.cosim)
+        s = run_sweep(cases, a.store, client, a.serial, a.retry_failed, a.shared_path, a.fmu_dir, a.cosim, timeout=a.case_timeout)
     print(json.dumps(s.counts))
     for r in s.records:
         if r["status"] != "ok":

@@ -292,13 +292,21 @@ def main():
     if unknown:
         ap.error(f"unknown experiment(s) {unknown}: choose from {', '.join(FIGURES)} or all")
     remedy = STENT_REMEDY
+    failed = []
     with sweep.sweep_client(a.serial, a.scheduler, a.workers) as client:
         cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed)
         for w in which:
-            if w in ("fig6", "fig7"):
-                FIGURES[w](cfg, remedy)
-            else:
-                FIGURES[w](cfg)
+            try:
+                if w in ("fig6", "fig7"):
+                    FIGURES[w](cfg, remedy)
+                else:
+                    FIGURES[w](cfg)
+            except sweep.SweepError as e:  # the other figures still run; the failures are in the store
+                print(f"== {w}: not made: {e}", file=sys.stderr)
+                failed.append(w)
+    if failed:
+        print(f"experiments: {len(failed)} figure(s) not made: {', '.join(failed)} (re-run with --retry-failed after a fix)", file=sys.stderr)
+        sys.exit(1)
 
 
 # The stent remedy chosen in the Artery1D issue (docs/artery-numerics.md): set per run.

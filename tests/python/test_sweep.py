@@ -175,6 +175,16 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
     assert (retry.counts["ran"], retry.counts["failed"], retry.counts["skipped_ok"]) == (n_failed, n_failed, 4 - n_failed)
 
 
+def test_case_timeout_recorded_as_failed(client, tmp_path):
+    slow = {"set": {"artery.n_cells": 20}, "stop": 400.0, "step": 1e-5, "measure": "final", "record": ["artery.p_mid"]}
+    quick = small_cases(c0s=(200.0,), measure=("final",))[0]
+    t0 = time.time()
+    s = sweep.run_sweep([slow, quick], tmp_path, client=client, progress=False, timeout=1.0)
+    assert time.time() - t0 < 15
+    assert [r["status"] for r in s.records] == ["failed", "ok"]
+    assert s.records[0]["error"] == "cosim did not finish within the case timeout of 1 s wall (killed)"
+
+
 def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
     sys.path.insert(0, str(ROOT / "scripts" / "paper"))
     import experiments
@@ -251,20 +261,25 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
     dask = pathlib.Path(sys.executable).parent / "dask"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env[sweep.CACHE_ENV] = str(tmp_path / "remote-cache")
-    port = 18786 + os.getpid() % 1000
+    sched_file = tmp_path / "scheduler.json"  # a free port chosen by the scheduler, found here
     procs = []
     try:
-        procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        procs.append(subprocess.Popen([str(dask), "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--nworkers", "1", "--no-dashboard"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        log = open(tmp_path / "dask.log", "w")
+        procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)], cwd=tmp_path, env=env, stdout=log, stderr=log))
+        procs.append(subprocess.Popen([str(dask), "worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers", "1", "--no-dashboard"], cwd=tmp_path, env=env, stdout=log, stderr=log))
         from distributed import Client
 
-        with Client(f"tcp://127.0.0.1:{port}", timeout=30) as c:
+        deadline = time.time() + 30
+        while not sched_file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        with Client(scheduler_file=str(sched_file), timeout=30) as c:
             c.wait_for_workers(1, timeout=30)
-        args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", f"tcp://127.0.0.1:{port}", "--store", str(tmp_path / "store")]
+            address = c.scheduler.address
+        args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", address, "--store", str(tmp_path / "store")]
         args += ["--vary", "artery.n_cells=2,8", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
         r = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
         assert json.loads(r.stdout.splitlines()[0]) == {"total": 2, "skipped_ok": 0, "skipped_failed": 0, "ran": 2, "ok": 1, "failed": 1}, r.stderr
-        assert f"tcp://127.0.0.1:{port}, 1 workers" in r.stderr
+        assert f"{address}, 1 workers" in r.stderr
         assert "must be at least 4, is 2" in r.stderr
         assert len(list((tmp_path / "remote-cache").glob("*/Artery1D.fmu"))) == 1
         # the same cases serially: the same records
