@@ -197,10 +197,13 @@ def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
             "fig4": experiments.fig4(cfg),
             "fig6": experiments.fig6(cfg, experiments.STENT_REMEDY),
             "grid": experiments.grid(cfg),
+            "fig3": experiments.fig3(cfg),
+            "fig5": experiments.fig5(cfg),
+            "fig7": experiments.fig7(cfg, experiments.STENT_REMEDY),
         }
     assert json.dumps(out["dask"], sort_keys=True) == json.dumps(out["serial"], sort_keys=True)
     assert len(out["dask"]["fig4"]["lambda2_hat"]) == 5 and len(out["dask"]["grid"]["cases"]) == 6
-    for name in ("fig4", "fig6", "grid"):
+    for name in ("fig3", "fig4", "fig5", "fig6", "fig7", "grid"):
         assert (tmp_path / "dask" / f"{name}.png").exists()
 
 
