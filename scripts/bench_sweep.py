@@ -12,6 +12,7 @@ after the other in this process, no Dask) gives the baseline.
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import statistics
 import sys
@@ -50,6 +51,7 @@ def main():
     ap.add_argument("--step", type=float, default=1e-4)
     ap.add_argument("--workers", default="1,2", help="comma-separated worker counts (default 1,2)")
     ap.add_argument("--no-serial", action="store_true")
+    ap.add_argument("--no-raw", action="store_true", help="skip the plain cosim processes (the machine's ceiling)")
     a = ap.parse_args()
     cases = case_set(a.cases, a.n_cells, a.beats, a.step)
     print(f"case set: {a.cases} cases, n_cells {a.n_cells}, {a.beats:g} beats ({a.beats * sweep.common.T_C:g} s simulated), step {a.step:g} s, measure mid_stats")
@@ -72,6 +74,24 @@ def main():
             rows.append((f"Dask, {w} worker{'s' if w > 1 else ''}", start, time.time() - t0, s))
             client.close()
             cluster.close()
+    raw = {}
+    if not a.no_raw:  # the machine's own ceiling: the same cosim commands, w at a time, no Python around them
+        import subprocess
+        from concurrent.futures import ThreadPoolExecutor
+
+        assets = sweep.Assets(["Circulation0D.fmu", "Artery1D.fmu"])
+        with tempfile.TemporaryDirectory(prefix="bench-raw-") as tmp:
+            cmds = []
+            for i, c in enumerate(sweep.normalize(c) for c in cases):
+                cmd = [str(assets.paths["cosim"]), "run", "-q"] + [f"{n}={assets.paths[f]}" for n, f in c["fmus"].items()]
+                cmd += [x for k, v in c["set"].items() for x in ("--set", f"{k}={v!r}")]
+                cmd += ["--stop", repr(c["stop"]), "--step", repr(c["step"]), "--record", ",".join(c["record"]), "--out", f"{tmp}/{i}.csv"]
+                cmds.append(cmd)
+            for w in [int(x) for x in a.workers.split(",")]:
+                t0 = time.time()
+                with ThreadPoolExecutor(w) as pool:
+                    assert all(r.returncode == 0 for r in pool.map(lambda c: subprocess.run(c, capture_output=True), cmds))
+                raw[w] = len(cmds) / (time.time() - t0) * 3600
     base = None
     print(f"{'runner':<18} {'start+warm-up s':>15} {'wall s':>8} {'cases/hour':>11} {'per case s':>11} {'cosim s':>8} {'speed-up':>9}")
     for name, start, wall, s in rows:
@@ -82,8 +102,14 @@ def main():
         cos = statistics.mean(r["meta"]["cosim_wall_s"] for r in s.records)
         sp = f"{rate / base:.2f}" if base and name.startswith("Dask") else "-"
         print(f"{name:<18} {start:>15.1f} {wall:>8.2f} {rate:>11.0f} {per:>11.3f} {cos:>8.3f} {sp:>9}")
+    for w, rate in raw.items():
+        print(f"{'cosim alone, ' + str(w) + ' at a time':<26} {'':>7} {len(cases) / rate * 3600:>8.2f} {rate:>11.0f}   (no CSV read, no measures: the machine's ceiling)")
     print("(per case: mean wall of a case on its worker, cosim run + CSV read + measures; cosim: the cosim process alone;")
     print(" speed-up against 1 Dask worker)")
+    try:
+        print(f"load average during the run (1, 5, 15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}; cores: {os.cpu_count()}")
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":
