@@ -38,7 +38,6 @@ import hashlib
 import importlib.util
 import itertools
 import json
-import math
 import os
 import pathlib
 import shutil
@@ -54,7 +53,6 @@ import uuid
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "paper"))
 
-import numpy as np  # noqa: E402
 
 import common  # noqa: E402  (scripts/paper/common.py: paths, RECORD, last_beats, beat_change)
 
@@ -220,6 +218,7 @@ class ShipFiles(WorkerPlugin):
     def setup(self, worker=None):
         for digest, (basename, data) in self.blobs.items():
             write_cached(digest, basename, data)
+        self.blobs = {}  # this worker's copy: the files are on disk now (the scheduler keeps its own)
 
     def run(self, case, manifest, timeout=None):
         return execute_case(case, manifest, timeout)
@@ -477,9 +476,6 @@ def run_sweep(
 
 
 def _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout):
-    from distributed import wait
-    from distributed.scheduler import KilledWorker
-
     _register_by_value()  # the plugin's class travels by value: workers need no copy of scripts/
     blobs = {} if shared_path else {assets.hashes[n]: (p.name, p.read_bytes()) for n, p in assets.paths.items()}
     code_tag = hashlib.sha256(pathlib.Path(__file__).read_bytes() + pathlib.Path(common.__file__).read_bytes()).hexdigest()
@@ -496,6 +492,19 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout):
         if name not in w.plugins:
             raise RuntimeError(f"worker {w.address} has no plugin {name} (registration failed? see the worker log)")
         return w.plugins[name].run(case, manifest, timeout)
+
+    try:
+        _collect(client, todo, manifest, timeout, nonce, task, finish, postfix)
+    finally:  # the scheduler need not keep the files' bytes after the sweep; the workers' caches keep the files
+        try:
+            client.unregister_worker_plugin(name)
+        except Exception as e:
+            print(f"sweep: warning: could not unregister the worker plugin {name}: {e}", file=sys.stderr)
+
+
+def _collect(client, todo, manifest, timeout, nonce, task, finish, postfix):
+    from distributed import wait
+    from distributed.scheduler import KilledWorker
 
     futures = {client.submit(task, c, manifest, timeout, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
     pending = set(futures)
