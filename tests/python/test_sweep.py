@@ -299,3 +299,20 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
 def test_dashboard_note_without_bokeh(monkeypatch):
     monkeypatch.setattr(sweep, "bokeh_available", lambda: False)
     assert sweep.dashboard_note(None) == "Dask dashboard: unavailable (bokeh is not installed here: pip install bokeh)"
+
+
+def test_worker_refuses_missing_or_different_files(tmp_path, monkeypatch):
+    """A worker whose cache lacks a shipped file, or whose shared path holds another file than the
+    client's, says so instead of running something else."""
+    monkeypatch.setenv(sweep.CACHE_ENV, str(tmp_path / "empty-cache"))
+    case = sweep.normalize(small_cases(c0s=(200.0,), measure=("final",))[0])
+    assets = sweep.Assets(["Circulation0D.fmu", "Artery1D.fmu"])
+    with pytest.raises(RuntimeError, match="is not in the cache .*empty-cache.*not shipped"):
+        sweep.execute_case(case, assets.manifest(shared=False))
+    manifest = assets.manifest(shared=True)
+    other = tmp_path / "Artery1D.fmu"
+    other.write_bytes(b"not the client's FMU")
+    digest, base, _ = manifest["Artery1D.fmu"]
+    manifest["Artery1D.fmu"] = (digest, base, str(other))
+    with pytest.raises(RuntimeError, match=f"differs from the client's file .*{digest} on the client"):
+        sweep.execute_case(case, manifest)
