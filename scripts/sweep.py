@@ -440,7 +440,8 @@ def run_sweep(
     if progress and todo:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(todo), desc=desc, unit="case", file=sys.stderr, dynamic_ncols=True)
+        cols = shutil.get_terminal_size((100, 20)).columns  # a terminal that reports 0 columns gets 100
+        bar = tqdm(total=len(todo), desc=desc, unit="case", file=sys.stderr, ncols=min(cols, 140))
 
     def finish(k, result):
         rec = {"key": k, "case": todo[k], **result}
@@ -572,6 +573,8 @@ def cases_from_args(a):
                 c.setdefault(k, getattr(a, k))
         if a.measure:
             c.setdefault("measure", a.measure.split(","))
+        if a.record:
+            c.setdefault("record", a.record.split(","))
         out.append(c)
     return out
 
@@ -583,6 +586,7 @@ def build_parser():
     ap.add_argument("--set", action="append", default=[], metavar="NAME.var=value", help="a value every case gets")
     ap.add_argument("--stop", type=float, help="simulated time, s (default 8 = 10 beats)")
     ap.add_argument("--step", type=float, help="communication step, s (default 1e-4)")
+    ap.add_argument("--record", help="recorded variables, NAME.var,... (default: the paper scripts' common.RECORD)")
     ap.add_argument("--measure", help=f"measure(s), comma-separated: {', '.join(MEASURES)} (default mid_stats)")
     ap.add_argument("--store", default=str(DEFAULT_STORE), help="results store folder (default %(default)s)")
     ap.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
