@@ -290,10 +290,12 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
         remote = [json.loads((tmp_path / "store" / f"{rec['key']}.json").read_text()) for rec in ser.records]
         assert strip(remote) == strip(ser.records)
     finally:
+        t_stop = time.time()
         for p in reversed(procs):
             p.terminate()
         for p in procs:
-            p.wait(timeout=20)
+            p.wait(timeout=30)
+        print(f"\nscheduler/worker stopped in {time.time() - t_stop:.1f} s")
 
 
 def test_dashboard_note_without_bokeh(monkeypatch):
