@@ -369,18 +369,17 @@ def bokeh_available():
     return importlib.util.find_spec("bokeh") is not None
 
 
-def start_local_cluster(n_workers=None, dashboard=True, quiet=False):
-    """A LocalCluster with one single-threaded worker process a core. Returns (cluster, client)."""
+def start_local_cluster(n_workers=None, dashboard=True):
+    """A LocalCluster with one single-threaded worker process a core. Returns (cluster, client).
+    The code reaches its workers by value, as on a remote cluster (no PYTHONPATH needed)."""
     from dask import config
     from distributed import Client, LocalCluster
 
     n_workers = n_workers or os.cpu_count() or 1
-    # (the code reaches the workers by value, as on a remote cluster: no PYTHONPATH needed)
-    # a worker takes one case at a time, so "running" in the progress bar is what runs
+    # cases wait on the scheduler until a worker is free: a killed worker holds only the case it runs
     config.set({"distributed.scheduler.worker-saturation": 1.0})
     dash = ":8787" if (dashboard and bokeh_available()) else None
-    with contextlib.redirect_stderr(open(os.devnull, "w")) if quiet else contextlib.nullcontext():
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=dash, silence_logs=40)
+    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=dash, silence_logs=40)
     client = Client(cluster)
     return cluster, client
 
