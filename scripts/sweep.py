@@ -503,37 +503,45 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout):
 
 
 def _collect(client, todo, manifest, timeout, nonce, task, finish, postfix):
+    """Keeps as many cases in the cluster as it has worker threads (at least one, so a cluster that
+    is still starting its workers gets work): a worker never holds a queued case besides the one it
+    runs, so a worker that dies costs only that case a retry, and "running" is exact."""
     from distributed import wait
     from distributed.scheduler import KilledWorker
 
-    futures = {client.submit(task, c, manifest, timeout, key=f"case-{k}-{nonce}", pure=False): k for k, c in todo.items()}
-    pending = set(futures)
+    queue = list(todo.items())
+    inflight = {}  # future -> key
     last = 0.0
-    while pending:
-        try:
-            done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
-        except TimeoutError:  # nothing finished in 0.5 s: refresh the progress bar
-            done = set()
-        for f in done:
-            k = futures[f]
+    try:
+        while queue or inflight:
             try:
-                result = f.result()
-            except KilledWorker as e:  # the case took allowed-failures workers down with it
-                result = {"status": "failed", "error": f"KilledWorker: {e}", "meta": {}}
-            except Exception as e:  # not the case's fault (environment, missing files): stop, store nothing
-                for g in pending:
-                    g.cancel()
-                raise SweepError(f"sweep: case {k} ({todo[k]['set']}) could not run on the cluster: {type(e).__name__}: {e}") from e
-            finish(k, result)
-            f.release()
-        now = time.time()
-        if now - last > 0.5:
-            last = now
-            try:  # one case a worker thread: every free thread runs a pending case
-                running = min(len(pending), sum(client.nthreads().values()))
+                capacity = max(1, sum(client.nthreads().values()))
             except Exception:
-                running = "?"
-            postfix(running)
+                capacity = max(1, len(inflight))
+            while queue and len(inflight) < capacity:
+                k, c = queue.pop(0)
+                inflight[client.submit(task, c, manifest, timeout, key=f"case-{k}-{nonce}", pure=False)] = k
+            try:
+                done, _ = wait(list(inflight), timeout=0.5, return_when="FIRST_COMPLETED")
+            except TimeoutError:  # nothing finished in 0.5 s: refresh the progress bar
+                done = set()
+            for f in done:
+                k = inflight.pop(f)
+                try:
+                    result = f.result()
+                except KilledWorker as e:  # the case took allowed-failures workers down with it
+                    result = {"status": "failed", "error": f"KilledWorker: {e}", "meta": {}}
+                except Exception as e:  # not the case's fault (environment, missing files): stop, store nothing
+                    raise SweepError(f"sweep: case {k} ({todo[k]['set']}) could not run on the cluster: {type(e).__name__}: {e}") from e
+                finish(k, result)
+                f.release()
+            now = time.time()
+            if done or now - last > 0.5:
+                last = now
+                postfix(len(inflight))
+    finally:
+        for f in inflight:
+            f.cancel()
     postfix(0)
 
 

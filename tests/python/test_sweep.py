@@ -318,3 +318,38 @@ def test_worker_refuses_missing_or_different_files(tmp_path, monkeypatch):
     manifest["Artery1D.fmu"] = (digest, base, str(other))
     with pytest.raises(RuntimeError, match=f"differs from the client's file .*{digest} on the client"):
         sweep.execute_case(case, manifest)
+
+
+def test_case_that_keeps_killing_workers_is_recorded_as_failed(tmp_path):
+    """With allowed-failures 0, one worker death is enough: the case is stored as failed with the
+    KilledWorker message, and the other cases still finish."""
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster, client = sweep.start_local_cluster(2, dashboard=False)
+    try:
+        client.wait_for_workers(2, timeout=60)
+        slow = {"set": {"artery.n_cells": 20}, "stop": 40.0, "step": 1e-5, "measure": "final", "record": ["artery.p_mid"]}
+        quick = small_cases(c0s=(200.0, 300.0), measure=("final",))
+        slow_key = sweep.case_key(sweep.normalize(slow), sweep.Assets(["Circulation0D.fmu", "Artery1D.fmu"]).hashes)
+        killed = {}
+
+        def kill_slow(_record):
+            deadline = time.time() + 10
+            while not killed and time.time() < deadline:
+                pids = client.run(os.getpid)
+                for addr, keys in client.run(lambda dask_worker: [str(ts.key) for ts in dask_worker.state.executing]).items():
+                    if any(k.startswith(f"case-{slow_key}-") for k in keys):
+                        os.kill(pids[addr], signal.SIGKILL)
+                        killed["pid"] = pids[addr]
+                        return
+                time.sleep(0.05)
+
+        s = sweep.run_sweep([slow] + quick, tmp_path, client=client, progress=False, on_record=kill_slow)
+        assert killed
+        assert [r["status"] for r in s.records] == ["failed", "ok", "ok"]
+        assert s.records[0]["error"].startswith("KilledWorker:")
+        assert json.loads((tmp_path / f"{s.records[0]['key']}.json").read_text())["status"] == "failed"
+    finally:
+        client.close()
+        cluster.close()
