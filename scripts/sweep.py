@@ -511,13 +511,16 @@ def _collect(client, todo, manifest, timeout, nonce, task, finish, postfix):
 
     queue = list(todo.items())
     inflight = {}  # future -> key
-    last = 0.0
+    last = asked = 0.0
+    capacity = 1
     try:
         while queue or inflight:
-            try:
-                capacity = max(1, sum(client.nthreads().values()))
-            except Exception:
-                capacity = max(1, len(inflight))
+            if time.time() - asked > 1.0:  # workers come and go: ask the scheduler once a second
+                asked = time.time()
+                try:
+                    capacity = max(1, sum(client.nthreads().values()))
+                except Exception:
+                    pass
             while queue and len(inflight) < capacity:
                 k, c = queue.pop(0)
                 inflight[client.submit(task, c, manifest, timeout, key=f"case-{k}-{nonce}", pure=False)] = k
