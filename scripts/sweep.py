@@ -36,6 +36,7 @@ import argparse
 import contextlib
 import hashlib
 import importlib.util
+import inspect
 import itertools
 import json
 import os
@@ -141,10 +142,19 @@ def normalize(case: dict) -> dict:
     }
 
 
+def measure_code_hash(name: str) -> str:
+    """Hash of a measure's source and of the helpers measures use (CSV reading, beat cutting), so
+    an edited measure does not reuse stored values computed by the old one."""
+    parts = [MEASURES[name], common.read_csv, common.last_beats, common.beat_change]
+    src = "".join(inspect.getsource(f) for f in parts)
+    return hashlib.sha256(src.encode()).hexdigest()[:16]
+
+
 def case_key(case: dict, hashes: dict) -> str:
-    """Content hash of a normalised case and of the bytes it runs (FMUs, cosim)."""
+    """Content hash of a normalised case, of the bytes it runs (FMUs, cosim) and of its measures' code."""
     used = {name: hashes[name] for name in sorted(set(case["fmus"].values()) | {"cosim"})}
-    blob = json.dumps({"case": case, "assets": used}, sort_keys=True)
+    code = {m: measure_code_hash(m) for m in case["measure"]}
+    blob = json.dumps({"case": case, "assets": used, "measure_code": code}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 

@@ -353,3 +353,14 @@ def test_case_that_keeps_killing_workers_is_recorded_as_failed(tmp_path):
     finally:
         client.close()
         cluster.close()
+
+
+def test_key_changes_with_fmu_bytes_and_measure_code(monkeypatch):
+    case = sweep.normalize(small_cases(c0s=(200.0,), measure=("mid_stats",))[0])
+    hashes = sweep.Assets(["Circulation0D.fmu", "Artery1D.fmu"]).hashes
+    k = sweep.case_key(case, hashes)
+    assert sweep.case_key(case, dict(hashes)) == k
+    assert sweep.case_key(case, {**hashes, "Artery1D.fmu": "0" * 24}) != k  # a rebuilt FMU
+    assert sweep.case_key(case, {**hashes, "cosim": "0" * 24}) != k
+    monkeypatch.setitem(sweep.MEASURES, "mid_stats", lambda r: {})  # an edited measure
+    assert sweep.case_key(case, hashes) != k
