@@ -26,6 +26,14 @@ _libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
 _libc.free.argtypes = [ctypes.c_void_p]
 
 
+# fmpy's logger proxy (fmpy/logging: addLoggerProxy) keeps ONE global pointer to the Python logger
+# last registered, and every proxied FMU instance logs through it. A Unit's logger closure must
+# therefore outlive the Unit: freed with it, the next FMU message (from any instance, e.g. a
+# simulate_fmu error) calls freed memory and segfaults (seen in test_bad_parameter_is_refused_naming_it
+# once the suite imported more modules). Kept here for the life of the process.
+_LOGGERS = []
+
+
 def fmu_path(model_identifier):
     path = FMU_DIR / f"{model_identifier}.fmu"
     if not path.exists():
@@ -52,6 +60,7 @@ class Unit:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages = []
         self._logger = fmi2CallbackLoggerTYPE(self._log)
+        _LOGGERS.append(self._logger)
         cb = fmi2CallbackFunctions()
         cb.logger = self._logger
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
