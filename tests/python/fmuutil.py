@@ -27,11 +27,20 @@ _libc.free.argtypes = [ctypes.c_void_p]
 
 
 # fmpy's logger proxy (fmpy/logging: addLoggerProxy) keeps ONE global pointer to the Python logger
-# last registered, and every proxied FMU instance logs through it. A Unit's logger closure must
-# therefore outlive the Unit: freed with it, the next FMU message (from any instance, e.g. a
-# simulate_fmu error) calls freed memory and segfaults (seen in test_bad_parameter_is_refused_naming_it
-# once the suite imported more modules). Kept here for the life of the process.
-_LOGGERS = []
+# last registered, and every proxied FMU instance logs through it. So there is one logger for the
+# life of the process (a per-Unit closure freed with its Unit made the next FMU message call freed
+# memory and segfault), and it routes each message to its Unit by instance name (unique per Unit).
+_ROUTES = {}
+
+
+def _route(env, instance, status, category, message):
+    box = _ROUTES.get(instance.decode(errors="replace"))
+    if box is not None:
+        box.append((status, category.decode(), message.decode()))
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_route)
+_COUNT = [0]
 
 
 def fmu_path(model_identifier):
@@ -59,10 +68,11 @@ class Unit:
         self.md = description(self.path)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages = []
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        _LOGGERS.append(self._logger)
+        _COUNT[0] += 1
+        name = f"{name}#{_COUNT[0]}"
+        _ROUTES[name] = self.messages
         cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
+        cb.logger = _LOGGER
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
         addLoggerProxy(ctypes.byref(cb))
@@ -74,9 +84,6 @@ class Unit:
             instanceName=name,
         )
         self.slave.instantiate(callbacks=cb, loggingOn=logging_on)
-
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
 
     def log_text(self):
         return "\n".join(m for _, _, m in self.messages)

@@ -28,7 +28,7 @@ DYN = 1e-3
 R3 = 130655939.66670002  # Circulation0D's peripheral resistance (Pa.s/m3)
 
 
-def small_cases(c0s=(100.0, 200.0, 1000.0), n=8, beats=2, step=4e-4, measure=("mid_stats", "final")):
+def small_cases(c0s=(100.0, 200.0, 1000.0), n=40, beats=2, step=4e-4, measure=("mid_stats", "final")):
     """c0 varied with the 0D side's R3, so the cases differ whatever the Artery1D model does."""
     return [
         {
@@ -143,7 +143,7 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
     good = small_cases(c0s=(200.0,), measure=("final",))[0]
     refused = {**good, "set": {**good["set"], "artery.n_cells": 2}}
     wk = {"circulation": "Windkessel.fmu", "artery": "Artery1D.fmu"}
-    discard = {"set": {"circulation.p_d_max": 11000.0, "artery.n_cells": 8}, "stop": 0.8, "step": 1e-4, "fmus": wk, "record": ["artery.p_mid"], "measure": "final"}
+    discard = {"set": {"circulation.p_d_max": 11000.0, "artery.n_cells": 40}, "stop": 0.8, "step": 1e-4, "fmus": wk, "record": ["artery.p_mid"], "measure": "final"}
     negative_c0 = {**good, "set": {**good["set"], "artery.c0": -1.0}}  # refused by the real Artery1D
     cases = [refused, good, discard, negative_c0]
     s = sweep.run_sweep(cases, tmp_path, client=client, progress=False)
@@ -176,7 +176,7 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
 
 
 def test_case_timeout_recorded_as_failed(client, tmp_path):
-    slow = {"set": {"artery.n_cells": 20}, "stop": 400.0, "step": 1e-5, "measure": "final", "record": ["artery.p_mid"]}
+    slow = {"set": {"artery.n_cells": 200}, "stop": 400.0, "step": 1e-4, "measure": "final", "record": ["artery.p_mid"]}
     quick = small_cases(c0s=(200.0,), measure=("final",))[0]
     t0 = time.time()
     s = sweep.run_sweep([slow, quick], tmp_path, client=client, progress=False, timeout=1.0)
@@ -192,7 +192,7 @@ def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
     out = {}
     for mode in ("serial", "dask"):
         cfg = experiments.Config(True, tmp_path / mode, client=None if mode == "serial" else client, serial=mode == "serial", store=tmp_path / f"store-{mode}", progress=False)
-        cfg.n, cfg.beats = 8, 2
+        cfg.n, cfg.beats = 40, 2
         out[mode] = {
             "fig4": experiments.fig4(cfg),
             "fig6": experiments.fig6(cfg, experiments.STENT_REMEDY),
@@ -208,7 +208,7 @@ def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
 
 
 def test_cli_counts_and_exit_status(tmp_path):
-    args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--serial", "--store", str(tmp_path), "--vary", "artery.n_cells=2,8"]
+    args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--serial", "--store", str(tmp_path), "--vary", "artery.n_cells=2,40"]
     args += ["--stop", "0.4", "--step", "4e-4", "--measure", "final"]
     r = subprocess.run(args, capture_output=True, text=True)
     assert r.returncode == 1, r.stderr  # one case failed
@@ -223,7 +223,7 @@ def test_killed_worker_case_retried_elsewhere(client, tmp_path):
     (the nanny restarts the dead one, which gets the FMUs again from the plugin); every case ends
     with the serial run's results."""
     cases = [
-        {"set": {"artery.c0": c0, "artery.n_cells": 20}, "stop": 1.6, "step": 1e-5, "measure": "final", "record": ["artery.p_mid", "artery.R_mid"]}
+        {"set": {"artery.c0": c0, "artery.n_cells": 200}, "stop": 4.0, "step": 1e-4, "measure": "final", "record": ["artery.p_mid", "artery.R_mid"]}
         for c0 in (110.0, 220.0, 330.0, 440.0, 550.0, 660.0)
     ]
     killed = {}
@@ -279,14 +279,14 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
             c.wait_for_workers(1, timeout=30)
             address = c.scheduler.address
         args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", address, "--store", str(tmp_path / "store")]
-        args += ["--vary", "artery.n_cells=2,8", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
+        args += ["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
         r = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
         assert json.loads(r.stdout.splitlines()[0]) == {"total": 2, "skipped_ok": 0, "skipped_failed": 0, "ran": 2, "ok": 1, "failed": 1}, r.stderr
         assert f"{address}, 1 workers" in r.stderr
         assert "must be at least 4, is 2" in r.stderr
         assert len(list((tmp_path / "remote-cache").glob("*/Artery1D.fmu"))) == 1
         # the same cases serially: the same records
-        ser = sweep.run_sweep(sweep.cases_from_args(sweep.build_parser().parse_args(["--vary", "artery.n_cells=2,8", "--stop", "0.4", "--step", "4e-4", "--measure", "final"])), tmp_path / "serial", serial=True, progress=False)
+        ser = sweep.run_sweep(sweep.cases_from_args(sweep.build_parser().parse_args(["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"])), tmp_path / "serial", serial=True, progress=False)
         remote = [json.loads((tmp_path / "store" / f"{rec['key']}.json").read_text()) for rec in ser.records]
         assert strip(remote) == strip(ser.records)
     finally:
@@ -329,7 +329,7 @@ def test_case_that_keeps_killing_workers_is_recorded_as_failed(tmp_path):
         cluster, client = sweep.start_local_cluster(2, dashboard=False)
     try:
         client.wait_for_workers(2, timeout=60)
-        slow = {"set": {"artery.n_cells": 20}, "stop": 40.0, "step": 1e-5, "measure": "final", "record": ["artery.p_mid"]}
+        slow = {"set": {"artery.n_cells": 200}, "stop": 40.0, "step": 1e-4, "measure": "final", "record": ["artery.p_mid"]}
         quick = small_cases(c0s=(200.0, 300.0), measure=("final",))
         slow_key = sweep.case_key(sweep.normalize(slow), sweep.Assets(["Circulation0D.fmu", "Artery1D.fmu"]).hashes)
         killed = {}
