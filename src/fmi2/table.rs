@@ -176,3 +176,31 @@ pub fn variables_with_integers<P, S>(
     }
     vars
 }
+
+/// `CoSimModel::get_real` of a glue whose Real variables are the tables' `inputs` (values in
+/// `inputs`), `outputs` of the model state (`None` before initialisation) and `params` of `p`.
+pub fn get_real<P, S>(
+    vr: u32,
+    inputs: &[f64],
+    outputs: &[OutputSpec<S>],
+    state: Option<&S>,
+    params: &[ParamSpec<P>],
+    p: &P,
+) -> Result<f64, String> {
+    match real_slot(vr, inputs.len(), outputs.len(), params.len()) {
+        Some(RealSlot::Input(i)) => Ok(inputs[i]),
+        Some(RealSlot::Output(i)) => Ok((outputs[i].get)(state.ok_or("the model is not initialised")?)),
+        Some(RealSlot::Param(i)) => Ok((params[i].get)(p)),
+        None => Err(format!("no Real variable with value reference {vr}")),
+    }
+}
+
+/// `CoSimModel::set_real` of the same layout: an input or a parameter (outputs are not settable).
+pub fn set_real<P>(vr: u32, value: f64, inputs: &mut [f64], n_outputs: usize, params: &[ParamSpec<P>], p: &mut P) -> Result<(), String> {
+    match real_slot(vr, inputs.len(), n_outputs, params.len()) {
+        Some(RealSlot::Input(i)) => inputs[i] = value,
+        Some(RealSlot::Param(i)) => (params[i].set)(p, value),
+        _ => return Err(format!("no settable Real variable with value reference {vr}")),
+    }
+    Ok(())
+}

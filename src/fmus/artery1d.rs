@@ -124,27 +124,15 @@ impl CoSimModel for Artery1D {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => Ok(self.inputs[i]),
-            Some(RealSlot::Output(i)) => {
-                let m = self.model.as_ref().ok_or("the segment is not initialised")?;
-                Ok((OUTPUTS[i].get)(m))
-            }
-            Some(RealSlot::Param(i)) if i == c_s_index() && !self.c_s_set => Ok(self.params.c0),
-            Some(RealSlot::Param(i)) => Ok((PARAMS[i].get)(&self.params)),
-            None => Err(format!("no Real variable with value reference {vr}")),
+        if table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) == Some(RealSlot::Param(c_s_index())) && !self.c_s_set {
+            return Ok(self.params.c0);
         }
+        table::get_real(vr, &self.inputs, OUTPUTS, self.model.as_ref(), PARAMS, &self.params)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => self.inputs[i] = value,
-            Some(RealSlot::Param(i)) => {
-                (PARAMS[i].set)(&mut self.params, value);
-                self.c_s_set |= i == c_s_index();
-            }
-            _ => return Err(format!("no settable Real variable with value reference {vr}")),
-        }
+        table::set_real(vr, value, &mut self.inputs, OUTPUTS.len(), PARAMS, &mut self.params)?;
+        self.c_s_set |= table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) == Some(RealSlot::Param(c_s_index()));
         Ok(())
     }
 

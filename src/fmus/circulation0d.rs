@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::circulation::{Circulation, CirculationError, CirculationParams};
-use crate::fmi2::table::{self, BoolParamSpec, InputSpec, OutputSpec, ParamSpec, RealSlot};
+use crate::fmi2::table::{self, BoolParamSpec, InputSpec, OutputSpec, ParamSpec};
 use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
 
 /// Parameters of the FMU: the model's own plus the coupling switch.
@@ -176,24 +176,11 @@ impl CoSimModel for Circulation0D {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => Ok(self.inputs[i]),
-            Some(RealSlot::Output(i)) => {
-                let m = self.model.as_ref().ok_or("the model is not initialised")?;
-                Ok((OUTPUTS[i].get)(m))
-            }
-            Some(RealSlot::Param(i)) => Ok((PARAMS[i].get)(&self.settings)),
-            None => Err(format!("no Real variable with value reference {vr}")),
-        }
+        table::get_real(vr, &self.inputs, OUTPUTS, self.model.as_ref(), PARAMS, &self.settings)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => self.inputs[i] = value,
-            Some(RealSlot::Param(i)) => (PARAMS[i].set)(&mut self.settings, value),
-            _ => return Err(format!("no settable Real variable with value reference {vr}")),
-        }
-        Ok(())
+        table::set_real(vr, value, &mut self.inputs, OUTPUTS.len(), PARAMS, &mut self.settings)
     }
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {

@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fmi2::table::{self, InputSpec, OutputSpec, ParamSpec, RealSlot};
+use crate::fmi2::table::{self, InputSpec, OutputSpec, ParamSpec};
 use crate::fmi2::units::{ML, MMHG};
 use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
 
@@ -213,24 +213,11 @@ impl CoSimModel for Windkessel {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => Ok(self.inputs[i]),
-            Some(RealSlot::Output(i)) => {
-                let s = self.state.as_ref().ok_or("the model is not initialised")?;
-                Ok((OUTPUTS[i].get)(s))
-            }
-            Some(RealSlot::Param(i)) => Ok((PARAMS[i].get)(&self.params)),
-            None => Err(format!("no Real variable with value reference {vr}")),
-        }
+        table::get_real(vr, &self.inputs, OUTPUTS, self.state.as_ref(), PARAMS, &self.params)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        match table::real_slot(vr, INPUTS.len(), OUTPUTS.len(), PARAMS.len()) {
-            Some(RealSlot::Input(i)) => self.inputs[i] = value,
-            Some(RealSlot::Param(i)) => (PARAMS[i].set)(&mut self.params, value),
-            _ => return Err(format!("no settable Real variable with value reference {vr}")),
-        }
-        Ok(())
+        table::set_real(vr, value, &mut self.inputs, OUTPUTS.len(), PARAMS, &mut self.params)
     }
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
