@@ -450,7 +450,9 @@ def run_sweep(
         from tqdm import tqdm
 
         cols = shutil.get_terminal_size((100, 20)).columns  # a terminal that reports 0 columns gets 100
-        bar = tqdm(total=len(todo), desc=desc, unit="case", file=sys.stderr, ncols=min(cols, 140))
+        # on a terminal the bar redraws in place; in a log file it writes a line every 30 s at most
+        interval = 0.1 if sys.stderr.isatty() else 30.0
+        bar = tqdm(total=len(todo), desc=desc, unit="case", file=sys.stderr, ncols=min(cols, 140), mininterval=interval)
 
     def finish(k, result):
         rec = {"key": k, "case": todo[k], **result}

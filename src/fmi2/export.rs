@@ -350,7 +350,8 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
                     }
                 }
             }
-            inst.logging_on = true;
+            // the listed categories are switched on or off; the others keep their setting
+            inst.logging_on |= on;
             for name in names.into_iter().flatten() {
                 for cat in inst.categories.iter_mut() {
                     if cat.0 == name {
