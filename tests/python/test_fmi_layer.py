@@ -9,9 +9,9 @@ import pytest
 from fmpy.fmi2 import fmi2Discard, fmi2Error
 from fmpy.validation import validate_fmu
 
-from fmuutil import ROOT, FMICallException, Unit, description, fmu_path
+from fmuutil import FMU_DIR, ROOT, FMICallException, Unit, description, fmu_path
 
-FMUS = [m for m in ("Circulation0D", "Artery1D", "Windkessel") if (ROOT / "target" / "fmu" / f"{m}.fmu").exists()]
+FMUS = ["Circulation0D", "Artery1D", "Windkessel"]
 # The communication step each test uses, and a step count that stays short on a small grid.
 SMALL = {"Circulation0D": {}, "Artery1D": {"n_cells": 40}, "Windkessel": {}}
 H = 1e-3
@@ -27,7 +27,8 @@ def model(request):
 
 
 def test_all_fmus_are_built():
-    assert set(FMUS) >= {"Circulation0D"}, f"FMUs found: {FMUS}"
+    missing = [m for m in FMUS if not (FMU_DIR / f"{m}.fmu").exists()]
+    assert not missing, f"not built (scripts/build-fmus.sh): {missing}"
 
 
 def test_validate_fmu_reports_no_problems(model):
