@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [DUMP=1] [T_END=s] [SERIES=file.csv] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [SIGMA=m] [DUMP=1] [T_END=s] [SERIES=file.csv] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -18,7 +18,9 @@ fn main() {
         // optional stent: CS=c_s/c0 in the environment
         let cs: f64 = std::env::var("CS").ok().map(|v| v.parse().unwrap()).unwrap_or(1.0);
         let mu: f64 = std::env::var("MU").ok().map(|v| v.parse().unwrap()).unwrap_or(0.0);
-        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, ..Default::default() };
+        // SIGMA=stent half-length (m), default 0.01
+        let sigma: f64 = std::env::var("SIGMA").ok().map(|v| v.parse().unwrap()).unwrap_or(0.01);
+        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, sigma, ..Default::default() };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(p0, q).unwrap();
         let r0 = a.r()[0];
