@@ -115,6 +115,10 @@
       <Real start="1.0" unit="s" displayUnit="ms"/>
     </ScalarVariable>
     <!-- 24 -->
+    <ScalarVariable name="eta_w" valueReference="23" causality="parameter" variability="fixed" description="Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)">
+      <Real start="0.0" unit="s" displayUnit="ms"/>
+    </ScalarVariable>
+    <!-- 25 -->
     <ScalarVariable name="n_cells" valueReference="0" causality="parameter" variability="fixed" description="Number n of grid cells (n + 1 nodes)">
       <Integer start="800" min="4"/>
     </ScalarVariable>

@@ -159,6 +159,8 @@ fn bad_parameters_are_refused_by_name() {
     expect_param(ArteryParams { x_star: -0.01, ..d() }, "x_star");
     expect_param(ArteryParams { x_star: f64::NAN, ..d() }, "x_star");
     expect_param(ArteryParams { input_ramp: -1e-3, ..d() }, "input_ramp");
+    expect_param(ArteryParams { eta_w: -1e-4, ..d() }, "eta_w");
+    expect_param(ArteryParams { eta_w: f64::NAN, ..d() }, "eta_w");
     let e = Artery::new(ArteryParams { n_cells: 2, ..d() }).unwrap_err();
     assert!(e.to_string().starts_with("invalid parameter n_cells:"), "{e}");
 }

@@ -36,6 +36,10 @@ pub struct Grid {
     /// L* in units of R*
     pub l_star: f64,
     pub mat: Material,
+    /// Kelvin-Voigt wall viscosity eta_w (solver time units; the viscous tension eta_w c0 dlambda2/dt
+    /// is added to T2 at the mid-points). 0: elastic wall.
+    #[serde(default)]
+    pub eta_w: f64,
 }
 
 /// Which equations are assembled.
@@ -134,6 +138,27 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     mids.clear();
     for j in 0..n {
         mids.push(midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, jac)?);
+    }
+    // Kelvin-Voigt circumferential wall viscosity: T2 += eta_w dlambda2/dt at the mid-points, with
+    // dlambda2/dt = (R_t,a + R_t,b)/2 and R_t = D_t A/(2R) from the BDF derivative of A = R^2 (dynamic
+    // mode only; the static equilibrium has no rates). docs/artery-numerics.md section 11.
+    let eta = g.eta_w;
+    if eta > 0.0 {
+        if let Mode::Dynamic { h, a0, hist_a, .. } = mode {
+            let rt = |i: usize| {
+                let r = y[i][R];
+                ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
+            };
+            for j in 0..n {
+                let (va, da) = rt(j);
+                let (vb, db) = rt(j + 1);
+                mids[j].t2 += eta * 0.5 * (va + vb);
+                if jac {
+                    mids[j].g2[0] += eta * 0.5 * da;
+                    mids[j].g2[2] += eta * 0.5 * db;
+                }
+            }
+        }
     }
     if jac {
         sys.clear();
@@ -412,6 +437,8 @@ mod tests {
             mu,
             l_star: 10.0 / 1.2,
             mat: Material { c1: 0.38, c2: 0.26, c3: 0.046 },
+            // wall viscosity on, so the Jacobian test covers its terms (dynamic mode)
+            eta_w: 0.3,
         }
     }
 

@@ -26,7 +26,7 @@ use std::f64::consts::PI;
 
 /// Parameters of the segment, SI units. Field names follow the paper; errors name them by their FMI
 /// variable names (`c0`, `c1`, `c2`, `c3`, `R_star`, `L`, `L_star`, `rho`, `mu`, `n_cells`, `dt_max`,
-/// `c_s`, `x_star`, `sigma`).
+/// `c_s`, `x_star`, `sigma`, `input_ramp`, `eta_w`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ArteryParams {
     /// Zhou-Fung stiffness c0 (N/m); paper 2e5 dyn/cm = 200 N/m
@@ -66,6 +66,13 @@ pub struct ArteryParams {
     /// oscillations that drive the axial tension at the inlet below zero (see docs/artery-numerics.md).
     /// 0 = pure zero-order hold always. Default 1 s (i.e. ramp over the whole communication step).
     pub input_ramp: f64,
+    /// Kelvin-Voigt wall viscosity eta_w (s), not in the paper: the circumferential tension gets the
+    /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). 1e-4 s removes the
+    /// growing oscillation of stented segments with a mean flow against a reflecting outlet
+    /// (docs/artery-numerics.md section 11) and changes p and R at mid-length of the unstented coupled
+    /// run by < 1e-3 (relative).
+    #[serde(default)]
+    pub eta_w: f64,
 }
 
 impl Default for ArteryParams {
@@ -86,6 +93,7 @@ impl Default for ArteryParams {
             x_star: 0.04,
             sigma: 0.01,
             input_ramp: 1.0,
+            eta_w: 0.0,
         }
     }
 }
@@ -112,6 +120,7 @@ impl ArteryParams {
             ("x_star", self.x_star),
             ("sigma", self.sigma),
             ("input_ramp", self.input_ramp),
+            ("eta_w", self.eta_w),
         ];
         for (name, v) in reals {
             if !v.is_finite() {
@@ -142,6 +151,9 @@ impl ArteryParams {
         }
         if !(self.input_ramp >= 0.0) {
             return Err(perr("input_ramp", format!("must be >= 0, got {} s", self.input_ramp)));
+        }
+        if !(self.eta_w >= 0.0) {
+            return Err(perr("eta_w", format!("must be >= 0, got {} s", self.eta_w)));
         }
         if !(self.mu >= 0.0) {
             return Err(perr("mu", format!("must be >= 0, got {} Pa s", self.mu)));
@@ -353,6 +365,7 @@ impl Artery {
             mu: pr.mu / (pr.rho * sc.velocity * sc.length),
             l_star: pr.l_star / sc.length,
             mat: pr.material(),
+            eta_w: pr.eta_w / sc.time,
         };
         Work {
             grid,

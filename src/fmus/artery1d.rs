@@ -67,6 +67,7 @@ pub const PARAMS: &[ParamSpec<ArteryParams>] = &[
     p!("x_star", x_star, "m", CM, "Centre x* of the stent"),
     p!("sigma", sigma, "m", CM, "Half-length sigma of the stent"),
     p!("input_ramp", input_ramp, "s", Some("ms"), "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"),
+    p!("eta_w", eta_w, "s", Some("ms"), "Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)"),
 ];
 
 pub const INTS: &[IntParamSpec<ArteryParams>] = &[IntParamSpec {
