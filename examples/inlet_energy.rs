@@ -3,7 +3,7 @@
 //! flow Q0 (a closed end carrying the mean flow): the exact continuum problem with a static-pressure
 //! inlet gains acoustic energy at the rate 2 u0 / L (amplitude u0 / L) whatever the grid.
 //! Prints the amplitude growth rate of p_d fitted over 0.2-1.2 s.
-//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [SIGMA=m] [DUMP=1] [T_END=s] [SERIES=file.csv] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
+//! usage: [CS=c_s/c0] [MU=mu (Pa s)] [SIGMA=m] [ETA_W=s] [XS=m] [DUMP=1] [T_END=s] [SERIES=file.csv] cargo run --release --example inlet_energy -- [n] [dt] [L*/L] [Q0 ml/s...]
 use artery_cosim::artery::{Artery, ArteryParams};
 
 fn main() {
@@ -20,7 +20,10 @@ fn main() {
         let mu: f64 = std::env::var("MU").ok().map(|v| v.parse().unwrap()).unwrap_or(0.0);
         // SIGMA=stent half-length (m), default 0.01
         let sigma: f64 = std::env::var("SIGMA").ok().map(|v| v.parse().unwrap()).unwrap_or(0.01);
-        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, sigma, ..Default::default() };
+        // ETA_W=wall viscosity (s), default 0; XS=stent centre (m), default 0.04
+        let eta_w: f64 = std::env::var("ETA_W").ok().map(|v| v.parse().unwrap()).unwrap_or(0.0);
+        let x_star: f64 = std::env::var("XS").ok().map(|v| v.parse().unwrap()).unwrap_or(0.04);
+        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, sigma, eta_w, x_star, ..Default::default() };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(p0, q).unwrap();
         let r0 = a.r()[0];
