@@ -327,13 +327,14 @@ def main():
         sys.exit(1)
 
 
-# The stent remedy chosen in the Artery1D issue (docs/artery-numerics.md): set per run.
-STENT_REMEDY: dict = {"L_star": 0.08 / 1.2}
-# The 0D side of the stent runs. With the closed-loop Circulation0D a stented segment (L* = L/1.2)
-# still develops a growing oscillation beside the stent (c_s/c0 = 10 ends in a large oscillation,
-# 1000 fails at t = 2.8 s; docs/artery-numerics.md section 11), so the stent figures use the
-# Windkessel partner of the paper's reference [11]: prescribed inlet pressure, three-element outlet.
-STENT_PARTNER = "Windkessel"
+# The stent remedy (docs/artery-numerics.md): an axial prestretch L* = L/1.2 keeps the axial tension
+# positive inside the stent (with the paper's L* = L the membrane is compressed there and every
+# stented run fails), and a small Kelvin-Voigt wall viscosity eta_w = 1e-4 s damps the growing
+# oscillation that a stented segment otherwise develops against the closed-loop circulation
+# (section 11). Stented and unstented runs of Figs. 6 and 7 use the same remedy.
+STENT_REMEDY: dict = {"L_star": 0.08 / 1.2, "eta_w": 1e-4}
+# The 0D side of the stent runs: the paper's closed loop.
+STENT_PARTNER = "Circulation0D"
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "grid": grid}
 
 if __name__ == "__main__":
