@@ -94,85 +94,42 @@ pub fn variables_with_integers<P, S>(
     bools: &[BoolParamSpec<P>],
     defaults: &P,
 ) -> Vec<Variable> {
+    use Causality::{Input, Output, Parameter};
+    use Variability::{Continuous, Fixed};
+    let var = |name, value_reference, causality, variability, start, has_start, unit, display_unit, description, min| Variable {
+        name,
+        value_reference,
+        causality,
+        variability,
+        start,
+        has_start,
+        unit,
+        display_unit,
+        description,
+        min,
+        max: None,
+    };
     let mut vars = Vec::new();
-    let mut vr = 0u32;
+    // Real value references: inputs, then outputs, then parameters
     for (inp, start) in inputs.iter().zip(input_starts) {
-        vars.push(Variable {
-            name: inp.name,
-            value_reference: vr,
-            causality: Causality::Input,
-            variability: Variability::Continuous,
-            start: Value::Real(*start),
-            has_start: true,
-            unit: Some(inp.unit),
-            display_unit: inp.display,
-            description: inp.description,
-            min: None,
-            max: None,
-        });
-        vr += 1;
+        vars.push(var(inp.name, 0, Input, Continuous, Value::Real(*start), true, Some(inp.unit), inp.display, inp.description, None));
     }
     for out in outputs {
-        vars.push(Variable {
-            name: out.name,
-            value_reference: vr,
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            start: Value::Real(0.0),
-            has_start: false,
-            unit: Some(out.unit),
-            display_unit: out.display,
-            description: out.description,
-            min: None,
-            max: None,
-        });
-        vr += 1;
+        vars.push(var(out.name, 0, Output, Continuous, Value::Real(0.0), false, Some(out.unit), out.display, out.description, None));
     }
     for p in params {
-        vars.push(Variable {
-            name: p.name,
-            value_reference: vr,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            start: Value::Real((p.get)(defaults)),
-            has_start: true,
-            unit: Some(p.unit),
-            display_unit: p.display,
-            description: p.description,
-            min: None,
-            max: None,
-        });
-        vr += 1;
+        vars.push(var(p.name, 0, Parameter, Fixed, Value::Real((p.get)(defaults)), true, Some(p.unit), p.display, p.description, None));
     }
+    for (vr, v) in vars.iter_mut().enumerate() {
+        v.value_reference = vr as u32;
+    }
+    // Integer and Boolean value references are numbered in their own spaces
     for (i, p) in ints.iter().enumerate() {
-        vars.push(Variable {
-            name: p.name,
-            value_reference: i as u32,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            start: Value::Integer((p.get)(defaults)),
-            has_start: true,
-            unit: None,
-            display_unit: None,
-            description: p.description,
-            min: p.min.map(f64::from),
-            max: None,
-        });
+        let start = Value::Integer((p.get)(defaults));
+        vars.push(var(p.name, i as u32, Parameter, Fixed, start, true, None, None, p.description, p.min.map(f64::from)));
     }
     for (i, b) in bools.iter().enumerate() {
-        vars.push(Variable {
-            name: b.name,
-            value_reference: i as u32,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            start: Value::Boolean((b.get)(defaults)),
-            has_start: true,
-            unit: None,
-            display_unit: None,
-            description: b.description,
-            min: None,
-            max: None,
-        });
+        vars.push(var(b.name, i as u32, Parameter, Fixed, Value::Boolean((b.get)(defaults)), true, None, None, b.description, None));
     }
     vars
 }
