@@ -18,6 +18,8 @@ libclang_candidates() {
 
 # Reads file names (or paths) on stdin; succeeds when one is a libclang clang-sys accepts:
 # libclang.so, libclang-14.so, libclang.so.1, libclang-14.so.1 (and so on), but not libclang-cpp.so.14.
+# (grep reads the whole listing, without -q: under `set -o pipefail` an early exit would kill the
+# writer with SIGPIPE and fail the pipeline even when a match was found.)
 libclang_loadable() {
-  sed 's#.*/##' | grep -Eq '^libclang(-[0-9][0-9.]*)?\.so(\.[0-9][0-9.]*)?$'
+  sed 's#.*/##' | grep -E '^libclang(-[0-9][0-9.]*)?\.so(\.[0-9][0-9.]*)?$' >/dev/null
 }
