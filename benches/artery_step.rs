@@ -18,8 +18,13 @@ fn main() {
     let t_end: f64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(0.8);
     let r_out = 90.0 * MMHG / 8.3e-5; // Pa s / m^3: 90 mmHg mean at about 5 l/min
     let dt = 1e-4;
-    println!("artery_step: dt = {dt} s, simulated {t_end} s per case, inlet 80 + 40 sin^2 mmHg (0.3 s of 0.8 s), Q_d = p_d/R_out, R_out = {r_out:.3e} Pa s/m^3");
-    println!("{:>6} {:>10} {:>12} {:>10} {:>10} {:>9} {:>12} {:>12}", "n", "steps", "us/step", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm");
+    println!(
+        "artery_step: dt = {dt} s, simulated {t_end} s per case, inlet 80 + 40 sin^2 mmHg (0.3 s of 0.8 s), Q_d = p_d/R_out, R_out = {r_out:.3e} Pa s/m^3"
+    );
+    println!(
+        "{:>6} {:>10} {:>12} {:>10} {:>10} {:>9} {:>12} {:>12}",
+        "n", "steps", "us/step", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm"
+    );
     for &n in &[100usize, 200, 400, 800, 1600] {
         let params = ArteryParams { n_cells: n, dt_max: dt, ..ArteryParams::default() };
         let mut a = Artery::new(params).expect("parameters");

@@ -49,8 +49,18 @@ fn cases() -> Vec<Case> {
     // 1): how the fixed FMI cost per step weighs against a model that does real work.
     let mut heavy = circ_wk.clone();
     heavy.sets.push(("circ.dt_max=1e-6".into(), "bench".into()));
-    out.push(Case { label: "Circulation0D + Windkessel", spec: circ_wk, stop: env_f64("COSIM_BENCH_STOP").unwrap_or(8.0), repeat: repeat.unwrap_or(5) });
-    out.push(Case { label: "  same, circ.dt_max=1e-6", spec: heavy, stop: env_f64("COSIM_BENCH_STOP").unwrap_or(8.0), repeat: repeat.unwrap_or(3) });
+    out.push(Case {
+        label: "Circulation0D + Windkessel",
+        spec: circ_wk,
+        stop: env_f64("COSIM_BENCH_STOP").unwrap_or(8.0),
+        repeat: repeat.unwrap_or(5),
+    });
+    out.push(Case {
+        label: "  same, circ.dt_max=1e-6",
+        spec: heavy,
+        stop: env_f64("COSIM_BENCH_STOP").unwrap_or(8.0),
+        repeat: repeat.unwrap_or(3),
+    });
     if d.join("Artery1D.fmu").exists() {
         for (label, zero_d) in [("Circulation0D + Artery1D", "Circulation0D.fmu"), ("Windkessel + Artery1D", "Windkessel.fmu")] {
             let mut s = SystemSpec::default();

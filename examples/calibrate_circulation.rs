@@ -22,8 +22,7 @@ fn to_steady_state(c: &mut Circulation, tol: f64, max_beats: usize) -> (usize, f
     let mut change = f64::INFINITY;
     for beat in 1..=max_beats {
         let before = *c.state();
-        c.advance(c.params().t_c, None)
-            .expect("steady-state run failed");
+        c.advance(c.params().t_c, None).expect("steady-state run failed");
         change = relative_change(&before, c.state());
         if change < tol {
             return (beat, change);
@@ -48,9 +47,7 @@ fn relative_change(a: &[f64; 12], b: &[f64; 12]) -> f64 {
         100.0 * MMHG,
         100.0 * ML,
     ];
-    (0..12)
-        .map(|i| (a[i] - b[i]).abs() / scale[i])
-        .fold(0.0, f64::max)
+    (0..12).map(|i| (a[i] - b[i]).abs() / scale[i]).fold(0.0, f64::max)
 }
 
 /// Valve opening and closing times within the beat starting at the current time, sampled at 0.1 ms.
@@ -81,102 +78,22 @@ struct Target {
 
 fn targets() -> Vec<Target> {
     vec![
-        Target {
-            name: "p_ao systolic (x1), mmHg",
-            value: 120.0,
-            tol: 1.5,
-            get: |m| m.p_ao_sys,
-        },
-        Target {
-            name: "p_ao diastolic (x1), mmHg",
-            value: 80.0,
-            tol: 1.5,
-            get: |m| m.p_ao_dia,
-        },
-        Target {
-            name: "p_ao mean (x1), mmHg",
-            value: 97.0,
-            tol: 1.0,
-            get: |m| m.p_ao_mean,
-        },
-        Target {
-            name: "p_u mean (x3), mmHg",
-            value: 95.0,
-            tol: 1.5,
-            get: |m| m.p_u_mean,
-        },
-        Target {
-            name: "p_u systolic (x3), mmHg",
-            value: 119.0,
-            tol: 2.0,
-            get: |m| m.p_u_sys,
-        },
-        Target {
-            name: "p_u diastolic (x3), mmHg",
-            value: 79.0,
-            tol: 2.0,
-            get: |m| m.p_u_dia,
-        },
-        Target {
-            name: "cardiac output, l/min",
-            value: 5.5,
-            tol: 0.1,
-            get: |m| m.co,
-        },
-        Target {
-            name: "LV EDV, ml",
-            value: 125.0,
-            tol: 3.0,
-            get: |m| m.edv,
-        },
-        Target {
-            name: "LV EF",
-            value: 0.60,
-            tol: 0.015,
-            get: |m| m.ef,
-        },
-        Target {
-            name: "PA systolic, mmHg",
-            value: 25.0,
-            tol: 1.0,
-            get: |m| m.p_pa_sys,
-        },
-        Target {
-            name: "PA diastolic, mmHg",
-            value: 10.0,
-            tol: 1.0,
-            get: |m| m.p_pa_dia,
-        },
-        Target {
-            name: "systemic venous mean, mmHg",
-            value: 4.0,
-            tol: 0.5,
-            get: |m| m.p_sv_mean,
-        },
-        Target {
-            name: "pulmonary venous mean, mmHg",
-            value: 8.0,
-            tol: 1.0,
-            get: |m| m.p_pv_mean,
-        },
-        Target {
-            name: "RV EDV, ml",
-            value: 135.0,
-            tol: 10.0,
-            get: |m| m.rv_edv,
-        },
-        Target {
-            name: "peak aortic flow, ml/s",
-            value: 500.0,
-            tol: 150.0,
-            get: |m| m.q_ao_max,
-        },
-        Target {
-            name: "ejection duration, s",
-            value: 0.27,
-            tol: 0.05,
-            get: |m| m.ejection_time,
-        },
+        Target { name: "p_ao systolic (x1), mmHg", value: 120.0, tol: 1.5, get: |m| m.p_ao_sys },
+        Target { name: "p_ao diastolic (x1), mmHg", value: 80.0, tol: 1.5, get: |m| m.p_ao_dia },
+        Target { name: "p_ao mean (x1), mmHg", value: 97.0, tol: 1.0, get: |m| m.p_ao_mean },
+        Target { name: "p_u mean (x3), mmHg", value: 95.0, tol: 1.5, get: |m| m.p_u_mean },
+        Target { name: "p_u systolic (x3), mmHg", value: 119.0, tol: 2.0, get: |m| m.p_u_sys },
+        Target { name: "p_u diastolic (x3), mmHg", value: 79.0, tol: 2.0, get: |m| m.p_u_dia },
+        Target { name: "cardiac output, l/min", value: 5.5, tol: 0.1, get: |m| m.co },
+        Target { name: "LV EDV, ml", value: 125.0, tol: 3.0, get: |m| m.edv },
+        Target { name: "LV EF", value: 0.60, tol: 0.015, get: |m| m.ef },
+        Target { name: "PA systolic, mmHg", value: 25.0, tol: 1.0, get: |m| m.p_pa_sys },
+        Target { name: "PA diastolic, mmHg", value: 10.0, tol: 1.0, get: |m| m.p_pa_dia },
+        Target { name: "systemic venous mean, mmHg", value: 4.0, tol: 0.5, get: |m| m.p_sv_mean },
+        Target { name: "pulmonary venous mean, mmHg", value: 8.0, tol: 1.0, get: |m| m.p_pv_mean },
+        Target { name: "RV EDV, ml", value: 135.0, tol: 10.0, get: |m| m.rv_edv },
+        Target { name: "peak aortic flow, ml/s", value: 500.0, tol: 150.0, get: |m| m.q_ao_max },
+        Target { name: "ejection duration, s", value: 0.27, tol: 0.05, get: |m| m.ejection_time },
     ]
 }
 
@@ -191,10 +108,7 @@ fn steady_metrics(p: &CirculationParams, beats: usize) -> Option<BeatMetrics> {
 
 fn cost(p: &CirculationParams) -> f64 {
     match steady_metrics(p, 40) {
-        Some(m) => targets()
-            .iter()
-            .map(|t| (((t.get)(&m) - t.value) / t.tol).powi(2))
-            .sum(),
+        Some(m) => targets().iter().map(|t| (((t.get)(&m) - t.value) / t.tol).powi(2)).sum(),
         None => 1e12,
     }
 }
@@ -250,14 +164,8 @@ fn nelder_mead(f: impl Fn(&[f64]) -> f64, x0: &[f64], step: f64, iters: usize) -
         if it % 50 == 0 {
             eprintln!("iteration {it}: cost {:.4}", simplex[0].1);
         }
-        let centroid: Vec<f64> = (0..n)
-            .map(|j| simplex[..n].iter().map(|s| s.0[j]).sum::<f64>() / n as f64)
-            .collect();
-        let along = |t: f64| -> Vec<f64> {
-            (0..n)
-                .map(|j| centroid[j] + t * (simplex[n].0[j] - centroid[j]))
-                .collect()
-        };
+        let centroid: Vec<f64> = (0..n).map(|j| simplex[..n].iter().map(|s| s.0[j]).sum::<f64>() / n as f64).collect();
+        let along = |t: f64| -> Vec<f64> { (0..n).map(|j| centroid[j] + t * (simplex[n].0[j] - centroid[j])).collect() };
         let xr = along(-1.0);
         let fr = f(&xr);
         if fr < simplex[0].1 {
@@ -267,11 +175,7 @@ fn nelder_mead(f: impl Fn(&[f64]) -> f64, x0: &[f64], step: f64, iters: usize) -
         } else if fr < simplex[n - 1].1 {
             simplex[n] = (xr, fr);
         } else {
-            let xc = if fr < simplex[n].1 {
-                along(-0.5)
-            } else {
-                along(0.5)
-            };
+            let xc = if fr < simplex[n].1 { along(-0.5) } else { along(0.5) };
             let fc = f(&xc);
             if fc < fr.min(simplex[n].1) {
                 simplex[n] = (xc, fc);
@@ -290,10 +194,7 @@ fn nelder_mead(f: impl Fn(&[f64]) -> f64, x0: &[f64], step: f64, iters: usize) -
 
 fn report(p: &CirculationParams) {
     let mut c = Circulation::new(p.clone()).expect("default parameters refused");
-    println!(
-        "V_total = {:.6} ml (stressed volume of the default x0)",
-        c.v_total() / ML
-    );
+    println!("V_total = {:.6} ml (stressed volume of the default x0)", c.v_total() / ML);
     let (beats, change) = to_steady_state(&mut c, 1e-9, 500);
     println!(
         "periodic steady state from the default x0: beat-to-beat relative state change {change:.2e} \
@@ -317,36 +218,18 @@ fn report(p: &CirculationParams) {
     let (m, _) = measure_beat(&mut c, 8000).unwrap();
     println!("\nsteady beat metrics (beat starting at t = {t_start:.1} s, 8000 samples):");
     for t in targets() {
-        println!(
-            "  {:32} {:10.3}   (target {} +- {})",
-            t.name,
-            (t.get)(&m),
-            t.value,
-            t.tol
-        );
+        println!("  {:32} {:10.3}   (target {} +- {})", t.name, (t.get)(&m), t.value, t.tol);
     }
     println!("  full: {m:#?}");
     println!("\nvalve events within the beat (t' in s, 0.1 ms resolution):");
     for (t, i, open) in timings {
-        println!(
-            "  t' = {t:.4}  {} {}",
-            VALVE_NAMES[i],
-            if open { "opens" } else { "closes" }
-        );
+        println!("  t' = {t:.4}  {} {}", VALVE_NAMES[i], if open { "opens" } else { "closes" });
     }
     println!("\nperiodic state at the beat start (display units, paste into x0):");
     let unit = [MMHG, ML, MMHG, ML, MMHG, ML, MMHG, ML, MMHG, ML, MMHG, ML];
-    let uname = [
-        "MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML",
-    ];
+    let uname = ["MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML", "MMHG", "ML"];
     for i in 0..12 {
-        println!(
-            "    {:.10} * {},  // {} {}",
-            start[i] / unit[i],
-            uname[i],
-            STATE_NAMES[i],
-            STATE_DESCRIPTIONS[i]
-        );
+        println!("    {:.10} * {},  // {} {}", start[i] / unit[i], uname[i], STATE_NAMES[i], STATE_DESCRIPTIONS[i]);
     }
 }
 
@@ -368,8 +251,7 @@ fn main() {
             b'V' => ML,
             _ => 1.0,
         };
-        base.set(name, value * unit)
-            .expect("--set: unknown parameter");
+        base.set(name, value * unit).expect("--set: unknown parameter");
         args.drain(..2);
     }
     if args.first().map(String::as_str) == Some("--fit") {
@@ -377,12 +259,7 @@ fn main() {
         let names: Vec<&String> = args.iter().skip(2).collect();
         let free: Vec<Free> = free_parameters()
             .into_iter()
-            .filter(|f| {
-                names.is_empty()
-                    || names
-                        .iter()
-                        .any(|n| f.0.split(' ').next() == Some(n.as_str()))
-            })
+            .filter(|f| names.is_empty() || names.iter().any(|n| f.0.split(' ').next() == Some(n.as_str())))
             .collect();
         let mut b = base.clone();
         let x0: Vec<f64> = free.iter().map(|f| (*(f.1)(&mut b)).ln()).collect();
@@ -399,9 +276,7 @@ fn main() {
         let mut c = Circulation::new(base).unwrap();
         to_steady_state(&mut c, 1e-9, 500);
         let (_, samples) = measure_beat(&mut c, 800).unwrap();
-        let mut out = String::from(
-            "t,p_ao_mmHg,p_u_mmHg,p_lv_mmHg,V_lv_ml,p_rv_mmHg,V_rv_ml,p_pa_mmHg,p_sv_mmHg,p_pv_mmHg,Q_ao_ml_s\n",
-        );
+        let mut out = String::from("t,p_ao_mmHg,p_u_mmHg,p_lv_mmHg,V_lv_ml,p_rv_mmHg,V_rv_ml,p_pa_mmHg,p_sv_mmHg,p_pv_mmHg,Q_ao_ml_s\n");
         let t0 = samples[0].t;
         for s in samples {
             out += &format!(

@@ -11,7 +11,8 @@ fn main() {
     let n: usize = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(200);
     let dt: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1e-4);
     let ls: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1.0);
-    let qs: Vec<f64> = if args.len() > 4 { args[4..].iter().map(|s| s.parse().unwrap()).collect() } else { vec![-100.0, 0.0, 50.0, 100.0, 200.0] };
+    let qs: Vec<f64> =
+        if args.len() > 4 { args[4..].iter().map(|s| s.parse().unwrap()).collect() } else { vec![-100.0, 0.0, 50.0, 100.0, 200.0] };
     let p0 = 95.0 * 133.322;
     for q0 in qs {
         let q = q0 * 1e-6;
@@ -23,7 +24,8 @@ fn main() {
         // ETA_W=wall viscosity (s), default 0; XS=stent centre (m), default 0.04
         let eta_w: f64 = std::env::var("ETA_W").ok().map(|v| v.parse().unwrap()).unwrap_or(0.0);
         let x_star: f64 = std::env::var("XS").ok().map(|v| v.parse().unwrap()).unwrap_or(0.04);
-        let prm = ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, sigma, eta_w, x_star, ..Default::default() };
+        let prm =
+            ArteryParams { n_cells: n, dt_max: dt, l_star: 0.08 * ls, c_s: 200.0 * cs, mu, sigma, eta_w, x_star, ..Default::default() };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(p0, q).unwrap();
         let r0 = a.r()[0];
@@ -63,7 +65,13 @@ fn main() {
         // DUMP=1: the final perturbation profile (x, p - p(0), u - u(0), R) every n/40 nodes
         if std::env::var("DUMP").is_ok() {
             for i in (0..=n).step_by((n / 40).max(1)) {
-                println!("  x {:.4} dp {:+9.3} Pa du {:+.5} m/s R {:.3} mm", a.x()[i], a.p()[i] - p_init[i], a.u()[i] - u_init[i], a.r()[i] * 1e3);
+                println!(
+                    "  x {:.4} dp {:+9.3} Pa du {:+.5} m/s R {:.3} mm",
+                    a.x()[i],
+                    a.p()[i] - p_init[i],
+                    a.u()[i] - u_init[i],
+                    a.r()[i] * 1e3
+                );
             }
         }
         // least-squares slope of ln(amplitude) over windows 2..12 (0.2-1.2 s)

@@ -74,7 +74,10 @@ fn reflecting_inertance_outlet_is_periodic() {
         };
         for (k, s) in stats.iter().enumerate() {
             let d = if k > 0 { diff(k) } else { (f64::NAN, f64::NAN) };
-            eprintln!("n = {n} beat {k}: Q_u {:.2}/{:.2} ml/s, p_d {:.3}/{:.3} mmHg; change vs previous beat: Q_u {:.3} ml/s, p_d {:.4} mmHg", s[0], s[1], s[2], s[3], d.0, d.1);
+            eprintln!(
+                "n = {n} beat {k}: Q_u {:.2}/{:.2} ml/s, p_d {:.3}/{:.3} mmHg; change vs previous beat: Q_u {:.3} ml/s, p_d {:.4} mmHg",
+                s[0], s[1], s[2], s[3], d.0, d.1
+            );
         }
         // bounded, physiological: no growing ringing (Q_u dips to ~2 ml/s at the end of systole)
         for s in &stats {

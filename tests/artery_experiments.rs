@@ -25,7 +25,8 @@ struct Run {
 fn run(params: ArteryParams, dt: f64, t_end: f64) -> Run {
     let r_out = 90.0 * MMHG / 8.3e-5;
     let mut a = Artery::new(ArteryParams { dt_max: dt, ..params }).unwrap();
-    let mut out = Run { ok: Ok(()), t_end: 0.0, r_mid_max: 0.0, p_mid_max: 0.0, t1_min: f64::INFINITY, r_final: vec![], newton_per_step: 0.0 };
+    let mut out =
+        Run { ok: Ok(()), t_end: 0.0, r_mid_max: 0.0, p_mid_max: 0.0, t1_min: f64::INFINITY, r_final: vec![], newton_per_step: 0.0 };
     if let Err(e) = a.equilibrate(p_inlet(0.0), p_inlet(0.0) / r_out) {
         out.ok = Err(e.to_string());
         return out;

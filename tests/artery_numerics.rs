@@ -59,7 +59,12 @@ fn mass_is_conserved() {
     let (dv1, i1, tr1) = mass_run(100, 2e-4, &[2e-4], 0.3);
     let (dv2, i2, tr2) = mass_run(100, 1e-4, &[1e-4], 0.3);
     let (e1, e2) = ((tr1 - dv1).abs() / dv1.abs(), (tr2 - dv2).abs() / dv2.abs());
-    eprintln!("trapezoid vs dV: dt = 2e-4: {e1:.3e}, dt = 1e-4: {e2:.3e} (ratio {:.2}); BDF: {:.1e}, {:.1e}", e1 / e2, (dv1 - i1).abs() / dv1.abs(), (dv2 - i2).abs() / dv2.abs());
+    eprintln!(
+        "trapezoid vs dV: dt = 2e-4: {e1:.3e}, dt = 1e-4: {e2:.3e} (ratio {:.2}); BDF: {:.1e}, {:.1e}",
+        e1 / e2,
+        (dv1 - i1).abs() / dv1.abs(),
+        (dv2 - i2).abs() / dv2.abs()
+    );
     assert!((dv1 - i1).abs() < 1e-8 * dv1.abs() && (dv2 - i2).abs() < 1e-8 * dv2.abs());
     assert!(e2 < 1e-3, "trapezoid rule far off: {e2}");
     assert!(e1 / e2 > 3.0 && e1 / e2 < 5.0, "trapezoid discrepancy not O(dt^2): ratio {}", e1 / e2);
@@ -171,7 +176,13 @@ fn bad_inputs_are_refused() {
     let mut a = Artery::new(ArteryParams { n_cells: 20, ..Default::default() }).unwrap();
     a.equilibrate(1e4, 0.0).unwrap();
     let r = a.r().to_vec();
-    for (h, p, q, name) in [(1e-3, f64::NAN, 0.0, "p_u"), (1e-3, 1e4, f64::INFINITY, "Q_d"), (0.0, 1e4, 0.0, "h"), (-1.0, 1e4, 0.0, "h"), (f64::NAN, 1e4, 0.0, "h")] {
+    for (h, p, q, name) in [
+        (1e-3, f64::NAN, 0.0, "p_u"),
+        (1e-3, 1e4, f64::INFINITY, "Q_d"),
+        (0.0, 1e4, 0.0, "h"),
+        (-1.0, 1e4, 0.0, "h"),
+        (f64::NAN, 1e4, 0.0, "h"),
+    ] {
         match a.advance(h, p, q) {
             Err(ArteryError::Input { name: got, .. }) => assert_eq!(got, name),
             other => panic!("expected input error for {name}, got {other:?}"),

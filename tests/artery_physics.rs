@@ -22,7 +22,10 @@ fn static_state_settles_to_laplace_radius() {
     a.advance(1.5, p_u, 0.0).unwrap();
     let worst_r = a.r().iter().map(|r| ((r - r_lap) / r_lap).abs()).fold(0.0, f64::max);
     let worst_p = a.p().iter().map(|p| ((p - p_u) / p_u).abs()).fold(0.0, f64::max);
-    eprintln!("Laplace radius {r_lap} m; worst rel. error R {worst_r:e}, p {worst_p:e}; u max {:e}", a.u().iter().fold(0.0f64, |m, u| m.max(u.abs())));
+    eprintln!(
+        "Laplace radius {r_lap} m; worst rel. error R {worst_r:e}, p {worst_p:e}; u max {:e}",
+        a.u().iter().fold(0.0f64, |m, u| m.max(u.abs()))
+    );
     assert!(worst_r < 1e-4, "R error {worst_r}");
     assert!(worst_p < 1e-4, "p error {worst_p}");
     // S linear between S(0) = 0 and S(L) = L*
@@ -198,7 +201,11 @@ fn stent_profile_neutral_at_cs_equal_c0_and_stiffens_middle() {
         let r_end = s.r()[0];
         let r_uniform = ArteryParams { l_star: st.l_star, ..base.clone() }.laplace_radius(p95).unwrap();
         let t1min = s.axial_tension().iter().cloned().fold(f64::MAX, f64::min);
-        eprintln!("c_s/c0 = {ratio}: R_end = {r_end:.5} m (uniform Laplace {r_uniform:.5}), R_mid = {:.5} m, R* = {}, min T1 = {t1min:.2} N/m", s.r_mid(), st.r_star);
+        eprintln!(
+            "c_s/c0 = {ratio}: R_end = {r_end:.5} m (uniform Laplace {r_uniform:.5}), R_mid = {:.5} m, R* = {}, min T1 = {t1min:.2} N/m",
+            s.r_mid(),
+            st.r_star
+        );
         // away from the stent the wall is close to the unstented Laplace state (not equal: the stent
         // takes less than its share of the axial stretch, so the free part is stretched a bit more)
         assert!((r_end / r_uniform - 1.0).abs() < 0.02, "end radius {r_end} vs uniform {r_uniform}");

@@ -1,8 +1,6 @@
 //! The circulation model through its public API only, as the FMI layer and the master use it.
 
-use artery_cosim::circulation::{
-    Circulation, CirculationError, CirculationParams, ML, MMHG, beat_metrics, measure_beat,
-};
+use artery_cosim::circulation::{Circulation, CirculationError, CirculationParams, ML, MMHG, beat_metrics, measure_beat};
 
 #[test]
 fn standalone_beat_through_the_public_api() {

@@ -51,7 +51,10 @@ fn model_description_missing_a_required_attribute_names_the_line() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("noid.fmu");
     with_model_description(&fmu("Windkessel"), &p, |x| x.replace(r#"<CoSimulation modelIdentifier="Windkessel""#, "<CoSimulation"));
-    fails_with(&[&format!("a={}", p.display())], &["noid.fmu!modelDescription.xml:4: <CoSimulation> has no required attribute modelIdentifier"]);
+    fails_with(
+        &[&format!("a={}", p.display())],
+        &["noid.fmu!modelDescription.xml:4: <CoSimulation> has no required attribute modelIdentifier"],
+    );
     let p = dir.path().join("novr.fmu");
     with_model_description(&fmu("Windkessel"), &p, |x| x.replacen(r#"name="p_d" valueReference="1""#, r#"name="p_d""#, 1));
     fails_with(&[&format!("a={}", p.display())], &["<ScalarVariable> has no required attribute valueReference"]);
@@ -62,11 +65,17 @@ fn no_linux64_binary() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("win.fmu");
     repackage(&fmu("Windkessel"), &p, |n, b| {
-        if n.starts_with("binaries/linux64/") { Some(("binaries/win64/Windkessel.dll".into(), b"MZ".to_vec())) } else { Some((n.to_string(), b)) }
+        if n.starts_with("binaries/linux64/") {
+            Some(("binaries/win64/Windkessel.dll".into(), b"MZ".to_vec()))
+        } else {
+            Some((n.to_string(), b))
+        }
     });
     fails_with(
         &[&format!("a={}", p.display())],
-        &["win.fmu: no binary for linux64: the archive has no binaries/linux64/Windkessel.so (binaries found: binaries/win64/Windkessel.dll)"],
+        &[
+            "win.fmu: no binary for linux64: the archive has no binaries/linux64/Windkessel.so (binaries found: binaries/win64/Windkessel.dll)",
+        ],
     );
 }
 
@@ -74,7 +83,9 @@ fn no_linux64_binary() {
 fn guid_mismatch_between_xml_and_binary() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("guid.fmu");
-    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(artery_cosim::fmus::windkessel::GUID, "{00000000-0000-0000-0000-000000000000}"));
+    with_model_description(&fmu("Windkessel"), &p, |x| {
+        x.replace(artery_cosim::fmus::windkessel::GUID, "{00000000-0000-0000-0000-000000000000}")
+    });
     fails_with(
         &[&format!("a={}", p.display()), "--stop", "0.001"],
         &[
@@ -87,7 +98,10 @@ fn guid_mismatch_between_xml_and_binary() {
 #[test]
 fn unknown_variables_in_connect_set_and_record() {
     let circ = format!("circ={}", fmu("Circulation0D"));
-    fails_with(&[&wk(), &circ, "--connect", "wk.p_x=circ.p_d"], &["--connect wk.p_x=circ.p_d: unknown variable `wk.p_x`: wk (Windkessel", "outputs: p_u, Q_d"]);
+    fails_with(
+        &[&wk(), &circ, "--connect", "wk.p_x=circ.p_d"],
+        &["--connect wk.p_x=circ.p_d: unknown variable `wk.p_x`: wk (Windkessel", "outputs: p_u, Q_d"],
+    );
     fails_with(&[&wk(), &circ, "--connect", "nope.p_u=circ.p_d"], &["unknown FMU `nope`: the system has wk, circ"]);
     fails_with(&[&wk(), "--set", "wk.R_x=1"], &["--set wk.R_x=1: unknown variable `wk.R_x`", "parameters: p_sys, p_dia"]);
     fails_with(&[&wk(), "--record", "wk.p_u,wk.zzz"], &["--record: unknown variable `wk.zzz`"]);
@@ -202,7 +216,9 @@ fn an_fmu_returning_error_is_reported_with_its_message() {
     // so the first fmi2GetReal of the recorded variables returns fmi2Error.
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("badvr.fmu");
-    with_model_description(&fmu("Windkessel"), &p, |x| x.replace(r#"name="V_in" valueReference="6""#, r#"name="V_in" valueReference="99""#));
+    with_model_description(&fmu("Windkessel"), &p, |x| {
+        x.replace(r#"name="V_in" valueReference="6""#, r#"name="V_in" valueReference="99""#)
+    });
     fails_with(
         &[&format!("wk={}", p.display()), "--stop", "0.001"],
         &["wk: fmi2GetReal returned fmi2Error at t = 0 s: fmi2GetReal: unknown Real value reference 99."],

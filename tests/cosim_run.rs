@@ -156,7 +156,10 @@ fn jacobi_and_gauss_seidel_differ_by_the_first_order_coupling_error() {
     let ja2 = run_exchange(dir.path(), "ja2", &["--step", "2e-4", "--algorithm", "jacobi"]);
     let d1 = diff(&gs1, &ja1, 1, 1);
     let d2 = diff(&gs2, &ja2, 1, 1);
-    eprintln!("FIGURE jacobi vs gauss-seidel, max relative difference of the exchanged values over 0.4 s: h = 1e-4: {d1:.3e}; h = 2e-4: {d2:.3e}; ratio {:.3}", d2 / d1);
+    eprintln!(
+        "FIGURE jacobi vs gauss-seidel, max relative difference of the exchanged values over 0.4 s: h = 1e-4: {d1:.3e}; h = 2e-4: {d2:.3e}; ratio {:.3}",
+        d2 / d1
+    );
     assert!(d1 > 0.0, "the two algorithms must differ");
     assert!(d1 < 1e-2, "difference {d1} too large for a coupling error at h = 1e-4");
     assert!((1.7..2.3).contains(&(d2 / d1)), "the difference should be O(h): ratio {}", d2 / d1);
@@ -166,7 +169,11 @@ fn jacobi_and_gauss_seidel_differ_by_the_first_order_coupling_error() {
 fn iterative_converges_and_gauss_seidel_and_jacobi_sweeps_meet() {
     let dir = tempfile::tempdir().unwrap();
     let it_gs = run_exchange(dir.path(), "itgs", &["--algorithm", "iterative", "--tolerance", "1e-12", "--max-iterations", "30"]);
-    let it_ja = run_exchange(dir.path(), "itja", &["--algorithm", "iterative", "--sweep", "jacobi", "--tolerance", "1e-12", "--max-iterations", "30"]);
+    let it_ja = run_exchange(
+        dir.path(),
+        "itja",
+        &["--algorithm", "iterative", "--sweep", "jacobi", "--tolerance", "1e-12", "--max-iterations", "30"],
+    );
     let gs = run_exchange(dir.path(), "gs", &[]);
     let ja = run_exchange(dir.path(), "ja", &["--algorithm", "jacobi"]);
     for s in [&it_gs.2, &it_ja.2] {
@@ -277,7 +284,8 @@ fn csv_and_set_values_are_in_si_whatever_unit_the_fmu_declares() {
     with_model_description(&fmu("Windkessel"), &kpa, |x| set_unit(&set_unit(&x, "p_u", "kPa"), "P_c0", "kPa"));
     let run = |path: &str, tag: &str, set: &str| {
         let out = dir.path().join(format!("{tag}.csv"));
-        let o = cosim(&[&format!("wk={path}"), "--stop", "0.001", "--set", set, "--record", "wk.p_u,wk.P_c", "--out", out.to_str().unwrap()]);
+        let o =
+            cosim(&[&format!("wk={path}"), "--stop", "0.001", "--set", set, "--record", "wk.p_u,wk.P_c", "--out", out.to_str().unwrap()]);
         assert!(o.ok, "{}", o.stderr);
         read_csv(&out).1
     };
@@ -317,7 +325,18 @@ fn ssd_parameters_from_a_referenced_ssv_file() {
     assert!(o.ok, "{}", o.stderr);
     assert_eq!(read_csv(&out).1[0][1], 9000.0);
     // the command line's --set wins over the .ssd
-    let o = cosim(&["--ssd", ssd.to_str().unwrap(), "--set", "wk.P_c0=9500", "--stop", "0.001", "--record", "wk.P_c", "--out", out.to_str().unwrap()]);
+    let o = cosim(&[
+        "--ssd",
+        ssd.to_str().unwrap(),
+        "--set",
+        "wk.P_c0=9500",
+        "--stop",
+        "0.001",
+        "--record",
+        "wk.P_c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.ok, "{}", o.stderr);
     assert_eq!(read_csv(&out).1[0][1], 9500.0);
 }
@@ -326,7 +345,11 @@ fn ssd_parameters_from_a_referenced_ssv_file() {
 fn info_lists_the_variables_of_an_fmu() {
     let o = cosim_raw(&["info", &fmu("Windkessel")]);
     assert!(o.ok, "{}", o.stderr);
-    assert!(o.stdout.starts_with("Windkessel (FMI 2.0, modelIdentifier Windkessel, GUID {cf16c1fe-c582-4bff-9f10-adf24e9f37eb})"), "{}", o.stdout);
+    assert!(
+        o.stdout.starts_with("Windkessel (FMI 2.0, modelIdentifier Windkessel, GUID {cf16c1fe-c582-4bff-9f10-adf24e9f37eb})"),
+        "{}",
+        o.stdout
+    );
     assert!(o.stdout.contains("p_d          input       Real     Pa"), "{}", o.stdout);
     let o = cosim_raw(&["info", "/nonexistent.fmu"]);
     assert_eq!(o.code, Some(1));

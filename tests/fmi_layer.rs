@@ -4,9 +4,9 @@
 
 use std::sync::Mutex;
 
+use artery_cosim::fmi_sys::fmi2::*;
 use artery_cosim::fmi2::export as e;
 use artery_cosim::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure, table};
-use artery_cosim::fmi_sys::fmi2::*;
 use serde::{Deserialize, Serialize};
 
 /// x' = -k x, with a step that panics past `panic_at` and fails (Discard) past `fail_at`.
@@ -22,8 +22,7 @@ const PARAMS: &[table::ParamSpec<[f64; 3]>] = &[
     table::ParamSpec { name: "panic_at", unit: "s", display: None, description: "", get: |p| p[1], set: |p, v| p[1] = v },
     table::ParamSpec { name: "fail_at", unit: "s", display: None, description: "", get: |p| p[2], set: |p, v| p[2] = v },
 ];
-const OUTPUTS: &[table::OutputSpec<f64>] =
-    &[table::OutputSpec { name: "x", unit: "1", display: None, description: "", get: |x| *x }];
+const OUTPUTS: &[table::OutputSpec<f64>] = &[table::OutputSpec { name: "x", unit: "1", display: None, description: "", get: |x| *x }];
 
 impl CoSimModel for Decay {
     fn info() -> ModelInfo {
@@ -159,10 +158,16 @@ fn a_failed_step_is_a_discard_with_the_last_successful_time() {
         assert_eq!(e::do_step::<Decay>(c, 0.0, 0.3), fmi2Status_fmi2OK);
         assert_eq!(e::do_step::<Decay>(c, 0.3, 0.3), fmi2Status_fmi2Discard);
         let mut t = 0.0;
-        assert_eq!(e::get_status::<Decay>(c, "fmi2GetRealStatus", fmi2StatusKind_fmi2LastSuccessfulTime, e::StatusValue::Real(&mut t)), fmi2Status_fmi2OK);
+        assert_eq!(
+            e::get_status::<Decay>(c, "fmi2GetRealStatus", fmi2StatusKind_fmi2LastSuccessfulTime, e::StatusValue::Real(&mut t)),
+            fmi2Status_fmi2OK
+        );
         assert!((t - 0.36).abs() < 1e-12, "last successful time {t}");
         let mut term = 0;
-        assert_eq!(e::get_status::<Decay>(c, "fmi2GetBooleanStatus", fmi2StatusKind_fmi2Terminated, e::StatusValue::Boolean(&mut term)), fmi2Status_fmi2OK);
+        assert_eq!(
+            e::get_status::<Decay>(c, "fmi2GetBooleanStatus", fmi2StatusKind_fmi2Terminated, e::StatusValue::Boolean(&mut term)),
+            fmi2Status_fmi2OK
+        );
         assert_eq!(term, 1);
         assert!(log_contains("state kept at t = 0.36"));
         // outputs at the last good time are still readable

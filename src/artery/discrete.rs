@@ -236,7 +236,8 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             let mut g_fn = [0.0; 6];
             for k in 0..6 {
                 let g_w = 2.0 * rx * g_rx[k];
-                g_ft[k] = g_rx[k] * (t1b - t2b) + rx * (g_t1b[k] - g_t2b[k]) + g_ri[k] * dt1 + ri * g_dt1[k] - 4.0 * mu * ui * g_w / (2.0 * sw);
+                g_ft[k] =
+                    g_rx[k] * (t1b - t2b) + rx * (g_t1b[k] - g_t2b[k]) + g_ri[k] * dt1 + ri * g_dt1[k] - 4.0 * mu * ui * g_w / (2.0 * sw);
                 g_fn[k] = -(g_rxx[k] * t1b + rxx * g_t1b[k]) / w15 + 1.5 * rxx * t1b * g_w / (w15 * w) + g_t2b[k] / (ri * sw)
                     - t2b * g_ri[k] / (ri * ri * sw)
                     - 0.5 * t2b * g_w / (ri * w15);
@@ -301,7 +302,10 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
                 //   u_m = (u_0 + u_1)/2, R_m = (R_0 + R_1)/2
                 let um = 0.5 * (y0[U] + y1[U]);
                 let rm = 0.5 * (y0[R] + y1[R]);
-                f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h) + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx) + (y1[P] - y0[P]) / dx + 8.0 * g.mu * um / (rm * rm);
+                f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h)
+                    + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx)
+                    + (y1[P] - y0[P]) / dx
+                    + 8.0 * g.mu * um / (rm * rm);
             }
             Mode::Steady { q_d, .. } => {
                 f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
@@ -356,7 +360,8 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
                 f[1] = abar / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
             }
             Mode::Steady { .. } => {
-                f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U] + 4.0 * g.mu * dx * (yn[U] / (yn[R] * yn[R]) + ym[U] / (ym[R] * ym[R]));
+                f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U]
+                    + 4.0 * g.mu * dx * (yn[U] / (yn[R] * yn[R]) + ym[U] / (ym[R] * ym[R]));
             }
         }
         sys.rhs[n] = -f;
@@ -447,7 +452,12 @@ mod tests {
         (0..=n)
             .map(|i| {
                 let x = i as f64 * dx;
-                Vector4::new(0.1 + 0.05 * (0.7 * x).sin(), 0.4 + 0.02 * (1.3 * x).cos(), 1.3 + 0.1 * (0.9 * x).sin(), x / 1.2 + 0.05 * (0.5 * x).sin())
+                Vector4::new(
+                    0.1 + 0.05 * (0.7 * x).sin(),
+                    0.4 + 0.02 * (1.3 * x).cos(),
+                    1.3 + 0.1 * (0.9 * x).sin(),
+                    x / 1.2 + 0.05 * (0.5 * x).sin(),
+                )
             })
             .collect()
     }
@@ -473,7 +483,13 @@ mod tests {
                 assemble(g, mode, &ym, &mut sm, &mut mids, false).unwrap();
                 // rows i that can depend on node j: j-1, j, j+1
                 for i in j.saturating_sub(1)..=(j + 1).min(n) {
-                    let blk = if i + 1 == j { &jac.upper[i] } else if i == j { &jac.diag[i] } else { &jac.lower[i] };
+                    let blk = if i + 1 == j {
+                        &jac.upper[i]
+                    } else if i == j {
+                        &jac.diag[i]
+                    } else {
+                        &jac.lower[i]
+                    };
                     for r in 0..4 {
                         // rhs = -F
                         let fd = -(sp.rhs[i][r] - sm.rhs[i][r]) / (2.0 * h);

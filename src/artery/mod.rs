@@ -162,7 +162,10 @@ impl ArteryParams {
         if !(det > 0.0) {
             return Err(perr(
                 "c3",
-                format!("the strain energy must be convex at the unstressed state: c1 c2 - c3^2 = {det} must be > 0 (c1 = {}, c2 = {}, c3 = {})", self.c1, self.c2, self.c3),
+                format!(
+                    "the strain energy must be convex at the unstressed state: c1 c2 - c3^2 = {det} must be > 0 (c1 = {}, c2 = {}, c3 = {})",
+                    self.c1, self.c2, self.c3
+                ),
             ));
         }
         if !(self.x_star >= 0.0 && self.x_star <= self.length) {
@@ -311,11 +314,7 @@ struct History {
 }
 
 fn check_input(name: &str, v: f64) -> Result<(), ArteryError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ArteryError::Input { name: name.to_string(), message: format!("must be finite, got {v}") })
-    }
+    if v.is_finite() { Ok(()) } else { Err(ArteryError::Input { name: name.to_string(), message: format!("must be finite, got {v}") }) }
 }
 
 impl Artery {
@@ -456,7 +455,10 @@ impl Artery {
                     if dt * 0.5 < dt_min {
                         break Err(ArteryError::Solver {
                             time: self.time,
-                            message: format!("Newton failed with internal step {dt:e} s (smallest allowed {dt_min:e} s = dt_max/64): {msg}{}", self.compression_note()),
+                            message: format!(
+                                "Newton failed with internal step {dt:e} s (smallest allowed {dt_min:e} s = dt_max/64): {msg}{}",
+                                self.compression_note()
+                            ),
                         });
                     }
                     fail_cap = dt * 0.5;
@@ -527,7 +529,19 @@ impl Artery {
             work.theta = 1.0;
             work.since_theta = 0;
         }
-        let its = newton(&work.grid, mode, &mut work.y, &mut work.sys, &mut work.mids, NEWTON_MAX_IT, NEWTON_TOL, &mut work.jac, true, &mut self.stats.jacobians, &mut work.theta);
+        let its = newton(
+            &work.grid,
+            mode,
+            &mut work.y,
+            &mut work.sys,
+            &mut work.mids,
+            NEWTON_MAX_IT,
+            NEWTON_TOL,
+            &mut work.jac,
+            true,
+            &mut self.stats.jacobians,
+            &mut work.theta,
+        );
         let mut g_in = 0.0;
         if its.is_ok() {
             // the outlet condition pi R_n^2 u_n = Q_d exactly (Newton leaves it to the tolerance)
@@ -536,9 +550,13 @@ impl Artery {
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
             g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
             let r0 = work.y[0][2];
-            let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0]) + 0.5 * work.grid.dx * 0.25 * (a0 * (3.0 * r0 * r0 + work.y[1][2] * work.y[1][2]) + 3.0 * work.hist_a[0] + work.hist_a[1]) / hs;
+            let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])
+                + 0.5 * work.grid.dx * 0.25 * (a0 * (3.0 * r0 * r0 + work.y[1][2] * work.y[1][2]) + 3.0 * work.hist_a[0] + work.hist_a[1])
+                    / hs;
             if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
-                return Err(format!("inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"));
+                return Err(format!(
+                    "inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"
+                ));
             }
         }
         match its {
@@ -553,7 +571,12 @@ impl Artery {
             }
         }
         // accept: rotate the history (prev2 <- prev <- current), reusing buffers
-        let mut h = self.prev2.take().unwrap_or_else(|| History { u: vec![0.0; n + 1], p: vec![0.0; n + 1], r: vec![0.0; n + 1], s: vec![0.0; n + 1] });
+        let mut h = self.prev2.take().unwrap_or_else(|| History {
+            u: vec![0.0; n + 1],
+            p: vec![0.0; n + 1],
+            r: vec![0.0; n + 1],
+            s: vec![0.0; n + 1],
+        });
         h.u.copy_from_slice(&self.u);
         h.p.copy_from_slice(&self.p);
         h.r.copy_from_slice(&self.r);
@@ -595,7 +618,8 @@ impl Artery {
             let lap = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat);
             let uniform_ok = pr.stent_delta() == 0.0;
             if uniform_ok {
-                let mut l2 = lap.ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
+                let mut l2 = lap
+                    .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
                 // inflow: p_u is the total pressure at the inlet, p = p_u - rho u^2/2 with u = Q_d/(pi R^2)
                 // (fixed point; the dynamic head is ~1e-3 of p, so it contracts at once)
                 let pt = p_u / sc.pressure;
@@ -622,7 +646,19 @@ impl Artery {
                 // viscous through-flow: Newton from the uniform state
                 let mode = Mode::Steady { p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
                 let mut y = work.y.clone();
-                if let Ok(k) = newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 30, 1e-11, &mut work.jac, false, &mut self.stats.jacobians, &mut work.theta) {
+                if let Ok(k) = newton(
+                    &work.grid,
+                    mode,
+                    &mut y,
+                    &mut work.sys,
+                    &mut work.mids,
+                    30,
+                    1e-11,
+                    &mut work.jac,
+                    false,
+                    &mut self.stats.jacobians,
+                    &mut work.theta,
+                ) {
                     self.stats.static_iterations += k as u64;
                     work.y = y;
                     return Ok(());
@@ -654,7 +690,19 @@ impl Artery {
                         }
                     }
                     y[0][1] = pp;
-                    match newton(&work.grid, mode, &mut y, &mut work.sys, &mut work.mids, 25, 1e-11, &mut work.jac, false, &mut self.stats.jacobians, &mut work.theta) {
+                    match newton(
+                        &work.grid,
+                        mode,
+                        &mut y,
+                        &mut work.sys,
+                        &mut work.mids,
+                        25,
+                        1e-11,
+                        &mut work.jac,
+                        false,
+                        &mut self.stats.jacobians,
+                        &mut work.theta,
+                    ) {
                         Ok(k) => {
                             self.stats.static_iterations += k as u64;
                             work.y = y;
@@ -797,7 +845,9 @@ impl Artery {
         let tmax = t1.iter().cloned().fold(0.0f64, f64::max);
         if tmin < 0.05 * tmax {
             let x = (j as f64 + 0.5) * self.params.length / self.params.n_cells as f64;
-            format!("; at the last good time the axial tension T1 is {tmin:.3e} N/m at x = {x:.4e} m (max {tmax:.3e} N/m): a membrane without axial tension is ill-posed (-R'' T1 anti-diffusive); an axial prestretch L_star < L keeps T1 > 0")
+            format!(
+                "; at the last good time the axial tension T1 is {tmin:.3e} N/m at x = {x:.4e} m (max {tmax:.3e} N/m): a membrane without axial tension is ill-posed (-R'' T1 anti-diffusive); an axial prestretch L_star < L keeps T1 > 0"
+            )
         } else {
             String::new()
         }
@@ -831,11 +881,30 @@ impl Artery {
 /// |d'| < tol or the estimated remaining error rate/(1-rate) |d'| < tol; d' is then applied.
 /// The count returned (and used against `max_it`) is the number of residual evaluations.
 #[allow(clippy::too_many_arguments)]
-fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, max_it: usize, tol: f64, jac: &mut bool, reuse: bool, nfac: &mut u64, theta_prev: &mut f64) -> Result<usize, (usize, String)> {
+fn newton(
+    g: &Grid,
+    mode: Mode,
+    y: &mut [Vector4<f64>],
+    sys: &mut BlockTridiag,
+    mids: &mut Vec<Mid>,
+    max_it: usize,
+    tol: f64,
+    jac: &mut bool,
+    reuse: bool,
+    nfac: &mut u64,
+    theta_prev: &mut f64,
+) -> Result<usize, (usize, String)> {
     let norm = |d: &[Vector4<f64>]| d.iter().fold(0.0f64, |m, v| m.max(v.amax()));
     let mut evals = 0usize;
     // the correction -J^{-1} F(y) into `out`, refreshing the Jacobian if asked or needed
-    let mut correction = |y: &[Vector4<f64>], refresh: bool, sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: &mut bool, evals: &mut usize, out: &mut Vec<Vector4<f64>>| -> Result<(), String> {
+    let mut correction = |y: &[Vector4<f64>],
+                          refresh: bool,
+                          sys: &mut BlockTridiag,
+                          mids: &mut Vec<Mid>,
+                          jac: &mut bool,
+                          evals: &mut usize,
+                          out: &mut Vec<Vector4<f64>>|
+     -> Result<(), String> {
         let refresh = refresh || !*jac;
         *evals += 1;
         if let Err(m) = discrete::assemble(g, mode, y, sys, mids, refresh) {
@@ -922,7 +991,12 @@ fn newton(g: &Grid, mode: Mode, y: &mut [Vector4<f64>], sys: &mut BlockTridiag, 
             lambda *= 0.5;
             if lambda < 1.0 / 64.0 {
                 *jac = false;
-                return Err((evals, format!("damped Newton failed: no acceptable step down to lambda = 1/64 (correction {nd:.3e}, contraction {theta:.3e})")));
+                return Err((
+                    evals,
+                    format!(
+                        "damped Newton failed: no acceptable step down to lambda = 1/64 (correction {nd:.3e}, contraction {theta:.3e})"
+                    ),
+                ));
             }
         }
     }

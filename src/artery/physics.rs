@@ -29,14 +29,7 @@ impl Scales {
     pub fn new(c0: f64, r_star: f64, rho: f64) -> Self {
         let pressure = c0 / r_star;
         let velocity = (pressure / rho).sqrt();
-        Scales {
-            length: r_star,
-            pressure,
-            velocity,
-            time: r_star / velocity,
-            flow: velocity * r_star * r_star,
-            tension: c0,
-        }
+        Scales { length: r_star, pressure, velocity, time: r_star / velocity, flow: velocity * r_star * r_star, tension: c0 }
     }
 }
 
@@ -203,12 +196,7 @@ mod tests {
             let q = tensions(l1 - h, l2, c, &M);
             let r = tensions(l1, l2 + h, c, &M);
             let s = tensions(l1, l2 - h, c, &M);
-            let fd = [
-                (p.t1 - q.t1) / (2.0 * h),
-                (r.t1 - s.t1) / (2.0 * h),
-                (p.t2 - q.t2) / (2.0 * h),
-                (r.t2 - s.t2) / (2.0 * h),
-            ];
+            let fd = [(p.t1 - q.t1) / (2.0 * h), (r.t1 - s.t1) / (2.0 * h), (p.t2 - q.t2) / (2.0 * h), (r.t2 - s.t2) / (2.0 * h)];
             let an = [t.t1_l1, t.t1_l2, t.t2_l1, t.t2_l2];
             for k in 0..4 {
                 let scale = an[k].abs().max(c);

@@ -106,9 +106,7 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
         spec.fmus.push(("artery".into(), PathBuf::from("target/fmu/Artery1D.fmu")));
     }
     for c in &a.connect {
-        let (x, y) = c
-            .split_once('=')
-            .ok_or_else(|| CosimError::Config(format!("--connect {c}: expected A.x=B.y")))?;
+        let (x, y) = c.split_once('=').ok_or_else(|| CosimError::Config(format!("--connect {c}: expected A.x=B.y")))?;
         spec.connections.push((x.trim().to_string(), y.trim().to_string(), "--connect".into()));
     }
     for s in &a.set {

@@ -115,10 +115,7 @@ fn stats(samples: &[BeatSample], f: impl Fn(&BeatSample) -> f64) -> (f64, f64, f
 /// # Panics
 /// If fewer than two samples are given or they span no time.
 pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
-    assert!(
-        samples.len() >= 2,
-        "beat_metrics needs at least two samples"
-    );
+    assert!(samples.len() >= 2, "beat_metrics needs at least two samples");
     let period = samples[samples.len() - 1].t - samples[0].t;
     assert!(period > 0.0, "beat_metrics: samples span no time");
     let mm = |(a, b, c): (f64, f64, f64)| (a / MMHG, b / MMHG, c / MMHG);
@@ -133,11 +130,7 @@ pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
     let (rv_edv, rv_esv, _) = stats(samples, |s| s.v_rv / ML);
     let (q_ao_max, _, _) = stats(samples, |s| s.q_ao / ML);
     let sv = edv - esv;
-    let ejection_time = samples
-        .windows(2)
-        .filter(|w| w[0].q_ao > 0.0 && w[1].q_ao > 0.0)
-        .map(|w| w[1].t - w[0].t)
-        .sum();
+    let ejection_time = samples.windows(2).filter(|w| w[0].q_ao > 0.0 && w[1].q_ao > 0.0).map(|w| w[1].t - w[0].t).sum();
     BeatMetrics {
         p_ao_sys,
         p_ao_dia,
@@ -170,10 +163,7 @@ pub fn beat_metrics(samples: &[BeatSample]) -> BeatMetrics {
 /// Runs the (standalone) circulation over one period t_c from its current time in `n_samples`
 /// equal communication steps and returns the beat's metrics (and leaves the circulation one period
 /// later).
-pub fn measure_beat(
-    c: &mut Circulation,
-    n_samples: usize,
-) -> Result<(BeatMetrics, Vec<BeatSample>), CirculationError> {
+pub fn measure_beat(c: &mut Circulation, n_samples: usize) -> Result<(BeatMetrics, Vec<BeatSample>), CirculationError> {
     let n = n_samples.max(2);
     let h = c.params().t_c / n as f64;
     let mut samples = Vec::with_capacity(n + 1);

@@ -28,10 +28,7 @@ mod tests;
 use serde::{Deserialize, Serialize};
 
 pub use metrics::{BeatMetrics, BeatSample, beat_metrics, measure_beat};
-pub use params::{
-    CirculationParams, ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML,
-    STATE_DESCRIPTIONS, STATE_NAMES,
-};
+pub use params::{CirculationParams, ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML, STATE_DESCRIPTIONS, STATE_NAMES};
 use physics::{Phase, State, activation, rhs, valve_drives, valve_resistances, valve_states};
 pub use physics::{VALVE_NAMES, total_volume};
 
@@ -82,15 +79,7 @@ impl Circulation {
     /// Validates the parameters and starts at time 0 with state `params.x0`.
     pub fn new(params: CirculationParams) -> Result<Self, CirculationError> {
         params.validate()?;
-        Ok(Self {
-            x: params.x0,
-            params,
-            time: 0.0,
-            exchanged: 0.0,
-            events: 0,
-            steps: 0,
-            locate_switches: true,
-        })
+        Ok(Self { x: params.x0, params, time: 0.0, exchanged: 0.0, events: 0, steps: 0, locate_switches: true })
     }
 
     /// The parameters.
@@ -157,24 +146,14 @@ impl Circulation {
     /// becomes non-finite or a ventricular volume negative, or valves chatter; then the state stays
     /// at the last accepted internal step, whose time is [`Circulation::time`] and the error's
     /// `time`.
-    pub fn advance(
-        &mut self,
-        h: f64,
-        coupling: Option<(f64, f64)>,
-    ) -> Result<(), CirculationError> {
+    pub fn advance(&mut self, h: f64, coupling: Option<(f64, f64)>) -> Result<(), CirculationError> {
         if !h.is_finite() || h <= 0.0 {
-            return Err(CirculationError::Input {
-                name: "h".into(),
-                message: format!("step size must be finite and > 0, got {h}"),
-            });
+            return Err(CirculationError::Input { name: "h".into(), message: format!("step size must be finite and > 0, got {h}") });
         }
         if let Some((q_u, p_d)) = coupling {
             for (name, v) in [("Q_u", q_u), ("p_d", p_d)] {
                 if !v.is_finite() {
-                    return Err(CirculationError::Input {
-                        name: name.into(),
-                        message: format!("coupling input must be finite, got {v}"),
-                    });
+                    return Err(CirculationError::Input { name: name.into(), message: format!("coupling input must be finite, got {v}") });
                 }
             }
         }
@@ -192,11 +171,7 @@ impl Circulation {
                 break;
             }
             let (phase, seg_end) = self.segment(self.time);
-            let stop = if seg_end < t_end - eps {
-                seg_end
-            } else {
-                t_end
-            };
+            let stop = if seg_end < t_end - eps { seg_end } else { t_end };
             let span = stop - self.time;
             let n = (span / self.params.dt_max - 1.0e-9).ceil().max(1.0);
             // The step ends on a representable time and its length is exactly the clock's
@@ -240,42 +215,21 @@ impl Circulation {
         let beat_start = n * p.t_c;
         let systole_end = beat_start + p.t_s;
         if t < systole_end - eps {
-            (
-                Phase {
-                    systole: true,
-                    beat_start,
-                },
-                systole_end,
-            )
+            (Phase { systole: true, beat_start }, systole_end)
         } else {
-            (
-                Phase {
-                    systole: false,
-                    beat_start,
-                },
-                (n + 1.0) * p.t_c,
-            )
+            (Phase { systole: false, beat_start }, (n + 1.0) * p.t_c)
         }
     }
 
     /// One RK4 step from the current time to `t_next` with the valves frozen at their current
     /// states. If a valve drive changes sign, the state is advanced only to just past the earliest
     /// crossing. Returns the time reached and whether it stopped at a crossing.
-    fn try_step(
-        &mut self,
-        phase: Phase,
-        t_next: f64,
-        coupling: Option<(f64, f64)>,
-    ) -> Result<(f64, bool), CirculationError> {
+    fn try_step(&mut self, phase: Phase, t_next: f64, coupling: Option<(f64, f64)>) -> Result<(f64, bool), CirculationError> {
         let p = &self.params;
         let t0 = self.time;
         let dt = t_next - t0;
         let x0 = self.x;
-        let s = valve_states(&valve_drives(
-            p,
-            activation(p, phase.systole, t0 - phase.beat_start),
-            &x0,
-        ));
+        let s = valve_states(&valve_drives(p, activation(p, phase.systole, t0 - phase.beat_start), &x0));
         let state_after = |h: f64| -> (State, f64, [f64; 4]) {
             let (x, ex) = rk4_step(p, phase, t0, h, &s, coupling, &x0);
             let tau = t0 + h - phase.beat_start;
@@ -299,10 +253,7 @@ impl Circulation {
                 if x[i] < 0.0 {
                     return Err(CirculationError::Solver {
                         time: t0,
-                        message: format!(
-                            "{} {} became negative ({} m^3)",
-                            STATE_DESCRIPTIONS[i], STATE_NAMES[i], x[i]
-                        ),
+                        message: format!("{} {} became negative ({} m^3)", STATE_DESCRIPTIONS[i], STATE_NAMES[i], x[i]),
                     });
                 }
             }
@@ -322,8 +273,7 @@ impl Circulation {
         for &i in &violated {
             let sign = if s[i] { -1.0 } else { 1.0 };
             let is_violated = |f: f64| if s[i] { f >= 0.0 } else { f > 0.0 };
-            let f0 =
-                sign * valve_drives(p, activation(p, phase.systole, t0 - phase.beat_start), &x0)[i];
+            let f0 = sign * valve_drives(p, activation(p, phase.systole, t0 - phase.beat_start), &x0)[i];
             let (mut lo, mut f_lo) = (0.0_f64, f0);
             let (mut hi, mut f_hi) = (1.0_f64, sign * z1[i]);
             let mut side = 0i8;
@@ -375,10 +325,7 @@ impl Circulation {
 
     fn current_activation(&self) -> (bool, f64) {
         let ph = physics::phase_of(&self.params, self.time);
-        (
-            ph.systole,
-            activation(&self.params, ph.systole, self.time - ph.beat_start),
-        )
+        (ph.systole, activation(&self.params, ph.systole, self.time - ph.beat_start))
     }
 
     /// Valve flows (aortic, tricuspid, pulmonary, mitral) at the current time (m^3/s): s_i z_i / R,
@@ -483,15 +430,7 @@ fn rk4_step(
     coupling: Option<(f64, f64)>,
     x0: &State,
 ) -> (State, f64) {
-    let f = |t: f64, x: &State| {
-        rhs(
-            p,
-            activation(p, phase.systole, t - phase.beat_start),
-            s,
-            coupling,
-            x,
-        )
-    };
+    let f = |t: f64, x: &State| rhs(p, activation(p, phase.systole, t - phase.beat_start), s, coupling, x);
     let axpy = |x: &State, k: &State, c: f64| -> State { std::array::from_fn(|i| x[i] + c * k[i]) };
     let (k1, e1) = f(t0, x0);
     let (k2, e2) = f(t0 + 0.5 * dt, &axpy(x0, &k1, 0.5 * dt));

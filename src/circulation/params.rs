@@ -94,9 +94,7 @@ pub struct CirculationParams {
 }
 
 /// Paper names of the states x1..x12, used in error messages and docs.
-pub const STATE_NAMES: [&str; 12] = [
-    "x1", "x2", "x3", "x4", "x5", "x6", "x7", "x8", "x9", "x10", "x11", "x12",
-];
+pub const STATE_NAMES: [&str; 12] = ["x1", "x2", "x3", "x4", "x5", "x6", "x7", "x8", "x9", "x10", "x11", "x12"];
 
 /// What each state is, for messages and docs.
 pub const STATE_DESCRIPTIONS: [&str; 12] = [
@@ -267,10 +265,7 @@ impl CirculationParams {
                 *v = value;
                 Ok(())
             }
-            None => Err(CirculationError::Parameter {
-                name: name.to_string(),
-                message: "no such parameter".to_string(),
-            }),
+            None => Err(CirculationError::Parameter { name: name.to_string(), message: "no such parameter".to_string() }),
         }
     }
 
@@ -278,12 +273,7 @@ impl CirculationParams {
     /// <= 0; R_l, R_r, Es, Ed, U0, V0 < 0; t_s <= 0 or t_s >= t_c; dt_max <= 0; negative initial
     /// ventricular volumes (x6, x12).
     pub fn validate(&self) -> Result<(), CirculationError> {
-        let bad = |name: &str, message: String| {
-            Err(CirculationError::Parameter {
-                name: name.to_string(),
-                message,
-            })
-        };
+        let bad = |name: &str, message: String| Err(CirculationError::Parameter { name: name.to_string(), message });
         for (name, v) in self.named_values() {
             if !v.is_finite() {
                 return bad(name, format!("must be finite, got {v}"));
@@ -291,65 +281,31 @@ impl CirculationParams {
         }
         for (i, v) in self.x0.iter().enumerate() {
             if !v.is_finite() {
-                return bad(
-                    STATE_NAMES[i],
-                    format!("initial {} must be finite, got {v}", STATE_DESCRIPTIONS[i]),
-                );
+                return bad(STATE_NAMES[i], format!("initial {} must be finite, got {v}", STATE_DESCRIPTIONS[i]));
             }
         }
         for (name, v) in self.named_values() {
-            let strictly_positive =
-                matches!(name.as_bytes()[0], b'R' | b'C' | b'L') && name != "R_l" && name != "R_r";
+            let strictly_positive = matches!(name.as_bytes()[0], b'R' | b'C' | b'L') && name != "R_l" && name != "R_r";
             if strictly_positive && v <= 0.0 {
                 return bad(name, format!("must be > 0, got {v}"));
             }
-            let non_negative = matches!(
-                name,
-                "R_l"
-                    | "R_r"
-                    | "U0_l"
-                    | "Es_l"
-                    | "Ed_l"
-                    | "V0_l"
-                    | "U0_r"
-                    | "Es_r"
-                    | "Ed_r"
-                    | "V0_r"
-            );
+            let non_negative = matches!(name, "R_l" | "R_r" | "U0_l" | "Es_l" | "Ed_l" | "V0_l" | "U0_r" | "Es_r" | "Ed_r" | "V0_r");
             if non_negative && v < 0.0 {
                 return bad(name, format!("must be >= 0, got {v}"));
             }
         }
         if self.t_c <= 0.0 {
-            return bad(
-                "t_c",
-                format!("cardiac period must be > 0, got {} s", self.t_c),
-            );
+            return bad("t_c", format!("cardiac period must be > 0, got {} s", self.t_c));
         }
         if self.t_s <= 0.0 || self.t_s >= self.t_c {
-            return bad(
-                "t_s",
-                format!(
-                    "systole duration must satisfy 0 < t_s < t_c = {} s, got {} s",
-                    self.t_c, self.t_s
-                ),
-            );
+            return bad("t_s", format!("systole duration must satisfy 0 < t_s < t_c = {} s, got {} s", self.t_c, self.t_s));
         }
         if self.dt_max <= 0.0 {
-            return bad(
-                "dt_max",
-                format!("internal step must be > 0, got {} s", self.dt_max),
-            );
+            return bad("dt_max", format!("internal step must be > 0, got {} s", self.dt_max));
         }
         for i in [5, 11] {
             if self.x0[i] < 0.0 {
-                return bad(
-                    STATE_NAMES[i],
-                    format!(
-                        "initial {} must be >= 0, got {} m^3",
-                        STATE_DESCRIPTIONS[i], self.x0[i]
-                    ),
-                );
+                return bad(STATE_NAMES[i], format!("initial {} must be >= 0, got {} m^3", STATE_DESCRIPTIONS[i], self.x0[i]));
             }
         }
         Ok(())

@@ -25,11 +25,7 @@ pub struct Phase {
 /// branch is passed explicitly so that a whole integration step uses one smooth branch.
 #[inline]
 pub fn activation(p: &CirculationParams, systole: bool, tau: f64) -> f64 {
-    if systole {
-        0.5 * (1.0 - (2.0 * std::f64::consts::PI * tau / p.t_s).cos())
-    } else {
-        0.0
-    }
+    if systole { 0.5 * (1.0 - (2.0 * std::f64::consts::PI * tau / p.t_s).cos()) } else { 0.0 }
 }
 
 /// Phase of an arbitrary time t (t' = t mod t_c, systole if t' < t_s).
@@ -37,10 +33,7 @@ pub fn phase_of(p: &CirculationParams, t: f64) -> Phase {
     let n = (t / p.t_c).floor();
     let beat_start = n * p.t_c;
     let tau = t - beat_start;
-    Phase {
-        systole: tau < p.t_s,
-        beat_start,
-    }
+    Phase { systole: tau < p.t_s, beat_start }
 }
 
 /// Isovolumic ventricular pressures (P_l, P_r): P_v = U0_v a + (Ed_v + Es_v a)(V_v - V0_v).
@@ -78,13 +71,7 @@ pub fn valve_resistances(p: &CirculationParams) -> [f64; 4] {
 ///
 /// `coupling` = `Some((q_u, p_d))`: C2 x3' = x2 - q_u, L2 x4' = p_d - R3 x4 - x5.
 #[inline]
-pub fn rhs(
-    p: &CirculationParams,
-    a: f64,
-    s: &[bool; 4],
-    coupling: Option<(f64, f64)>,
-    x: &State,
-) -> (State, f64) {
+pub fn rhs(p: &CirculationParams, a: f64, s: &[bool; 4], coupling: Option<(f64, f64)>, x: &State) -> (State, f64) {
     let z = valve_drives(p, a, x);
     let r = valve_resistances(p);
     let q = |i: usize| if s[i] { z[i] / r[i] } else { 0.0 };
@@ -111,12 +98,5 @@ pub fn rhs(
 /// standalone.
 #[inline]
 pub fn total_volume(p: &CirculationParams, x: &State) -> f64 {
-    p.c1 * x[0]
-        + p.c2 * x[2]
-        + p.c3 * x[4]
-        + p.c4 * x[6]
-        + p.c5 * x[8]
-        + p.c6 * x[10]
-        + x[5]
-        + x[11]
+    p.c1 * x[0] + p.c2 * x[2] + p.c3 * x[4] + p.c4 * x[6] + p.c5 * x[8] + p.c6 * x[10] + x[5] + x[11]
 }

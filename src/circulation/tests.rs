@@ -11,15 +11,9 @@ fn default_circ() -> Circulation {
 /// 100 ml/s, volumes of 100 ml.
 fn state_distance(a: &[f64; 12], b: &[f64; 12]) -> f64 {
     let scale = |i: usize| {
-        if [1, 3, 5, 7, 9, 11].contains(&i) {
-            100.0 * ML
-        } else {
-            100.0 * MMHG
-        }
+        if [1, 3, 5, 7, 9, 11].contains(&i) { 100.0 * ML } else { 100.0 * MMHG }
     };
-    (0..12)
-        .map(|i| (a[i] - b[i]).abs() / scale(i))
-        .fold(0.0, f64::max)
+    (0..12).map(|i| (a[i] - b[i]).abs() / scale(i)).fold(0.0, f64::max)
 }
 
 #[test]
@@ -49,19 +43,9 @@ fn closed_valves_carry_no_flow_and_ventricles_never_backflow() {
         let open = c.valves_open();
         let q = c.valve_flows();
         for i in 0..4 {
-            assert!(
-                q[i] >= 0.0,
-                "negative {} flow {} at t = {}",
-                VALVE_NAMES[i],
-                q[i],
-                c.time()
-            );
+            assert!(q[i] >= 0.0, "negative {} flow {} at t = {}", VALVE_NAMES[i], q[i], c.time());
             if !open[i] {
-                assert_eq!(
-                    q[i], 0.0,
-                    "flow through the closed {} valve",
-                    VALVE_NAMES[i]
-                );
+                assert_eq!(q[i], 0.0, "flow through the closed {} valve", VALVE_NAMES[i]);
                 n_closed += 1;
             }
         }
@@ -69,40 +53,21 @@ fn closed_valves_carry_no_flow_and_ventricles_never_backflow() {
         // Left ventricle: aortic closed at both ends => no outflow, volume cannot fall; mitral
         // closed at both ends => no inflow, volume cannot rise; both => bitwise constant.
         if !po[0] && !open[0] {
-            assert!(
-                c.v_lv() >= vl,
-                "LV volume fell with the aortic valve closed, t = {}",
-                c.time()
-            );
+            assert!(c.v_lv() >= vl, "LV volume fell with the aortic valve closed, t = {}", c.time());
         }
         if !po[3] && !open[3] {
-            assert!(
-                c.v_lv() <= vl,
-                "LV volume rose with the mitral valve closed, t = {}",
-                c.time()
-            );
+            assert!(c.v_lv() <= vl, "LV volume rose with the mitral valve closed, t = {}", c.time());
         }
         if !po[0] && !open[0] && !po[3] && !open[3] {
-            assert_eq!(
-                c.v_lv(),
-                vl,
-                "LV volume changed while isovolumic, t = {}",
-                c.time()
-            );
+            assert_eq!(c.v_lv(), vl, "LV volume changed while isovolumic, t = {}", c.time());
             n_isovolumic += 1;
         }
         // Right ventricle: pulmonary (index 2) is its outflow, tricuspid (1) its inflow.
         if !po[2] && !open[2] {
-            assert!(
-                c.v_rv() >= vr,
-                "RV volume fell with the pulmonary valve closed"
-            );
+            assert!(c.v_rv() >= vr, "RV volume fell with the pulmonary valve closed");
         }
         if !po[1] && !open[1] {
-            assert!(
-                c.v_rv() <= vr,
-                "RV volume rose with the tricuspid valve closed"
-            );
+            assert!(c.v_rv() <= vr, "RV volume rose with the tricuspid valve closed");
         }
         if !po[1] && !open[1] && !po[2] && !open[2] {
             assert_eq!(c.v_rv(), vr, "RV volume changed while isovolumic");
@@ -120,15 +85,8 @@ fn valves_switch_cleanly_eight_times_a_beat() {
     for _ in 0..10 {
         c.advance(0.8, None).unwrap();
     }
-    println!(
-        "located valve switchings over 10 beats: {}",
-        c.switch_count()
-    );
-    assert_eq!(
-        c.switch_count(),
-        80,
-        "each of the 4 valves should open and close once a beat"
-    );
+    println!("located valve switchings over 10 beats: {}", c.switch_count());
+    assert_eq!(c.switch_count(), 80, "each of the 4 valves should open and close once a beat");
 }
 
 #[test]
@@ -141,11 +99,7 @@ fn ventricular_pressure_consistent_with_valve_flows() {
         let q = c.valve_flows();
         if q[0] > 0.0 {
             let q_from_p = (c.p_lv() - c.p_ao()) / p.r1;
-            assert!(
-                (q_from_p - q[0]).abs() <= 1e-9 * q[0].max(1e-6),
-                "{q_from_p} vs {}",
-                q[0]
-            );
+            assert!((q_from_p - q[0]).abs() <= 1e-9 * q[0].max(1e-6), "{q_from_p} vs {}", q[0]);
             n_ej += 1;
         }
         if q[3] > 0.0 {
@@ -190,14 +144,9 @@ fn periodic_steady_state_reached() {
     let mut cold = cold_start();
     let v = cold.v_total();
     let n_cold = beats_to_periodic(&mut cold, 1e-9, 100);
-    println!(
-        "beats to a beat-to-beat change < 1e-9: default x0 {n_default:?}, cold start {n_cold:?}"
-    );
+    println!("beats to a beat-to-beat change < 1e-9: default x0 {n_default:?}, cold start {n_cold:?}");
     assert_eq!(n_default, Some(1));
-    assert!(
-        n_cold.is_some_and(|n| n <= 35),
-        "cold start took {n_cold:?} beats"
-    );
+    assert!(n_cold.is_some_and(|n| n <= 35), "cold start took {n_cold:?} beats");
     // Both reach the same periodic orbit (same volume, hence same state at t' = 0).
     let mut c = default_circ();
     c.set_time(cold.time());
@@ -232,19 +181,12 @@ fn physiological_ranges_in_steady_state() {
     within("systemic venous max", m.p_sv_max, 2.0, 8.0);
     // Periodic: what the left ventricle ejects the right ventricle ejects too.
     let rv_sv = m.rv_edv - m.rv_esv;
-    assert!(
-        (rv_sv - m.sv).abs() < 1e-6 * m.sv,
-        "LV SV {} vs RV SV {rv_sv}",
-        m.sv
-    );
+    assert!((rv_sv - m.sv).abs() < 1e-6 * m.sv, "LV SV {} vs RV SV {rv_sv}", m.sv);
 }
 
 /// One beat from the default x0 with a given dt_max; returns the final state.
 fn one_beat(dt_max: f64) -> [f64; 12] {
-    let p = CirculationParams {
-        dt_max,
-        ..CirculationParams::default()
-    };
+    let p = CirculationParams { dt_max, ..CirculationParams::default() };
     let mut c = Circulation::new(p).unwrap();
     c.advance(0.8, None).unwrap();
     *c.state()
@@ -254,10 +196,7 @@ fn one_beat(dt_max: f64) -> [f64; 12] {
 fn convergence_order_in_dt_is_four() {
     let reference = one_beat(1.0e-5);
     let dts = [1.6e-3, 8.0e-4, 4.0e-4, 2.0e-4];
-    let errors: Vec<f64> = dts
-        .iter()
-        .map(|&dt| state_distance(&one_beat(dt), &reference))
-        .collect();
+    let errors: Vec<f64> = dts.iter().map(|&dt| state_distance(&one_beat(dt), &reference)).collect();
     let mut orders = Vec::new();
     for k in 1..dts.len() {
         let order = (errors[k - 1] / errors[k]).log2();
@@ -355,23 +294,11 @@ fn bad_parameters_refused_with_their_name() {
         (CirculationParams { r1: 0.0, ..d() }, "R1"),
         (CirculationParams { r3: -1.0, ..d() }, "R3"),
         (CirculationParams { r_l: -1.0, ..d() }, "R_l"),
-        (
-            CirculationParams {
-                r_r: f64::NAN,
-                ..d()
-            },
-            "R_r",
-        ),
+        (CirculationParams { r_r: f64::NAN, ..d() }, "R_r"),
         (CirculationParams { c3: 0.0, ..d() }, "C3"),
         (CirculationParams { c6: -1e-9, ..d() }, "C6"),
         (CirculationParams { l2: 0.0, ..d() }, "L2"),
-        (
-            CirculationParams {
-                l4: f64::INFINITY,
-                ..d()
-            },
-            "L4",
-        ),
+        (CirculationParams { l4: f64::INFINITY, ..d() }, "L4"),
         (CirculationParams { es_l: -1.0, ..d() }, "Es_l"),
         (CirculationParams { ed_r: -1.0, ..d() }, "Ed_r"),
         (CirculationParams { u0_l: -1.0, ..d() }, "U0_l"),
@@ -381,52 +308,30 @@ fn bad_parameters_refused_with_their_name() {
         (CirculationParams { t_s: 0.9, ..d() }, "t_s"),
         (CirculationParams { t_c: 0.0, ..d() }, "t_c"),
         (CirculationParams { dt_max: 0.0, ..d() }, "dt_max"),
-        (
-            CirculationParams {
-                dt_max: f64::NAN,
-                ..d()
-            },
-            "dt_max",
-        ),
+        (CirculationParams { dt_max: f64::NAN, ..d() }, "dt_max"),
     ];
     for (p, name) in cases {
         match Circulation::new(p) {
             Err(CirculationError::Parameter { name: n, message }) => {
                 assert_eq!(n, name, "{message}");
-                assert!(
-                    format!("{}", CirculationError::Parameter { name: n, message }).contains(name)
-                );
+                assert!(format!("{}", CirculationError::Parameter { name: n, message }).contains(name));
             }
             other => panic!("{name}: expected a parameter error, got {other:?}"),
         }
     }
     let mut p = d();
     p.x0[11] = -1e-6;
-    assert!(
-        matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x12")
-    );
+    assert!(matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x12"));
     let mut p = d();
     p.x0[2] = f64::NAN;
-    assert!(
-        matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x3")
-    );
+    assert!(matches!(Circulation::new(p), Err(CirculationError::Parameter { name, .. }) if name == "x3"));
     // Zero ventricular resistances and elastances, and zero U0, are allowed.
-    assert!(
-        Circulation::new(CirculationParams {
-            r_l: 0.0,
-            r_r: 0.0,
-            u0_l: 0.0,
-            ..d()
-        })
-        .is_ok()
-    );
+    assert!(Circulation::new(CirculationParams { r_l: 0.0, r_r: 0.0, u0_l: 0.0, ..d() }).is_ok());
     // set_state refuses the same things.
     let mut c = default_circ();
     let mut x = *c.state();
     x[5] = -1.0;
-    assert!(
-        matches!(c.set_state(x), Err(CirculationError::Parameter { name, .. }) if name == "x6")
-    );
+    assert!(matches!(c.set_state(x), Err(CirculationError::Parameter { name, .. }) if name == "x6"));
 }
 
 #[test]
@@ -458,10 +363,7 @@ fn nan_and_bad_inputs_refused_without_side_effects() {
 #[test]
 fn solver_failure_keeps_the_last_good_state() {
     // dt_max = 0.05 s is far beyond the RK4 stability limit of the L2 branch (R3/L2 = 204 /s).
-    let p = CirculationParams {
-        dt_max: 0.05,
-        ..CirculationParams::default()
-    };
+    let p = CirculationParams { dt_max: 0.05, ..CirculationParams::default() };
     let mut c = Circulation::new(p).unwrap();
     let mut failure = None;
     for _ in 0..100 {
@@ -515,14 +417,7 @@ fn outputs_are_the_documented_states() {
     assert_eq!(c.p_pv(), x[10]);
     assert_eq!(c.v_lv(), x[11]);
     let p = c.params();
-    let v = p.c1 * x[0]
-        + p.c2 * x[2]
-        + p.c3 * x[4]
-        + p.c4 * x[6]
-        + p.c5 * x[8]
-        + p.c6 * x[10]
-        + x[5]
-        + x[11];
+    let v = p.c1 * x[0] + p.c2 * x[2] + p.c3 * x[4] + p.c4 * x[6] + p.c5 * x[8] + p.c6 * x[10] + x[5] + x[11];
     assert_eq!(c.v_total(), v);
     // At t = 0 (a = 0), p_lv = Ed_l (V_l - V0_l).
     assert!((c.p_lv() - p.ed_l * (x[11] - p.v0_l)).abs() < 1e-9);
@@ -535,10 +430,7 @@ fn without_switch_location_the_error_is_much_larger() {
     // location buys; the conservation of volume holds either way.
     let reference = one_beat(1.0e-5);
     let beat = |dt_max: f64| {
-        let p = CirculationParams {
-            dt_max,
-            ..CirculationParams::default()
-        };
+        let p = CirculationParams { dt_max, ..CirculationParams::default() };
         let mut c = Circulation::new(p).unwrap().without_switch_location();
         let v0 = c.v_total();
         c.advance(0.8, None).unwrap();
@@ -546,13 +438,8 @@ fn without_switch_location_the_error_is_much_larger() {
         *c.state()
     };
     let dts = [1.6e-3, 8.0e-4, 4.0e-4, 2.0e-4];
-    let errors: Vec<f64> = dts
-        .iter()
-        .map(|&dt| state_distance(&beat(dt), &reference))
-        .collect();
-    let orders: Vec<f64> = (1..dts.len())
-        .map(|k| (errors[k - 1] / errors[k]).log2())
-        .collect();
+    let errors: Vec<f64> = dts.iter().map(|&dt| state_distance(&beat(dt), &reference)).collect();
+    let orders: Vec<f64> = (1..dts.len()).map(|k| (errors[k - 1] / errors[k]).log2()).collect();
     println!("without switch location: errors {errors:?}, observed orders {orders:.3?}");
     // The error is irregular in dt (it depends on where the crossings fall in their steps) and
     // orders of magnitude above the located one: at 2e-4 s about 1e-6 against about 1e-12.
@@ -571,9 +458,7 @@ fn parameters_by_paper_name() {
     p.set("x12", 1.0e-4).unwrap();
     assert_eq!(p.x0[11], 1.0e-4);
     assert_eq!(p.get("x1"), Some(p.x0[0]));
-    assert!(
-        matches!(p.set("R9", 1.0), Err(CirculationError::Parameter { name, .. }) if name == "R9")
-    );
+    assert!(matches!(p.set("R9", 1.0), Err(CirculationError::Parameter { name, .. }) if name == "R9"));
     assert_eq!(p.get("nonsense"), None);
 }
 
@@ -635,7 +520,5 @@ fn regression_steady_beat_metrics_of_the_default_set() {
 fn non_finite_time_refused() {
     let mut c = default_circ();
     c.set_time(f64::NAN);
-    assert!(
-        matches!(c.advance(1e-4, None), Err(CirculationError::Input { name, .. }) if name == "time")
-    );
+    assert!(matches!(c.advance(1e-4, None), Err(CirculationError::Input { name, .. }) if name == "time"));
 }

@@ -36,11 +36,7 @@ pub enum CosimError {
 }
 
 fn found_hint(found: &[String]) -> String {
-    if found.is_empty() {
-        " (it has no binaries/ folder at all)".into()
-    } else {
-        format!(" (binaries found: {})", found.join(", "))
-    }
+    if found.is_empty() { " (it has no binaries/ folder at all)".into() } else { format!(" (binaries found: {})", found.join(", ")) }
 }
 
 pub type Result<T, E = CosimError> = std::result::Result<T, E>;

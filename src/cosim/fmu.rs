@@ -86,7 +86,8 @@ impl Fmu {
             return Err(CosimError::NoBinary { path: path.to_path_buf(), expected: rel, found });
         }
         // SAFETY: loading a shared library runs its initialisers; an FMU is trusted code by nature.
-        let binding = unsafe { Fmi2Binding::new(&so) }.map_err(|e| CosimError::Load { path: path.to_path_buf(), message: e.to_string() })?;
+        let binding =
+            unsafe { Fmi2Binding::new(&so) }.map_err(|e| CosimError::Load { path: path.to_path_buf(), message: e.to_string() })?;
         require_symbols!(
             binding,
             path,
@@ -175,7 +176,8 @@ impl Instance {
         if component.is_null() {
             let msgs = logging::take_messages(name);
             let message = if msgs.is_empty() {
-                "the FMU returned NULL without a message (a GUID mismatch between modelDescription.xml and the binary is the usual cause)".to_string()
+                "the FMU returned NULL without a message (a GUID mismatch between modelDescription.xml and the binary is the usual cause)"
+                    .to_string()
             } else {
                 msgs.join(" | ")
             };
@@ -204,7 +206,13 @@ impl Instance {
         let msgs = logging::take_messages(&self.name);
         let last: Vec<String> = msgs.iter().rev().take(3).rev().cloned().collect();
         let message = if last.is_empty() { "(the FMU logged no message)".to_string() } else { last.join(" | ") };
-        CosimError::Call { instance: self.name.clone(), function: function.to_string(), status: status_name(status).to_string(), time, message }
+        CosimError::Call {
+            instance: self.name.clone(),
+            function: function.to_string(),
+            status: status_name(status).to_string(),
+            time,
+            message,
+        }
     }
 
     /// Runs one C call. Setup, initialisation and state calls are timed here; the hot-path calls
@@ -313,7 +321,8 @@ impl Instance {
                 let mut last = f64::NAN;
                 // SAFETY: checked to exist at load time; allowed after a Discard.
                 let q = unsafe { self.fmu.binding.fmi2GetRealStatus(self.component, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
-                let last = if q == fmi2Status_fmi2OK && last.is_finite() { format!("; last successful time {last} s") } else { String::new() };
+                let last =
+                    if q == fmi2Status_fmi2OK && last.is_finite() { format!("; last successful time {last} s") } else { String::new() };
                 *message = format!("step of {h} s not completed{last}; the FMU says: {message}");
             } else {
                 *message = format!("step of {h} s failed; the FMU says: {message}");

@@ -261,7 +261,9 @@ impl Master {
                     p.rec_bool.0.push(v.value_reference);
                     p.rec_bool.1.push(col);
                 }
-                VarType::String => return Err(CosimError::Config(format!("--record: {r} is a String variable; only numbers can be recorded"))),
+                VarType::String => {
+                    return Err(CosimError::Config(format!("--record: {r} is a String variable; only numbers can be recorded")));
+                }
             }
             columns.push(r.clone());
         }

@@ -202,11 +202,10 @@ impl ModelDescription {
             ]
             .iter()
             .find_map(|(tag, t)| sv.child(tag).map(|e| (*t, e)))
-            .ok_or_else(|| sv.err(file, format!("variable {name} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)")))?;
-            let unit = te
-                .attr("unit")
-                .map(str::to_string)
-                .or_else(|| te.attr("declaredType").and_then(|d| type_units.get(d).cloned()));
+            .ok_or_else(|| {
+                sv.err(file, format!("variable {name} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)"))
+            })?;
+            let unit = te.attr("unit").map(str::to_string).or_else(|| te.attr("declaredType").and_then(|d| type_units.get(d).cloned()));
             variables.push(ScalarVariable {
                 name,
                 value_reference,
@@ -254,11 +253,11 @@ impl ModelDescription {
 fn parse_f64(e: &Element, k: &str, file: &str) -> Result<Option<f64>> {
     match e.attr(k) {
         None => Ok(None),
-        Some(v) => v
-            .trim()
-            .parse::<f64>()
-            .map(Some)
-            .map_err(|_| CosimError::Xml { file: file.into(), line: e.line, message: format!("<{}> attribute {k}=\"{v}\" is not a number", e.name) }),
+        Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| CosimError::Xml {
+            file: file.into(),
+            line: e.line,
+            message: format!("<{}> attribute {k}=\"{v}\" is not a number", e.name),
+        }),
     }
 }
 
@@ -303,9 +302,17 @@ mod tests {
         let e = ModelDescription::parse(&bad, "t.xml").unwrap_err().to_string();
         assert_eq!(e, "t.xml:13: <ScalarVariable> has no required attribute valueReference");
         let bad = MD.replace(r#" guid="{g}""#, "");
-        assert_eq!(ModelDescription::parse(&bad, "t.xml").unwrap_err().to_string(), "t.xml:2: <fmiModelDescription> has no required attribute guid");
+        assert_eq!(
+            ModelDescription::parse(&bad, "t.xml").unwrap_err().to_string(),
+            "t.xml:2: <fmiModelDescription> has no required attribute guid"
+        );
         let bad = MD.replace(r#"<CoSimulation modelIdentifier="M""#, "<CoSimulation");
-        assert!(ModelDescription::parse(&bad, "t.xml").unwrap_err().to_string().starts_with("t.xml:3: <CoSimulation> has no required attribute modelIdentifier"));
+        assert!(
+            ModelDescription::parse(&bad, "t.xml")
+                .unwrap_err()
+                .to_string()
+                .starts_with("t.xml:3: <CoSimulation> has no required attribute modelIdentifier")
+        );
         let bad = MD.replace("</ModelVariables>", "");
         assert!(ModelDescription::parse(&bad, "t.xml").unwrap_err().to_string().contains("malformed XML"));
     }

@@ -96,9 +96,10 @@ fn describe_vars(v: &[&ScalarVariable]) -> String {
 
 impl System {
     fn index(&self, fmu: &str, context: &str) -> Result<usize> {
-        self.names.iter().position(|n| n == fmu).ok_or_else(|| {
-            CosimError::Config(format!("{context}: unknown FMU `{fmu}`: the system has {}", self.names.join(", ")))
-        })
+        self.names
+            .iter()
+            .position(|n| n == fmu)
+            .ok_or_else(|| CosimError::Config(format!("{context}: unknown FMU `{fmu}`: the system has {}", self.names.join(", "))))
     }
 
     /// Looks up `NAME.var`, with a message that lists what exists when it does not.
@@ -133,7 +134,9 @@ impl System {
         let mut fmus = Vec::new();
         for (name, path) in &spec.fmus {
             if name.is_empty() || name.contains('.') || name.contains('=') || name.contains(',') {
-                return Err(CosimError::Config(format!("`{name}` is not a usable FMU name (it must be non-empty, without '.', '=' or ',')")));
+                return Err(CosimError::Config(format!(
+                    "`{name}` is not a usable FMU name (it must be non-empty, without '.', '=' or ',')"
+                )));
             }
             if names.contains(name) {
                 return Err(CosimError::Config(format!("the FMU name `{name}` is used twice")));
@@ -246,9 +249,7 @@ impl System {
             for tv in inputs {
                 let sources: Vec<(usize, ScalarVariable)> = (0..self.fmus.len())
                     .filter(|&f| f != to)
-                    .filter_map(|f| {
-                        self.fmus[f].md.variable(&tv.name).filter(|v| v.causality == Causality::Output).map(|v| (f, v.clone()))
-                    })
+                    .filter_map(|f| self.fmus[f].md.variable(&tv.name).filter(|v| v.causality == Causality::Output).map(|v| (f, v.clone())))
                     .collect();
                 match sources.len() {
                     0 => {}
@@ -339,9 +340,9 @@ impl System {
         let mut order: Vec<usize> = Vec::new();
         let mut remaining: Vec<usize> = (0..n).collect();
         while !remaining.is_empty() {
-            let ready = remaining.iter().position(|&r| {
-                self.connections.iter().filter(|c| c.to == r && c.from != r).all(|c| order.contains(&c.from))
-            });
+            let ready = remaining
+                .iter()
+                .position(|&r| self.connections.iter().filter(|c| c.to == r && c.from != r).all(|c| order.contains(&c.from)));
             let k = ready.unwrap_or(0);
             order.push(remaining.remove(k));
         }

@@ -53,9 +53,11 @@ fn element(e: &BytesStart, text: &str, pos: u64, file: &str) -> Result<Element> 
     let mut attrs = Vec::new();
     for a in e.attributes() {
         let a = a.map_err(|err| CosimError::Xml { file: file.into(), line, message: format!("malformed attribute: {err}") })?;
-        let value = a
-            .normalized_value(XmlVersion::Implicit1_0)
-            .map_err(|err| CosimError::Xml { file: file.into(), line, message: format!("bad attribute value: {err}") })?;
+        let value = a.normalized_value(XmlVersion::Implicit1_0).map_err(|err| CosimError::Xml {
+            file: file.into(),
+            line,
+            message: format!("bad attribute value: {err}"),
+        })?;
         attrs.push((a.key.local_name().as_ref().to_string(), value.into_owned()));
     }
     Ok(Element { name: e.name().local_name().as_ref().to_string(), attrs, children: Vec::new(), line })

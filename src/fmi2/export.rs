@@ -213,14 +213,7 @@ fn log_without_instance(functions: &fmi2CallbackFunctions, name: *const c_char, 
         let name = if name.is_null() { fallback.as_ptr() } else { name };
         // SAFETY: as in `Instance::log`.
         unsafe {
-            logger(
-                functions.componentEnvironment,
-                name,
-                fmi2Status_fmi2Error,
-                c"logStatusError".as_ptr(),
-                c"%s".as_ptr(),
-                msg.as_ptr(),
-            )
+            logger(functions.componentEnvironment, name, fmi2Status_fmi2Error, c"logStatusError".as_ptr(), c"%s".as_ptr(), msg.as_ptr())
         };
     }
 }
@@ -253,12 +246,18 @@ pub unsafe fn instantiate<M: CoSimModel>(
             _ => return Err("fmi2Instantiate: missing instance name.".to_string()),
         };
         if fmu_type != fmi2Type_fmi2CoSimulation {
-            return Err(format!("fmi2Instantiate: {} supports only co-simulation (fmi2CoSimulation), not model exchange.", info.model_identifier));
+            return Err(format!(
+                "fmi2Instantiate: {} supports only co-simulation (fmi2CoSimulation), not model exchange.",
+                info.model_identifier
+            ));
         }
         match c_str(guid) {
             None => return Err("fmi2Instantiate: missing GUID.".to_string()),
             Some(g) if g != info.guid => {
-                return Err(format!("fmi2Instantiate: wrong GUID: this binary is {} but the importer passed {g}; the modelDescription.xml and the binary do not belong together.", info.guid));
+                return Err(format!(
+                    "fmi2Instantiate: wrong GUID: this binary is {} but the importer passed {g}; the modelDescription.xml and the binary do not belong together.",
+                    info.guid
+                ));
             }
             _ => {}
         }
@@ -299,16 +298,9 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
     }
 }
 
-const ALL_PHASES: &[Phase] = &[
-    Phase::Instantiated,
-    Phase::InitializationMode,
-    Phase::StepComplete,
-    Phase::StepFailed,
-    Phase::Terminated,
-    Phase::Error,
-];
-const GET_PHASES: &[Phase] =
-    &[Phase::InitializationMode, Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
+const ALL_PHASES: &[Phase] =
+    &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
+const GET_PHASES: &[Phase] = &[Phase::InitializationMode, Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
 const SET_PHASES: &[Phase] = &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete];
 const STATUS_PHASES: &[Phase] = &[Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
 
@@ -384,9 +376,9 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
             }
             let stop = if stop_time_defined != 0 {
                 if !(stop_time >= start_time) {
-                    return Err(inst.error(&format!(
-                        "fmi2SetupExperiment: stopTime ({stop_time}) must not be before startTime ({start_time})."
-                    )));
+                    return Err(
+                        inst.error(&format!("fmi2SetupExperiment: stopTime ({stop_time}) must not be before startTime ({start_time})."))
+                    );
                 }
                 Some(stop_time)
             } else {
@@ -470,12 +462,7 @@ macro_rules! getter {
         ///
         /// # Safety
         /// FMI 2.0 contract: `vr` and `value` point to `nvr` elements.
-        pub unsafe fn $fn_name<M: CoSimModel>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $cty,
-        ) -> fmi2Status {
+        pub unsafe fn $fn_name<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $cty) -> fmi2Status {
             unsafe {
                 guard::<M>(c, $c_name, |inst| {
                     inst.require($c_name, GET_PHASES)?;
@@ -552,10 +539,7 @@ macro_rules! setter {
                         let r = *vr.add(i);
                         let v = *value.add(i);
                         let name = inst.variable($c_name, $vt, r)?.name;
-                        inst.core
-                            .model
-                            .$set(r, $conv(v))
-                            .map_err(|m| inst.error(&format!("{}: {name}: {m}", $c_name)))?;
+                        inst.core.model.$set(r, $conv(v)).map_err(|m| inst.error(&format!("{}: {name}: {m}", $c_name)))?;
                     }
                     if inst.core.phase != Phase::StepComplete {
                         inst.core.dirty = true;
@@ -583,15 +567,7 @@ setter!(
     |v: f64| v
 );
 setter!(set_integer, "fmi2SetInteger", fmi2Integer, VarType::Integer, set_integer, |_: &i32| None, |v: i32| v);
-setter!(
-    set_boolean,
-    "fmi2SetBoolean",
-    fmi2Boolean,
-    VarType::Boolean,
-    set_boolean,
-    |_: &fmi2Boolean| None,
-    |v: fmi2Boolean| v != 0
-);
+setter!(set_boolean, "fmi2SetBoolean", fmi2Boolean, VarType::Boolean, set_boolean, |_: &fmi2Boolean| None, |v: fmi2Boolean| v != 0);
 
 /// fmi2GetString / fmi2SetString: these models have no String variables.
 ///
@@ -621,9 +597,7 @@ pub unsafe fn do_step<M: CoSimModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real)
                 return Err(inst.error(&format!("fmi2DoStep: communicationStepSize must be positive and finite, was {h}.")));
             }
             if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * now.abs().max(1.0) {
-                return Err(inst.error(&format!(
-                    "fmi2DoStep: expected currentCommunicationPoint = {now} but was {t}."
-                )));
+                return Err(inst.error(&format!("fmi2DoStep: expected currentCommunicationPoint = {now} but was {t}.")));
             }
             if let Some(stop) = inst.core.stop_time {
                 if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
@@ -672,12 +646,7 @@ pub enum StatusValue {
 ///
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn get_status<M: CoSimModel>(
-    c: fmi2Component,
-    function: &'static str,
-    kind: fmi2StatusKind,
-    value: StatusValue,
-) -> fmi2Status {
+pub unsafe fn get_status<M: CoSimModel>(c: fmi2Component, function: &'static str, kind: fmi2StatusKind, value: StatusValue) -> fmi2Status {
     unsafe {
         guard::<M>(c, function, |inst| {
             inst.require(function, STATUS_PHASES)?;
@@ -692,7 +661,11 @@ pub unsafe fn get_status<M: CoSimModel>(
                 }
                 (k, StatusValue::Status(p)) if k == fmi2StatusKind_fmi2DoStepStatus && !p.is_null() => {
                     // fmi2DoStep never returns fmi2Pending here (no asynchronous steps).
-                    inst.log(fmi2Status_fmi2Discard, "logStatusDiscard", &format!("{function}: fmi2DoStepStatus is only defined after fmi2Pending, which this FMU never returns."));
+                    inst.log(
+                        fmi2Status_fmi2Discard,
+                        "logStatusDiscard",
+                        &format!("{function}: fmi2DoStepStatus is only defined after fmi2Pending, which this FMU never returns."),
+                    );
                     Ok(fmi2Status_fmi2Discard)
                 }
                 _ => {
@@ -813,10 +786,7 @@ pub fn deserialize_core<M: CoSimModel>(guid: &str, bytes: &[u8]) -> Result<Core<
         return Err("serialised FMU state is truncated (GUID)".into());
     };
     if g != guid.as_bytes() {
-        return Err(format!(
-            "serialised FMU state belongs to GUID {} but this FMU is {guid}",
-            String::from_utf8_lossy(g)
-        ));
+        return Err(format!("serialised FMU state belongs to GUID {} but this FMU is {guid}", String::from_utf8_lossy(g)));
     }
     postcard::from_bytes(&bytes[gstart + glen..]).map_err(|e| format!("serialised FMU state is corrupt: {e}"))
 }
@@ -864,7 +834,12 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(c: fmi2Component, state: fmi2FM
 ///
 /// # Safety
 /// FMI 2.0 contract: `buffer` holds `size` bytes; `*state` is null or a state of this FMU.
-pub unsafe fn deserialize_fmu_state<M: CoSimModel>(c: fmi2Component, buffer: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
+    c: fmi2Component,
+    buffer: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
             if state.is_null() || (buffer.is_null() && size > 0) {

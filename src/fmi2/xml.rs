@@ -135,13 +135,8 @@ pub fn model_description(info: &ModelInfo) -> String {
 
     // Outputs are computed from the state at the last communication point: no direct feedthrough.
     writeln!(w, "  <ModelStructure>").unwrap();
-    let outputs: Vec<usize> = info
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, _)| i + 1)
-        .collect();
+    let outputs: Vec<usize> =
+        info.variables.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, _)| i + 1).collect();
     writeln!(w, "    <Outputs>").unwrap();
     for i in &outputs {
         writeln!(w, r#"      <Unknown index="{i}" dependencies=""/>"#).unwrap();

@@ -38,7 +38,12 @@ const CM: Option<&str> = Some("cm");
 const DYN: Option<&str> = Some("dyn/cm");
 
 pub const INPUTS: &[InputSpec] = &[
-    InputSpec { name: "p_u", unit: "Pa", display: Some("mmHg"), description: "Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow" },
+    InputSpec {
+        name: "p_u",
+        unit: "Pa",
+        display: Some("mmHg"),
+        description: "Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow",
+    },
     InputSpec { name: "Q_d", unit: "m3/s", display: Some("ml/s"), description: "Outlet volume flow (from the 0D side, x4)" },
 ];
 
@@ -66,8 +71,20 @@ pub const PARAMS: &[ParamSpec<ArteryParams>] = &[
     p!("c_s", c_s, "N/m", DYN, "Stent stiffness c_s of (7.1); while it is not set it follows c0 (no stent)"),
     p!("x_star", x_star, "m", CM, "Centre x* of the stent"),
     p!("sigma", sigma, "m", CM, "Half-length sigma of the stent"),
-    p!("input_ramp", input_ramp, "s", Some("ms"), "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"),
-    p!("eta_w", eta_w, "s", Some("ms"), "Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)"),
+    p!(
+        "input_ramp",
+        input_ramp,
+        "s",
+        Some("ms"),
+        "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"
+    ),
+    p!(
+        "eta_w",
+        eta_w,
+        "s",
+        Some("ms"),
+        "Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)"
+    ),
 ];
 
 pub const INTS: &[IntParamSpec<ArteryParams>] = &[IntParamSpec {

@@ -212,9 +212,7 @@ impl CoSimModel for Circulation0D {
         m.set_time(t);
         match m.advance(h, coupling) {
             Ok(()) => Ok(()),
-            Err(CirculationError::Solver { time, message }) => {
-                Err(StepFailure::Discard { last_good_time: time, message })
-            }
+            Err(CirculationError::Solver { time, message }) => Err(StepFailure::Discard { last_good_time: time, message }),
             Err(e) => Err(StepFailure::Error(e.to_string())),
         }
     }

@@ -136,8 +136,18 @@ const MMHG_D: Option<&str> = Some("mmHg");
 const MLS: Option<&str> = Some("ml/s");
 
 pub const INPUTS: &[InputSpec] = &[
-    InputSpec { name: "Q_u", unit: "m3/s", display: MLS, description: "Inlet flow reported by the partner (not used by the model; integrated into V_in)" },
-    InputSpec { name: "p_d", unit: "Pa", display: MMHG_D, description: "Outlet pressure of the partner, driving the three-element Windkessel" },
+    InputSpec {
+        name: "Q_u",
+        unit: "m3/s",
+        display: MLS,
+        description: "Inlet flow reported by the partner (not used by the model; integrated into V_in)",
+    },
+    InputSpec {
+        name: "p_d",
+        unit: "Pa",
+        display: MMHG_D,
+        description: "Outlet pressure of the partner, driving the three-element Windkessel",
+    },
 ];
 
 macro_rules! out {
@@ -147,7 +157,13 @@ macro_rules! out {
 }
 
 pub const OUTPUTS: &[OutputSpec<WindkesselState>] = &[
-    out!("p_u", |s| s.p_u(), "Pa", MMHG_D, "Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t'/t_s) in systole, p_dia in diastole"),
+    out!(
+        "p_u",
+        |s| s.p_u(),
+        "Pa",
+        MMHG_D,
+        "Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t'/t_s) in systole, p_dia in diastole"
+    ),
     out!("Q_d", |s| s.q_d(), "m3/s", MLS, "Flow into the Windkessel (p_d - P_c)/R_c, with the p_d of the last step"),
     out!("P_c", |s| s.p_c, "Pa", MMHG_D, "Pressure of the Windkessel compliance C"),
     out!("Q_p", |s| s.q_p(), "m3/s", MLS, "Peripheral flow (P_c - p_out)/R_p"),

@@ -77,7 +77,8 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().expect("empty CSV").split(',').map(str::to_string).collect();
-    let rows = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("bad number {x:?} in {l}"))).collect()).collect();
+    let rows =
+        lines.map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("bad number {x:?} in {l}"))).collect()).collect();
     (header, rows)
 }
 
