@@ -11,9 +11,6 @@
 //! SI units at this API. Internally the solver works in nondimensional units
 //! ([`physics::Scales`]), converted once on the way in and out. See docs/artery-numerics.md.
 
-// Comparisons are written `!(x > 0.0)` on purpose throughout: they also refuse NaN.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod discrete;
 pub mod numerics;
 pub mod physics;
