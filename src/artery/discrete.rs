@@ -131,267 +131,305 @@ pub fn inlet_head(u: f64) -> (f64, f64) {
 }
 
 /// Assemble rhs = -F(y) and, if `jac`, the Jacobian dF/dy into `sys`. `mids` is scratch (n entries).
+/// The rows come in the blocks of docs/artery-numerics.md section 2: the mid-point tensions
+/// ([`mid_tensions`]), the inner nodes ([`inner_rows`]), the inlet ([`inlet_rows`]) and the outlet
+/// ([`outlet_rows`]).
 pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
-    let n = g.n;
-    let dx = g.dx;
-    debug_assert_eq!(y.len(), n + 1);
-    mids.clear();
-    for j in 0..n {
-        mids.push(midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, jac)?);
-    }
-    // Kelvin-Voigt circumferential wall viscosity: T2 += eta_w dlambda2/dt at the mid-points, with
-    // dlambda2/dt = (R_t,a + R_t,b)/2 and R_t = D_t A/(2R) from the BDF derivative of A = R^2 (dynamic
-    // mode only; the static equilibrium has no rates). docs/artery-numerics.md section 11.
-    let eta = g.eta_w;
-    if eta > 0.0 {
-        if let Mode::Dynamic { h, a0, hist_a, .. } = mode {
-            let rt = |i: usize| {
-                let r = y[i][R];
-                ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
-            };
-            for j in 0..n {
-                let (va, da) = rt(j);
-                let (vb, db) = rt(j + 1);
-                mids[j].t2 += eta * 0.5 * (va + vb);
-                if jac {
-                    mids[j].g2[0] += eta * 0.5 * da;
-                    mids[j].g2[2] += eta * 0.5 * db;
-                }
-            }
-        }
-    }
+    debug_assert_eq!(y.len(), g.n + 1);
+    mid_tensions(g, mode, y, mids, jac)?;
     if jac {
         sys.clear();
     }
+    for i in 1..g.n {
+        inner_rows(g, mode, y, mids, i, sys, jac)?;
+    }
+    inlet_rows(g, mode, y, sys, jac)?;
+    outlet_rows(g, mode, y, sys, jac)
+}
+
+/// Tensions T1, T2 (with their gradients if `jac`) at the n mid-points, into `mids`, with the
+/// Kelvin-Voigt circumferential wall viscosity: T2 += eta_w dlambda2/dt at the mid-points, with
+/// dlambda2/dt = (R_t,a + R_t,b)/2 and R_t = D_t A/(2R) from the BDF derivative of A = R^2 (dynamic
+/// mode only; the static equilibrium has no rates). docs/artery-numerics.md section 11.
+pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
+    let n = g.n;
+    mids.clear();
+    for j in 0..n {
+        mids.push(midpoint(&y[j], &y[j + 1], g.dx, g.c_mid[j], &g.mat, jac)?);
+    }
+    let eta = g.eta_w;
+    if eta > 0.0
+        && let Mode::Dynamic { h, a0, hist_a, .. } = mode
+    {
+        let rt = |i: usize| {
+            let r = y[i][R];
+            ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
+        };
+        for j in 0..n {
+            let (va, da) = rt(j);
+            let (vb, db) = rt(j + 1);
+            mids[j].t2 += eta * 0.5 * (va + vb);
+            if jac {
+                mids[j].g2[0] += eta * 0.5 * da;
+                mids[j].g2[2] += eta * 0.5 * db;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The steady momentum row between nodes a = i-1 and b = i (static equilibrium): the integrated
+/// momentum balance, Bernoulli with trapezoidal Poiseuille friction,
+///   p_b + u_b^2/2 - p_a - u_a^2/2 + 4 mu dx (u_b/R_b^2 + u_a/R_a^2) = 0,
+/// and its gradients with respect to (u, p, R) of node a and of node b.
+fn steady_momentum(mu: f64, dx: f64, ya: &Vector4<f64>, yb: &Vector4<f64>) -> (f64, [f64; 3], [f64; 3]) {
+    let (ub, rb) = (yb[U], yb[R]);
+    let f = yb[P] + 0.5 * ub * ub - ya[P] - 0.5 * ya[U] * ya[U] + 4.0 * mu * dx * (ub / (rb * rb) + ya[U] / (ya[R] * ya[R]));
+    let da = [-ya[U] + 4.0 * mu * dx / (ya[R] * ya[R]), -1.0, -8.0 * mu * dx * ya[U] / (ya[R] * ya[R] * ya[R])];
+    let db = [ub + 4.0 * mu * dx / (rb * rb), 1.0, -8.0 * mu * dx * ub / (rb * rb * rb)];
+    (f, da, db)
+}
+
+/// Writes the gradient (u, p, R) of a steady momentum row into row 1 of a block.
+fn put_steady_momentum(blk: &mut Matrix4<f64>, d: [f64; 3]) {
+    blk[(1, U)] = d[0];
+    blk[(1, P)] = d[1];
+    blk[(1, R)] = d[2];
+}
+
+/// The four rows of inner node i (momentum, mass, normal and tangential equilibrium) into `sys`.
+fn inner_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &[Mid], i: usize, sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
     let mu = g.mu;
+    let dx = g.dx;
     let idx = 1.0 / dx;
     let i2dx = 0.5 / dx;
     let idx2 = idx * idx;
+    let (ym, yi, yp) = (&y[i - 1], &y[i], &y[i + 1]);
+    let (ml, mr) = (&mids[i - 1], &mids[i]);
+    let ri = yi[R];
+    if !(ri > 0.0) {
+        return Err(format!("wall collapse: R = {ri:e} R* <= 0 at node {i}"));
+    }
+    let ui = yi[U];
+    let mut f = Vector4::zeros();
 
-    // ---------- inner nodes ----------
-    for i in 1..n {
-        let (ym, yi, yp) = (&y[i - 1], &y[i], &y[i + 1]);
-        let (ml, mr) = (&mids[i - 1], &mids[i]);
-        let ri = yi[R];
-        if !(ri > 0.0) {
-            return Err(format!("wall collapse: R = {ri:e} R* <= 0 at node {i}"));
+    let t1b = 0.5 * (ml.t1 + mr.t1);
+    let t2b = 0.5 * (ml.t2 + mr.t2);
+    let dt1 = (mr.t1 - ml.t1) * idx;
+    let rx = (yp[R] - ym[R]) * i2dx;
+    let rxx = (yp[R] - 2.0 * ri + ym[R]) * idx2;
+    let w = 1.0 + rx * rx;
+    let sw = w.sqrt();
+    let w15 = w * sw;
+    let inv_sw = 1.0 / sw;
+    let inv_ri = 1.0 / ri;
+
+    // tangential equilibrium (2.7a) with tau = 4 mu u / R (2.3):
+    //   R'(T1 - T2) + R T1' - tau R sqrt(1 + R'^2) = 0
+    f[3] = rx * (t1b - t2b) + ri * dt1 - 4.0 * mu * ui * sw;
+    // normal equilibrium (2.7b): -R'' T1/(1 + R'^2)^{3/2} + T2/(R (1 + R'^2)^{1/2}) - p = 0
+    f[2] = -rxx * t1b * inv_sw * inv_sw * inv_sw + t2b * inv_ri * inv_sw - yi[P];
+
+    let mut steady_grad = None;
+    match mode {
+        Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
+            let ih = 1.0 / h;
+            // momentum (2.1), (2.2): u_t + u u_x + p_x/rho + 8 mu u/(rho R^2) = 0
+            f[0] = (a0 * ui + hist_u[i]) * ih + (ui * (yp[U] - ym[U]) + (yp[P] - ym[P])) * i2dx + 8.0 * mu * ui * inv_ri * inv_ri;
+            // mass on the control volume [x_{i-1/2}, x_{i+1/2}], divided by its length dx:
+            //   (R^2)_t + (G_{i+1/2} - G_{i-1/2})/dx = 0, G_{i+1/2} = (R_i^2 u_i + R_{i+1}^2 u_{i+1})/2
+            f[1] = (a0 * ri * ri + hist_a[i]) * ih + (yp[R] * yp[R] * yp[U] - ym[R] * ym[R] * ym[U]) * i2dx;
         }
-        let ui = yi[U];
-        let mut f = Vector4::zeros();
-
-        let t1b = 0.5 * (ml.t1 + mr.t1);
-        let t2b = 0.5 * (ml.t2 + mr.t2);
-        let dt1 = (mr.t1 - ml.t1) * idx;
-        let rx = (yp[R] - ym[R]) * i2dx;
-        let rxx = (yp[R] - 2.0 * ri + ym[R]) * idx2;
-        let w = 1.0 + rx * rx;
-        let sw = w.sqrt();
-        let w15 = w * sw;
-        let inv_sw = 1.0 / sw;
-        let inv_ri = 1.0 / ri;
-
-        // tangential equilibrium (2.7a) with tau = 4 mu u / R (2.3):
-        //   R'(T1 - T2) + R T1' - tau R sqrt(1 + R'^2) = 0
-        f[3] = rx * (t1b - t2b) + ri * dt1 - 4.0 * mu * ui * sw;
-        // normal equilibrium (2.7b): -R'' T1/(1 + R'^2)^{3/2} + T2/(R (1 + R'^2)^{1/2}) - p = 0
-        f[2] = -rxx * t1b * inv_sw * inv_sw * inv_sw + t2b * inv_ri * inv_sw - yi[P];
-
-        match mode {
-            Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
-                let ih = 1.0 / h;
-                // momentum (2.1), (2.2): u_t + u u_x + p_x/rho + 8 mu u/(rho R^2) = 0
-                f[0] = (a0 * ui + hist_u[i]) * ih + (ui * (yp[U] - ym[U]) + (yp[P] - ym[P])) * i2dx + 8.0 * mu * ui * inv_ri * inv_ri;
-                // mass on the control volume [x_{i-1/2}, x_{i+1/2}], divided by its length dx:
-                //   (R^2)_t + (G_{i+1/2} - G_{i-1/2})/dx = 0, G_{i+1/2} = (R_i^2 u_i + R_{i+1}^2 u_{i+1})/2
-                f[1] = (a0 * ri * ri + hist_a[i]) * ih + (yp[R] * yp[R] * yp[U] - ym[R] * ym[R] * ym[U]) * i2dx;
-            }
-            Mode::Steady { q_d, .. } => {
-                f[0] = ri * ri * ui - q_d / PI;
-                f[1] = yi[P] + 0.5 * ui * ui - ym[P] - 0.5 * ym[U] * ym[U] + 4.0 * mu * dx * (ui / (ri * ri) + ym[U] / (ym[R] * ym[R]));
-            }
-        }
-        sys.rhs[i] = -f;
-
-        if jac {
-            let mut lo = Matrix4::zeros();
-            let mut di = Matrix4::zeros();
-            let mut up = Matrix4::zeros();
-            // local gradients over (R_{i-1}, S_{i-1}, R_i, S_i, R_{i+1}, S_{i+1})
-            let mut g_t1b = [0.0; 6];
-            let mut g_t2b = [0.0; 6];
-            let mut g_dt1 = [0.0; 6];
-            for k in 0..4 {
-                g_t1b[k] += 0.5 * ml.g1[k];
-                g_t2b[k] += 0.5 * ml.g2[k];
-                g_dt1[k] -= ml.g1[k] / dx;
-                g_t1b[k + 2] += 0.5 * mr.g1[k];
-                g_t2b[k + 2] += 0.5 * mr.g2[k];
-                g_dt1[k + 2] += mr.g1[k] / dx;
-            }
-            let g_rx = [-1.0 / (2.0 * dx), 0.0, 0.0, 0.0, 1.0 / (2.0 * dx), 0.0];
-            let g_rxx = [1.0 / (dx * dx), 0.0, -2.0 / (dx * dx), 0.0, 1.0 / (dx * dx), 0.0];
-            let g_ri = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
-            // tangential and normal rows: R/S gradients scattered to the three blocks
-            let mut g_ft = [0.0; 6];
-            let mut g_fn = [0.0; 6];
-            for k in 0..6 {
-                let g_w = 2.0 * rx * g_rx[k];
-                g_ft[k] =
-                    g_rx[k] * (t1b - t2b) + rx * (g_t1b[k] - g_t2b[k]) + g_ri[k] * dt1 + ri * g_dt1[k] - 4.0 * mu * ui * g_w / (2.0 * sw);
-                g_fn[k] = -(g_rxx[k] * t1b + rxx * g_t1b[k]) / w15 + 1.5 * rxx * t1b * g_w / (w15 * w) + g_t2b[k] / (ri * sw)
-                    - t2b * g_ri[k] / (ri * ri * sw)
-                    - 0.5 * t2b * g_w / (ri * w15);
-            }
-            for (blk, off) in [(&mut lo, 0usize), (&mut di, 2), (&mut up, 4)] {
-                blk[(3, R)] = g_ft[off];
-                blk[(3, S)] = g_ft[off + 1];
-                blk[(2, R)] = g_fn[off];
-                blk[(2, S)] = g_fn[off + 1];
-            }
-            di[(3, U)] = -4.0 * mu * sw;
-            di[(2, P)] = -1.0;
-            match mode {
-                Mode::Dynamic { h, a0, .. } => {
-                    lo[(0, U)] = -ui / (2.0 * dx);
-                    up[(0, U)] = ui / (2.0 * dx);
-                    di[(0, U)] = a0 / h + (yp[U] - ym[U]) / (2.0 * dx) + 8.0 * mu / (ri * ri);
-                    di[(0, R)] = -16.0 * mu * ui / (ri * ri * ri);
-                    lo[(0, P)] = -1.0 / (2.0 * dx);
-                    up[(0, P)] = 1.0 / (2.0 * dx);
-                    di[(1, R)] = 2.0 * a0 * ri / h;
-                    up[(1, U)] = yp[R] * yp[R] / (2.0 * dx);
-                    up[(1, R)] = yp[R] * yp[U] / dx;
-                    lo[(1, U)] = -ym[R] * ym[R] / (2.0 * dx);
-                    lo[(1, R)] = -ym[R] * ym[U] / dx;
-                }
-                Mode::Steady { .. } => {
-                    di[(0, U)] = ri * ri;
-                    di[(0, R)] = 2.0 * ri * ui;
-                    di[(1, P)] = 1.0;
-                    di[(1, U)] = ui + 4.0 * mu * dx / (ri * ri);
-                    di[(1, R)] = -8.0 * mu * dx * ui / (ri * ri * ri);
-                    lo[(1, P)] = -1.0;
-                    lo[(1, U)] = -ym[U] + 4.0 * mu * dx / (ym[R] * ym[R]);
-                    lo[(1, R)] = -8.0 * mu * dx * ym[U] / (ym[R] * ym[R] * ym[R]);
-                }
-            }
-            sys.lower[i] = lo;
-            sys.diag[i] = di;
-            sys.upper[i] = up;
+        Mode::Steady { q_d, .. } => {
+            f[0] = ri * ri * ui - q_d / PI;
+            let (fm, da, db) = steady_momentum(mu, dx, ym, yi);
+            f[1] = fm;
+            steady_grad = Some((da, db));
         }
     }
-
-    // ---------- inlet, node 0 ----------
-    {
-        let (y0, y1) = (&y[0], &y[1]);
-        let (lap, dlap) = laplace_end(y0[P], y0[R], y0[S], y1[S], dx, g.c_end[0], &g.mat)?;
-        let mut f = Vector4::zeros();
-        let p_u = match mode {
-            Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
-        };
-        // total pressure of an inflow (Bernoulli from the partner's compartment, rho = 1 here):
-        //   p_0 + max(u_0, 0)^2/2 = p_u; static pressure p_0 = p_u for an outflow (Borda-Carnot)
-        let (head, dhead) = inlet_head(y0[U]);
-        f[1] = y0[P] + head - p_u;
-        f[2] = lap;
-        f[3] = y0[S];
-        match mode {
-            Mode::Dynamic { h, a0, hist_u, .. } => {
-                // momentum (2.1), (2.2) on the box [0, dx] (second order at x = dx/2, nodes 0 and 1 only):
-                //   (u_0 + u_1)_t/2 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_m/(rho R_m^2) = 0,
-                //   u_m = (u_0 + u_1)/2, R_m = (R_0 + R_1)/2
-                let um = 0.5 * (y0[U] + y1[U]);
-                let rm = 0.5 * (y0[R] + y1[R]);
-                f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h)
-                    + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx)
-                    + (y1[P] - y0[P]) / dx
-                    + 8.0 * g.mu * um / (rm * rm);
-            }
-            Mode::Steady { q_d, .. } => {
-                f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
-            }
-        }
-        sys.rhs[0] = -f;
-        if jac {
-            let di = &mut sys.diag[0];
-            di[(1, P)] = 1.0;
-            di[(1, U)] = dhead;
-            di[(2, P)] = dlap[0];
-            di[(2, R)] = dlap[1];
-            di[(2, S)] = dlap[2];
-            sys.upper[0][(2, S)] = dlap[3];
-            di[(3, S)] = 1.0;
-            match mode {
-                Mode::Dynamic { h, a0, .. } => {
-                    let mu = g.mu;
-                    let um = 0.5 * (y0[U] + y1[U]);
-                    let rm = 0.5 * (y0[R] + y1[R]);
-                    di[(0, U)] = a0 / (2.0 * h) - y0[U] / dx + 4.0 * mu / (rm * rm);
-                    sys.upper[0][(0, U)] = a0 / (2.0 * h) + y1[U] / dx + 4.0 * mu / (rm * rm);
-                    di[(0, R)] = -8.0 * mu * um / (rm * rm * rm);
-                    sys.upper[0][(0, R)] = -8.0 * mu * um / (rm * rm * rm);
-                    di[(0, P)] = -1.0 / dx;
-                    sys.upper[0][(0, P)] = 1.0 / dx;
-                }
-                Mode::Steady { .. } => {
-                    di[(0, R)] = 2.0 * y0[R] * y0[U];
-                    di[(0, U)] = y0[R] * y0[R];
-                }
-            }
-        }
+    sys.rhs[i] = -f;
+    if !jac {
+        return Ok(());
     }
 
-    // ---------- outlet, node n ----------
-    {
-        let (ym, yn) = (&y[n - 1], &y[n]);
-        let (lap, dlap) = laplace_end(yn[P], yn[R], ym[S], yn[S], dx, g.c_end[1], &g.mat)?;
-        let q_d = match mode {
-            Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
-        };
-        let mut f = Vector4::zeros();
-        f[0] = yn[R] * yn[R] * yn[U] - q_d / PI;
-        f[2] = lap;
-        f[3] = yn[S] - g.l_star;
-        match mode {
-            Mode::Dynamic { h, a0, hist_a, .. } => {
-                // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
-                // with the half-cell average A_bar = (3 A_n + A_{n-1})/4 (linear profile over the half cell)
-                let abar = 0.25 * (a0 * (3.0 * yn[R] * yn[R] + ym[R] * ym[R]) + 3.0 * hist_a[n] + hist_a[n - 1]);
-                f[1] = abar / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
-            }
-            Mode::Steady { .. } => {
-                f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U]
-                    + 4.0 * g.mu * dx * (yn[U] / (yn[R] * yn[R]) + ym[U] / (ym[R] * ym[R]));
-            }
+    let mut lo = Matrix4::zeros();
+    let mut di = Matrix4::zeros();
+    let mut up = Matrix4::zeros();
+    // local gradients over (R_{i-1}, S_{i-1}, R_i, S_i, R_{i+1}, S_{i+1})
+    let mut g_t1b = [0.0; 6];
+    let mut g_t2b = [0.0; 6];
+    let mut g_dt1 = [0.0; 6];
+    for k in 0..4 {
+        g_t1b[k] += 0.5 * ml.g1[k];
+        g_t2b[k] += 0.5 * ml.g2[k];
+        g_dt1[k] -= ml.g1[k] / dx;
+        g_t1b[k + 2] += 0.5 * mr.g1[k];
+        g_t2b[k + 2] += 0.5 * mr.g2[k];
+        g_dt1[k + 2] += mr.g1[k] / dx;
+    }
+    let g_rx = [-1.0 / (2.0 * dx), 0.0, 0.0, 0.0, 1.0 / (2.0 * dx), 0.0];
+    let g_rxx = [1.0 / (dx * dx), 0.0, -2.0 / (dx * dx), 0.0, 1.0 / (dx * dx), 0.0];
+    let g_ri = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+    // tangential and normal rows: R/S gradients scattered to the three blocks
+    let mut g_ft = [0.0; 6];
+    let mut g_fn = [0.0; 6];
+    for k in 0..6 {
+        let g_w = 2.0 * rx * g_rx[k];
+        g_ft[k] = g_rx[k] * (t1b - t2b) + rx * (g_t1b[k] - g_t2b[k]) + g_ri[k] * dt1 + ri * g_dt1[k] - 4.0 * mu * ui * g_w / (2.0 * sw);
+        g_fn[k] = -(g_rxx[k] * t1b + rxx * g_t1b[k]) / w15 + 1.5 * rxx * t1b * g_w / (w15 * w) + g_t2b[k] / (ri * sw)
+            - t2b * g_ri[k] / (ri * ri * sw)
+            - 0.5 * t2b * g_w / (ri * w15);
+    }
+    for (blk, off) in [(&mut lo, 0usize), (&mut di, 2), (&mut up, 4)] {
+        blk[(3, R)] = g_ft[off];
+        blk[(3, S)] = g_ft[off + 1];
+        blk[(2, R)] = g_fn[off];
+        blk[(2, S)] = g_fn[off + 1];
+    }
+    di[(3, U)] = -4.0 * mu * sw;
+    di[(2, P)] = -1.0;
+    match mode {
+        Mode::Dynamic { h, a0, .. } => {
+            lo[(0, U)] = -ui / (2.0 * dx);
+            up[(0, U)] = ui / (2.0 * dx);
+            di[(0, U)] = a0 / h + (yp[U] - ym[U]) / (2.0 * dx) + 8.0 * mu / (ri * ri);
+            di[(0, R)] = -16.0 * mu * ui / (ri * ri * ri);
+            lo[(0, P)] = -1.0 / (2.0 * dx);
+            up[(0, P)] = 1.0 / (2.0 * dx);
+            di[(1, R)] = 2.0 * a0 * ri / h;
+            up[(1, U)] = yp[R] * yp[R] / (2.0 * dx);
+            up[(1, R)] = yp[R] * yp[U] / dx;
+            lo[(1, U)] = -ym[R] * ym[R] / (2.0 * dx);
+            lo[(1, R)] = -ym[R] * ym[U] / dx;
         }
-        sys.rhs[n] = -f;
-        if jac {
-            let di = &mut sys.diag[n];
-            di[(0, U)] = yn[R] * yn[R];
-            di[(0, R)] = 2.0 * yn[R] * yn[U];
-            di[(2, P)] = dlap[0];
-            di[(2, R)] = dlap[1];
-            sys.lower[n][(2, S)] = dlap[2];
-            di[(2, S)] = dlap[3];
-            di[(3, S)] = 1.0;
-            match mode {
-                Mode::Dynamic { h, a0, .. } => {
-                    di[(1, R)] = 1.5 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
-                    di[(1, U)] = yn[R] * yn[R] / dx;
-                    sys.lower[n][(1, R)] = 0.5 * a0 * ym[R] / h - 2.0 * ym[R] * ym[U] / dx;
-                    sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
-                }
-                Mode::Steady { .. } => {
-                    let mu = g.mu;
-                    di[(1, P)] = 1.0;
-                    di[(1, U)] = yn[U] + 4.0 * mu * dx / (yn[R] * yn[R]);
-                    di[(1, R)] = -8.0 * mu * dx * yn[U] / (yn[R] * yn[R] * yn[R]);
-                    sys.lower[n][(1, P)] = -1.0;
-                    sys.lower[n][(1, U)] = -ym[U] + 4.0 * mu * dx / (ym[R] * ym[R]);
-                    sys.lower[n][(1, R)] = -8.0 * mu * dx * ym[U] / (ym[R] * ym[R] * ym[R]);
-                }
-            }
+        Mode::Steady { .. } => {
+            di[(0, U)] = ri * ri;
+            di[(0, R)] = 2.0 * ri * ui;
         }
+    }
+    if let Some((da, db)) = steady_grad {
+        put_steady_momentum(&mut lo, da);
+        put_steady_momentum(&mut di, db);
+    }
+    sys.lower[i] = lo;
+    sys.diag[i] = di;
+    sys.upper[i] = up;
+    Ok(())
+}
+
+/// The four rows of the inlet, node 0: box momentum on [0, dx] (dynamic) or the through-flow (steady),
+/// the total-pressure condition, Laplace's law (5.4), S_0 = 0.
+fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+    let dx = g.dx;
+    let (y0, y1) = (&y[0], &y[1]);
+    let (lap, dlap) = laplace_end(y0[P], y0[R], y0[S], y1[S], dx, g.c_end[0], &g.mat)?;
+    let mut f = Vector4::zeros();
+    let p_u = match mode {
+        Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
+    };
+    // total pressure of an inflow (Bernoulli from the partner's compartment, rho = 1 here):
+    //   p_0 + max(u_0, 0)^2/2 = p_u; static pressure p_0 = p_u for an outflow (Borda-Carnot)
+    let (head, dhead) = inlet_head(y0[U]);
+    f[1] = y0[P] + head - p_u;
+    f[2] = lap;
+    f[3] = y0[S];
+    match mode {
+        Mode::Dynamic { h, a0, hist_u, .. } => {
+            // momentum (2.1), (2.2) on the box [0, dx] (second order at x = dx/2, nodes 0 and 1 only):
+            //   (u_0 + u_1)_t/2 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_m/(rho R_m^2) = 0,
+            //   u_m = (u_0 + u_1)/2, R_m = (R_0 + R_1)/2
+            let um = 0.5 * (y0[U] + y1[U]);
+            let rm = 0.5 * (y0[R] + y1[R]);
+            f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h)
+                + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx)
+                + (y1[P] - y0[P]) / dx
+                + 8.0 * g.mu * um / (rm * rm);
+        }
+        Mode::Steady { q_d, .. } => {
+            f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
+        }
+    }
+    sys.rhs[0] = -f;
+    if !jac {
+        return Ok(());
+    }
+    let di = &mut sys.diag[0];
+    di[(1, P)] = 1.0;
+    di[(1, U)] = dhead;
+    di[(2, P)] = dlap[0];
+    di[(2, R)] = dlap[1];
+    di[(2, S)] = dlap[2];
+    sys.upper[0][(2, S)] = dlap[3];
+    di[(3, S)] = 1.0;
+    match mode {
+        Mode::Dynamic { h, a0, .. } => {
+            let mu = g.mu;
+            let um = 0.5 * (y0[U] + y1[U]);
+            let rm = 0.5 * (y0[R] + y1[R]);
+            di[(0, U)] = a0 / (2.0 * h) - y0[U] / dx + 4.0 * mu / (rm * rm);
+            sys.upper[0][(0, U)] = a0 / (2.0 * h) + y1[U] / dx + 4.0 * mu / (rm * rm);
+            di[(0, R)] = -8.0 * mu * um / (rm * rm * rm);
+            sys.upper[0][(0, R)] = -8.0 * mu * um / (rm * rm * rm);
+            di[(0, P)] = -1.0 / dx;
+            sys.upper[0][(0, P)] = 1.0 / dx;
+        }
+        Mode::Steady { .. } => {
+            di[(0, R)] = 2.0 * y0[R] * y0[U];
+            di[(0, U)] = y0[R] * y0[R];
+        }
+    }
+    Ok(())
+}
+
+/// The four rows of the outlet, node n: the prescribed flow, the half-cell mass balance (dynamic) or
+/// the steady momentum row (steady), Laplace's law (5.4), S_n = L*.
+fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+    let n = g.n;
+    let dx = g.dx;
+    let (ym, yn) = (&y[n - 1], &y[n]);
+    let (lap, dlap) = laplace_end(yn[P], yn[R], ym[S], yn[S], dx, g.c_end[1], &g.mat)?;
+    let q_d = match mode {
+        Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
+    };
+    let mut f = Vector4::zeros();
+    f[0] = yn[R] * yn[R] * yn[U] - q_d / PI;
+    f[2] = lap;
+    f[3] = yn[S] - g.l_star;
+    let mut steady_grad = None;
+    match mode {
+        Mode::Dynamic { h, a0, hist_a, .. } => {
+            // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
+            // with the half-cell average A_bar = (3 A_n + A_{n-1})/4 (linear profile over the half cell)
+            let abar = 0.25 * (a0 * (3.0 * yn[R] * yn[R] + ym[R] * ym[R]) + 3.0 * hist_a[n] + hist_a[n - 1]);
+            f[1] = abar / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
+        }
+        Mode::Steady { .. } => {
+            let (fm, da, db) = steady_momentum(g.mu, dx, ym, yn);
+            f[1] = fm;
+            steady_grad = Some((da, db));
+        }
+    }
+    sys.rhs[n] = -f;
+    if !jac {
+        return Ok(());
+    }
+    let di = &mut sys.diag[n];
+    di[(0, U)] = yn[R] * yn[R];
+    di[(0, R)] = 2.0 * yn[R] * yn[U];
+    di[(2, P)] = dlap[0];
+    di[(2, R)] = dlap[1];
+    sys.lower[n][(2, S)] = dlap[2];
+    di[(2, S)] = dlap[3];
+    di[(3, S)] = 1.0;
+    if let Mode::Dynamic { h, a0, .. } = mode {
+        di[(1, R)] = 1.5 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
+        di[(1, U)] = yn[R] * yn[R] / dx;
+        sys.lower[n][(1, R)] = 0.5 * a0 * ym[R] / h - 2.0 * ym[R] * ym[U] / dx;
+        sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
+    }
+    if let Some((da, db)) = steady_grad {
+        put_steady_momentum(di, db);
+        put_steady_momentum(&mut sys.lower[n], da);
     }
     Ok(())
 }

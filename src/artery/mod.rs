@@ -12,203 +12,20 @@
 //! ([`physics::Scales`]), converted once on the way in and out. See docs/artery-numerics.md.
 
 pub mod discrete;
+mod equilibrium;
+pub mod newton;
 pub mod numerics;
+mod params;
 pub mod physics;
 
-use discrete::{Grid, Mid, Mode};
+pub use params::ArteryParams;
+
+use discrete::{Grid, Mode};
 use nalgebra::Vector4;
-use numerics::{BlockTridiag, bdf_coefficients};
-use physics::{Material, Scales};
+use newton::{NewtonCount, NewtonOptions, NewtonWork};
+use numerics::bdf_coefficients;
+use physics::Scales;
 use std::f64::consts::PI;
-
-/// Parameters of the segment, SI units. Field names follow the paper; errors name them by their FMI
-/// variable names (`c0`, `c1`, `c2`, `c3`, `R_star`, `L`, `L_star`, `rho`, `mu`, `n_cells`, `dt_max`,
-/// `c_s`, `x_star`, `sigma`, `input_ramp`, `eta_w`).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ArteryParams {
-    /// Zhou-Fung stiffness c0 (N/m); paper 2e5 dyn/cm = 200 N/m
-    pub c0: f64,
-    /// Zhou-Fung constants (nondimensional): 0.38, 0.26, 0.046
-    pub c1: f64,
-    pub c2: f64,
-    pub c3: f64,
-    /// unstressed radius R* (m): 0.008
-    pub r_star: f64,
-    /// segment length L (m): 0.08
-    pub length: f64,
-    /// undeformed wall length L* (m): S(L) = L*. L* = L (paper) means no axial prestretch;
-    /// L* = L/1.2 is the axial prestretch recommended for stented runs (docs/artery-numerics.md)
-    pub l_star: f64,
-    /// blood density rho (kg/m^3): 1050
-    pub rho: f64,
-    /// blood viscosity mu (Pa s): 0 (paper)
-    pub mu: f64,
-    /// number of cells n (n + 1 nodes): 800
-    pub n_cells: usize,
-    /// largest internal time step (s): 1e-4
-    pub dt_max: f64,
-    /// stent stiffness c_s (N/m); c_s = c0 means no stent
-    pub c_s: f64,
-    /// stent centre x* (m): 0.04
-    pub x_star: f64,
-    /// stent half-length sigma (m): 0.01
-    pub sigma: f64,
-    /// input ramp T_r (s), not in the paper: within one `advance(h, ..)` the inputs go linearly from
-    /// the previously applied values to the new ones over the first min(T_r, h) seconds, then stay
-    /// constant. The BDF step evaluates the inputs at its end, so when h <= dt_max (one internal step,
-    /// e.g. the paper's coupling at 1e-4 s) this is exactly zero-order hold. With large
-    /// communication steps it replaces the staircase of held inputs by a continuous, piecewise-linear
-    /// input lagging by h: a step in p_u makes the inlet radius jump, which the discrete free-end
-    /// conditions cannot follow, and staircases of ~5 mmHg steps (fmpy-size steps of 12.8 ms) excite
-    /// oscillations that drive the axial tension at the inlet below zero (see docs/artery-numerics.md).
-    /// 0 = pure zero-order hold always. Default 1 s (i.e. ramp over the whole communication step).
-    pub input_ramp: f64,
-    /// Kelvin-Voigt wall viscosity eta_w (s), not in the paper: the circumferential tension gets the
-    /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). 1e-4 s removes the
-    /// growing oscillation of stented segments with a mean flow against a reflecting outlet
-    /// (docs/artery-numerics.md section 11) and changes p and R at mid-length of the unstented coupled
-    /// run by < 1e-3 (relative).
-    #[serde(default)]
-    pub eta_w: f64,
-}
-
-impl Default for ArteryParams {
-    fn default() -> Self {
-        ArteryParams {
-            c0: 200.0,
-            c1: 0.38,
-            c2: 0.26,
-            c3: 0.046,
-            r_star: 0.008,
-            length: 0.08,
-            l_star: 0.08,
-            rho: 1050.0,
-            mu: 0.0,
-            n_cells: 800,
-            dt_max: 1e-4,
-            c_s: 200.0,
-            x_star: 0.04,
-            sigma: 0.01,
-            input_ramp: 1.0,
-            eta_w: 0.0,
-        }
-    }
-}
-
-fn perr(name: &str, message: impl Into<String>) -> ArteryError {
-    ArteryError::Parameter { name: name.to_string(), message: message.into() }
-}
-
-impl ArteryParams {
-    /// Refuse every parameter set that makes no sense, naming the (FMI) parameter.
-    pub fn validate(&self) -> Result<(), ArteryError> {
-        let reals = [
-            ("c0", self.c0),
-            ("c1", self.c1),
-            ("c2", self.c2),
-            ("c3", self.c3),
-            ("R_star", self.r_star),
-            ("L", self.length),
-            ("L_star", self.l_star),
-            ("rho", self.rho),
-            ("mu", self.mu),
-            ("dt_max", self.dt_max),
-            ("c_s", self.c_s),
-            ("x_star", self.x_star),
-            ("sigma", self.sigma),
-            ("input_ramp", self.input_ramp),
-            ("eta_w", self.eta_w),
-        ];
-        for (name, v) in reals {
-            if !v.is_finite() {
-                return Err(perr(name, format!("must be finite, got {v}")));
-            }
-        }
-        if self.n_cells < 4 {
-            return Err(perr("n_cells", format!("must be >= 4, got {}", self.n_cells)));
-        }
-        if self.n_cells > 1_000_000 {
-            return Err(perr("n_cells", format!("must be <= 1000000, got {}", self.n_cells)));
-        }
-        let positive = [
-            ("c0", self.c0, "N/m"),
-            ("c1", self.c1, ""),
-            ("R_star", self.r_star, "m"),
-            ("L", self.length, "m"),
-            ("L_star", self.l_star, "m"),
-            ("rho", self.rho, "kg/m^3"),
-            ("dt_max", self.dt_max, "s"),
-            ("c_s", self.c_s, "N/m"),
-            ("sigma", self.sigma, "m"),
-        ];
-        for (name, v, unit) in positive {
-            if !(v > 0.0) {
-                return Err(perr(name, format!("must be > 0, got {v} {unit}").trim_end().to_string()));
-            }
-        }
-        if !(self.input_ramp >= 0.0) {
-            return Err(perr("input_ramp", format!("must be >= 0, got {} s", self.input_ramp)));
-        }
-        if !(self.eta_w >= 0.0) {
-            return Err(perr("eta_w", format!("must be >= 0, got {} s", self.eta_w)));
-        }
-        if !(self.mu >= 0.0) {
-            return Err(perr("mu", format!("must be >= 0, got {} Pa s", self.mu)));
-        }
-        let det = self.c1 * self.c2 - self.c3 * self.c3;
-        if !(det > 0.0) {
-            return Err(perr(
-                "c3",
-                format!(
-                    "the strain energy must be convex at the unstressed state: c1 c2 - c3^2 = {det} must be > 0 (c1 = {}, c2 = {}, c3 = {})",
-                    self.c1, self.c2, self.c3
-                ),
-            ));
-        }
-        if !(self.x_star >= 0.0 && self.x_star <= self.length) {
-            return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, got {} m", self.length, self.x_star)));
-        }
-        Ok(())
-    }
-
-    /// The solver's unit scales for these parameters.
-    pub fn scales(&self) -> Scales {
-        Scales::new(self.c0, self.r_star, self.rho)
-    }
-
-    fn material(&self) -> Material {
-        Material { c1: self.c1, c2: self.c2, c3: self.c3 }
-    }
-
-    /// Stent contrast delta = (c_s - c0)/c0 of (7.1).
-    pub fn stent_delta(&self) -> f64 {
-        (self.c_s - self.c0) / self.c0
-    }
-
-    /// Linear wave speed about the unstressed state, paper (3.11), m/s:
-    /// gamma = sqrt(c0 (c1 c2 - c3^2)/(c1 rho R*)).
-    pub fn gamma_unstressed(&self) -> f64 {
-        physics::gamma_unstressed(&self.material()) * self.scales().velocity
-    }
-
-    /// Uniform Laplace state of the unstented wall at transmural pressure `p` (Pa) with the axial stretch
-    /// L/L*: returns the radius (m), or None if the wall collapses (no positive root).
-    pub fn laplace_radius(&self, p: f64) -> Option<f64> {
-        let sc = self.scales();
-        physics::laplace_stretch(p / sc.pressure, self.length / self.l_star, 1.0, &self.material()).map(|l2| l2 * self.r_star)
-    }
-
-    /// Long-wave linear speed (m/s) about the uniform Laplace state at pressure `p` (Pa), unstented
-    /// wall, zero mean flow (docs/artery-linearisation.md). Also returns the axial tension T1 (N/m)
-    /// of that state. None if the wall collapses.
-    pub fn laplace_wave_speed(&self, p: f64) -> Option<(f64, f64)> {
-        let sc = self.scales();
-        let l1 = self.length / self.l_star;
-        let l2 = physics::laplace_stretch(p / sc.pressure, l1, 1.0, &self.material())?;
-        let (c, _, t1) = physics::prestressed_speed(l1, l2, 1.0, &self.material());
-        Some((c * sc.velocity, t1 * sc.tension))
-    }
-}
 
 /// Errors of the segment model.
 #[derive(Debug, Clone, thiserror::Error, serde::Serialize, serde::Deserialize)]
@@ -238,23 +55,30 @@ pub struct SolverStats {
     pub jacobians: u64,
 }
 
-/// Scratch space of the solver (not part of the state; rebuilt on demand).
+impl SolverStats {
+    /// Counts a Newton solve of a time step (accepted or rejected).
+    fn record_step_newton(&mut self, c: &NewtonCount) {
+        self.newton_iterations += c.evals as u64;
+        self.jacobians += c.factorisations;
+    }
+    /// Counts a Newton solve of the static equilibrium.
+    fn record_static_newton(&mut self, c: &NewtonCount) {
+        self.static_iterations += c.evals as u64;
+        self.jacobians += c.factorisations;
+    }
+}
+
 /// Solver workspace, serialised with the state so that a restored FMU state continues bit for bit
 /// (the kept Jacobian factors of the simplified Newton iteration shape the next iterates).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct Work {
     grid: Grid,
-    sys: BlockTridiag,
-    mids: Vec<Mid>,
+    newton: NewtonWork,
     y: Vec<Vector4<f64>>,
     hist_u: Vec<f64>,
     hist_a: Vec<f64>,
-    /// `sys` holds valid factors of the Jacobian for the step key below
-    jac: bool,
     /// (h, a0) of the kept Jacobian (the time-derivative entries depend on them)
     jac_key: (f64, f64),
-    /// last observed contraction rate of the simplified Newton iteration (1 = unknown)
-    theta: f64,
     /// steps since the contraction rate was last measured
     since_theta: u32,
 }
@@ -262,8 +86,6 @@ struct Work {
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
 const NEWTON_TOL: f64 = 1e-9;
 const NEWTON_MAX_IT: usize = 12;
-/// contraction rate above which the kept Jacobian is refreshed
-const REFRESH_RATE: f64 = 0.2;
 /// steps between measurements of the Newton contraction rate
 const THETA_REFRESH: u32 = 8;
 /// smallest internal step after rejections, as a fraction of dt_max
@@ -365,14 +187,11 @@ impl Artery {
         };
         Work {
             grid,
-            sys: BlockTridiag::new(n + 1),
-            mids: Vec::with_capacity(n),
+            newton: NewtonWork::new(n + 1),
             y: vec![Vector4::zeros(); n + 1],
             hist_u: vec![0.0; n + 1],
             hist_a: vec![0.0; n + 1],
-            jac: false,
             jac_key: (0.0, 0.0),
-            theta: 1.0,
             since_theta: 0,
         }
     }
@@ -516,29 +335,18 @@ impl Artery {
         let mode = Mode::Dynamic { h: hs, a0, hist_u: &work.hist_u, hist_a: &work.hist_a, p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
         let key = (hs, a0);
         if (key.0 - work.jac_key.0).abs() > 1e-10 * hs || (key.1 - work.jac_key.1).abs() > 1e-10 {
-            work.jac = false;
+            work.newton.factored = false;
         }
         work.jac_key = key;
         // the one-correction acceptance relies on the measured contraction rate: re-measure it (no
         // early acceptance) every THETA_REFRESH steps
         work.since_theta += 1;
         if work.since_theta >= THETA_REFRESH {
-            work.theta = 1.0;
+            work.newton.theta = 1.0;
             work.since_theta = 0;
         }
-        let its = newton(
-            &work.grid,
-            mode,
-            &mut work.y,
-            &mut work.sys,
-            &mut work.mids,
-            NEWTON_MAX_IT,
-            NEWTON_TOL,
-            &mut work.jac,
-            true,
-            &mut self.stats.jacobians,
-            &mut work.theta,
-        );
+        let its =
+            work.newton.solve(&work.grid, mode, &mut work.y, &NewtonOptions { max_evals: NEWTON_MAX_IT, tol: NEWTON_TOL, reuse: true });
         let mut g_in = 0.0;
         if its.is_ok() {
             // the outlet condition pi R_n^2 u_n = Q_d exactly (Newton leaves it to the tolerance)
@@ -557,14 +365,14 @@ impl Artery {
             }
         }
         match its {
-            Ok(k) => {
-                self.stats.newton_iterations += k as u64;
+            Ok(c) => {
+                self.stats.record_step_newton(&c);
                 self.stats.steps += 1;
-                self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(k as u32);
+                self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(c.evals as u32);
             }
-            Err((k, msg)) => {
-                self.stats.newton_iterations += k as u64;
-                return Err(msg);
+            Err(f) => {
+                self.stats.record_step_newton(&f.count);
+                return Err(f.message);
             }
         }
         // accept: rotate the history (prev2 <- prev <- current), reusing buffers
@@ -590,164 +398,6 @@ impl Artery {
         self.inflow = inew;
         self.last_h = Some(dt);
         Ok(())
-    }
-
-    // ------------------------------------------------------------------ static equilibrium
-
-    /// Static equilibrium for the inputs `p_u` (Pa) and `q_d` (m^3/s), the paper's initialisation.
-    /// Unstented inviscid wall: the uniform Laplace radius for p_u (scalar root of R p = T2 with
-    /// lambda1 = L/L*), u = Q_d/(pi R^2), S = x L*/L (an exact steady state of the discrete equations).
-    /// Otherwise (stent or mu > 0): Newton on the static equations, by continuation from the
-    /// unstressed state: first the axial prestretch from L* = L to the given L* at p = 0, then the
-    /// pressure (and flow) from 0 to the inputs. Resets the BDF history (next step is BDF1), the
-    /// inflow integral and the reference volume. Time is unchanged.
-    pub fn equilibrate(&mut self, p_u: f64, q_d: f64) -> Result<(), ArteryError> {
-        check_input("p_u", p_u)?;
-        check_input("Q_d", q_d)?;
-        let sc = self.scales;
-        let pr = self.params.clone();
-        let n = pr.n_cells;
-        let mat = pr.material();
-        let mut work = self.take_work();
-        let res = (|| -> Result<(), String> {
-            let dx = work.grid.dx;
-            let l1 = pr.length / pr.l_star;
-            let lap = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat);
-            let uniform_ok = pr.stent_delta() == 0.0;
-            if uniform_ok {
-                let mut l2 = lap
-                    .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
-                // inflow: p_u is the total pressure at the inlet, p = p_u - rho u^2/2 with u = Q_d/(pi R^2)
-                // (fixed point; the dynamic head is ~1e-3 of p, so it contracts at once)
-                let pt = p_u / sc.pressure;
-                let mut u = q_d / sc.flow / (PI * l2 * l2);
-                let mut p = pt - discrete::inlet_head(u).0;
-                for _ in 0..100 {
-                    let l2n = physics::laplace_stretch(p, l1, 1.0, &mat)
-                        .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p = {} Pa (p_u = {p_u} Pa minus the dynamic head)", p * sc.pressure))?;
-                    let done = (l2n - l2).abs() <= 1e-15 * l2;
-                    l2 = l2n;
-                    u = q_d / sc.flow / (PI * l2 * l2);
-                    p = pt - discrete::inlet_head(u).0;
-                    if done {
-                        break;
-                    }
-                }
-                let ls = pr.l_star / sc.length;
-                for i in 0..=n {
-                    work.y[i] = Vector4::new(u, p, l2, ls * i as f64 / n as f64);
-                }
-                if pr.mu == 0.0 {
-                    return Ok(());
-                }
-                // viscous through-flow: Newton from the uniform state
-                let mode = Mode::Steady { p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
-                let mut y = work.y.clone();
-                if let Ok(k) = newton(
-                    &work.grid,
-                    mode,
-                    &mut y,
-                    &mut work.sys,
-                    &mut work.mids,
-                    30,
-                    1e-11,
-                    &mut work.jac,
-                    false,
-                    &mut self.stats.jacobians,
-                    &mut work.theta,
-                ) {
-                    self.stats.static_iterations += k as u64;
-                    work.y = y;
-                    return Ok(());
-                }
-            }
-            // continuation from the unstressed state (uniform for any stiffness profile when L* = L)
-            let l_target = pr.l_star / sc.length;
-            let l_len = pr.length / sc.length;
-            for i in 0..=n {
-                work.y[i] = Vector4::new(0.0, 0.0, 1.0, i as f64 * dx);
-            }
-            let (pt, qt) = (p_u / sc.pressure, q_d / sc.flow);
-            // phase 0: axial prestretch at p = 0; phase 1: pressure and flow
-            for phase in 0..2 {
-                if phase == 0 && l_target == l_len {
-                    continue;
-                }
-                let mut s: f64 = 0.0;
-                let mut ds: f64 = 0.125;
-                while s < 1.0 {
-                    let s_new = (s + ds).min(1.0);
-                    let (pp, qq) = if phase == 0 { (0.0, 0.0) } else { (s_new * pt, s_new * qt) };
-                    work.grid.l_star = if phase == 0 { l_len + s_new * (l_target - l_len) } else { l_target };
-                    let mode = Mode::Steady { p_u: pp, q_d: qq };
-                    let mut y = work.y.clone();
-                    if phase == 0 {
-                        for i in 0..=n {
-                            y[i][3] = work.y[i][3] * work.grid.l_star / work.y[n][3];
-                        }
-                    }
-                    y[0][1] = pp;
-                    match newton(
-                        &work.grid,
-                        mode,
-                        &mut y,
-                        &mut work.sys,
-                        &mut work.mids,
-                        25,
-                        1e-11,
-                        &mut work.jac,
-                        false,
-                        &mut self.stats.jacobians,
-                        &mut work.theta,
-                    ) {
-                        Ok(k) => {
-                            self.stats.static_iterations += k as u64;
-                            work.y = y;
-                            s = s_new;
-                            if k <= 5 {
-                                ds = (ds * 1.5).min(0.25);
-                            }
-                        }
-                        Err((k, msg)) => {
-                            self.stats.static_iterations += k as u64;
-                            ds *= 0.5;
-                            if ds < 1e-5 {
-                                return Err(format!(
-                                    "static continuation stalled at {} = {:.6} of the target: {msg}",
-                                    if phase == 0 { "prestretch" } else { "pressure" },
-                                    s
-                                ));
-                            }
-                        }
-                    }
-                }
-            }
-            work.grid.l_star = l_target;
-            Ok(())
-        })();
-        let out = match res {
-            Ok(()) => {
-                self.store_solver(&work.y);
-                // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
-                self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
-                self.p_u_applied = p_u;
-                self.q_d_applied = q_d;
-                self.prev = None;
-                self.prev2 = None;
-                self.prev_h = None;
-                self.last_h = None;
-                self.inflow = 0.0;
-                self.inflow_prev = 0.0;
-                self.volume_ref = self.volume();
-                Ok(())
-            }
-            Err(message) => {
-                work.grid.l_star = pr.l_star / sc.length;
-                Err(ArteryError::Solver { time: self.time, message: format!("equilibrate(p_u = {p_u} Pa, Q_d = {q_d} m^3/s): {message}") })
-            }
-        };
-        self.work = Some(work);
-        out
     }
 
     // ------------------------------------------------------------------ outputs
@@ -862,139 +512,5 @@ impl Artery {
                 Err(_) => f64::NAN,
             })
             .collect()
-    }
-}
-
-/// Damped Newton's method (error-oriented, after Deuflhard's NLEQ-ERR) on the assembled system, with
-/// the analytic Jacobian and its block factorisation kept between calls while it works (simplified
-/// Newton). `jac` tells whether `sys` holds valid factors.
-///
-/// Each iteration: correction d = -J^{-1} F(y); trial y + lambda d; simplified correction
-/// d' = -J^{-1} F(y + lambda d) with the same factors. The trial is accepted if the natural
-/// monotonicity test |d'| <= (1 - lambda/4) |d| holds; otherwise the Jacobian is refreshed at y (if
-/// it was not fresh) or lambda is halved (down to 1/64). After acceptance, d' is the next correction
-/// (no new residual needed) unless the contraction rate |d'|/|d| exceeds `REFRESH_RATE` (or
-/// `reuse` is false), in which case the Jacobian is refreshed. Converged when, with a full step,
-/// |d'| < tol or the estimated remaining error rate/(1-rate) |d'| < tol; d' is then applied.
-/// The count returned (and used against `max_it`) is the number of residual evaluations.
-#[allow(clippy::too_many_arguments)]
-fn newton(
-    g: &Grid,
-    mode: Mode,
-    y: &mut [Vector4<f64>],
-    sys: &mut BlockTridiag,
-    mids: &mut Vec<Mid>,
-    max_it: usize,
-    tol: f64,
-    jac: &mut bool,
-    reuse: bool,
-    nfac: &mut u64,
-    theta_prev: &mut f64,
-) -> Result<usize, (usize, String)> {
-    let norm = |d: &[Vector4<f64>]| d.iter().fold(0.0f64, |m, v| m.max(v.amax()));
-    let mut evals = 0usize;
-    // the correction -J^{-1} F(y) into `out`, refreshing the Jacobian if asked or needed
-    let mut correction = |y: &[Vector4<f64>],
-                          refresh: bool,
-                          sys: &mut BlockTridiag,
-                          mids: &mut Vec<Mid>,
-                          jac: &mut bool,
-                          evals: &mut usize,
-                          out: &mut Vec<Vector4<f64>>|
-     -> Result<(), String> {
-        let refresh = refresh || !*jac;
-        *evals += 1;
-        if let Err(m) = discrete::assemble(g, mode, y, sys, mids, refresh) {
-            if refresh {
-                *jac = false;
-            }
-            return Err(m);
-        }
-        if refresh {
-            if !sys.factor() {
-                *jac = false;
-                return Err("singular or non-finite Newton matrix".into());
-            }
-            *jac = true;
-            *nfac += 1;
-        }
-        let mut b = std::mem::take(&mut sys.rhs);
-        let ok = sys.solve_factored(&mut b);
-        std::mem::swap(out, &mut b);
-        sys.rhs = b;
-        if ok { Ok(()) } else { Err("non-finite Newton correction".into()) }
-    };
-    let m = y.len();
-    let mut d = vec![Vector4::zeros(); m];
-    let mut dbar = vec![Vector4::zeros(); m];
-    let mut trial = vec![Vector4::zeros(); m];
-    let mut fresh = !*jac || !reuse;
-    correction(y, !reuse, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
-    let mut nd = norm(&d);
-    // first correction: accept with the contraction rate of the previous iterations (Hairer & Wanner's
-    // estimate eta |d|, eta = theta/(1 - theta)) when the kept Jacobian is in use
-    let th = *theta_prev;
-    if nd < tol || (reuse && !fresh && th < 0.5 && th / (1.0 - th) * nd < tol) {
-        for (yi, di) in y.iter_mut().zip(&d) {
-            *yi += di;
-        }
-        return Ok(evals);
-    }
-    let mut lambda: f64 = 1.0;
-    loop {
-        if evals >= max_it {
-            *jac = false;
-            return Err((evals, format!("Newton did not converge in {max_it} residual evaluations (last correction {nd:.3e})")));
-        }
-        for ((t, yi), di) in trial.iter_mut().zip(y.iter()).zip(&d) {
-            *t = yi + di * lambda;
-        }
-        let theta = match correction(&trial, false, sys, mids, jac, &mut evals, &mut dbar) {
-            Ok(()) => norm(&dbar) / nd,
-            Err(_) => f64::INFINITY,
-        };
-        if lambda == 1.0 && theta.is_finite() {
-            *theta_prev = theta.min(1.0);
-        }
-        if theta <= 1.0 - lambda / 4.0 {
-            y.copy_from_slice(&trial);
-            let nbar = theta * nd;
-            if lambda == 1.0 && (nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol)) {
-                for (yi, di) in y.iter_mut().zip(&dbar) {
-                    *yi += di;
-                }
-                return Ok(evals);
-            }
-            if theta > REFRESH_RATE || lambda < 1.0 || !reuse {
-                correction(y, true, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
-                fresh = true;
-            } else {
-                std::mem::swap(&mut d, &mut dbar);
-                fresh = false;
-            }
-            nd = norm(&d);
-            if nd < tol {
-                for (yi, di) in y.iter_mut().zip(&d) {
-                    *yi += di;
-                }
-                return Ok(evals);
-            }
-            lambda = (2.0 * lambda).min(1.0);
-        } else if !fresh {
-            correction(y, true, sys, mids, jac, &mut evals, &mut d).map_err(|e| (evals, e))?;
-            nd = norm(&d);
-            fresh = true;
-        } else {
-            lambda *= 0.5;
-            if lambda < 1.0 / 64.0 {
-                *jac = false;
-                return Err((
-                    evals,
-                    format!(
-                        "damped Newton failed: no acceptable step down to lambda = 1/64 (correction {nd:.3e}, contraction {theta:.3e})"
-                    ),
-                ));
-            }
-        }
     }
 }

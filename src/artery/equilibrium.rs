@@ -1,0 +1,170 @@
+//! The static equilibrium of the segment ([`Artery::equilibrate`]): the paper's initialisation.
+
+use std::f64::consts::PI;
+
+use nalgebra::Vector4;
+
+use super::discrete::{self, Mode};
+use super::newton::NewtonOptions;
+use super::{Artery, ArteryError, Work, check_input, physics};
+
+/// Newton options of the static solves: a fresh Jacobian whenever a step is not accepted at once.
+const VISCOUS: NewtonOptions = NewtonOptions { max_evals: 30, tol: 1e-11, reuse: false };
+const CONTINUATION: NewtonOptions = NewtonOptions { max_evals: 25, tol: 1e-11, reuse: false };
+
+impl Artery {
+    /// Static equilibrium for the inputs `p_u` (Pa) and `q_d` (m^3/s), the paper's initialisation.
+    /// Unstented inviscid wall: the uniform Laplace radius for p_u (scalar root of R p = T2 with
+    /// lambda1 = L/L*), u = Q_d/(pi R^2), S = x L*/L (an exact steady state of the discrete equations).
+    /// Otherwise (stent or mu > 0): Newton on the static equations, by continuation from the
+    /// unstressed state: first the axial prestretch from L* = L to the given L* at p = 0, then the
+    /// pressure (and flow) from 0 to the inputs. Resets the BDF history (next step is BDF1), the
+    /// inflow integral and the reference volume. Time is unchanged.
+    pub fn equilibrate(&mut self, p_u: f64, q_d: f64) -> Result<(), ArteryError> {
+        check_input("p_u", p_u)?;
+        check_input("Q_d", q_d)?;
+        let mut work = self.take_work();
+        let res = self.static_state(&mut work, p_u, q_d);
+        let out = match res {
+            Ok(()) => {
+                self.store_solver(&work.y);
+                // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
+                self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
+                self.p_u_applied = p_u;
+                self.q_d_applied = q_d;
+                self.prev = None;
+                self.prev2 = None;
+                self.prev_h = None;
+                self.last_h = None;
+                self.inflow = 0.0;
+                self.inflow_prev = 0.0;
+                self.volume_ref = self.volume();
+                Ok(())
+            }
+            Err(message) => {
+                work.grid.l_star = self.params.l_star / self.scales.length;
+                Err(ArteryError::Solver { time: self.time, message: format!("equilibrate(p_u = {p_u} Pa, Q_d = {q_d} m^3/s): {message}") })
+            }
+        };
+        self.work = Some(work);
+        out
+    }
+
+    /// The static state into `work.y`: uniform when the wall is (viscous through-flow by Newton from
+    /// there), else by continuation.
+    fn static_state(&mut self, work: &mut Work, p_u: f64, q_d: f64) -> Result<(), String> {
+        if self.params.stent_delta() == 0.0 {
+            self.uniform_state(work, p_u, q_d)?;
+            if self.params.mu == 0.0 {
+                return Ok(());
+            }
+            // viscous through-flow: Newton from the uniform state
+            let mode = Mode::Steady { p_u: p_u / self.scales.pressure, q_d: q_d / self.scales.flow };
+            let mut y = work.y.clone();
+            match work.newton.solve(&work.grid, mode, &mut y, &VISCOUS) {
+                Ok(c) => {
+                    self.stats.record_static_newton(&c);
+                    work.y = y;
+                    return Ok(());
+                }
+                // fall back to the continuation; the failed attempt counts its factorisations only
+                Err(f) => self.stats.jacobians += f.count.factorisations,
+            }
+        }
+        self.continuation(work, p_u, q_d)
+    }
+
+    /// The uniform Laplace state of an unstented wall (exact steady state of the inviscid discrete
+    /// equations): p_u is the total pressure of the inflow, so p = p_u - rho u^2/2 with u = Q_d/(pi R^2)
+    /// (a fixed point; the dynamic head is ~1e-3 of p, so it contracts at once).
+    fn uniform_state(&self, work: &mut Work, p_u: f64, q_d: f64) -> Result<(), String> {
+        let (sc, pr) = (&self.scales, &self.params);
+        let n = pr.n_cells;
+        let mat = pr.material();
+        let l1 = pr.length / pr.l_star;
+        let mut l2 = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat)
+            .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
+        let pt = p_u / sc.pressure;
+        let mut u = q_d / sc.flow / (PI * l2 * l2);
+        let mut p = pt - discrete::inlet_head(u).0;
+        for _ in 0..100 {
+            let l2n = physics::laplace_stretch(p, l1, 1.0, &mat).ok_or_else(|| {
+                format!(
+                    "the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p = {} Pa (p_u = {p_u} Pa minus the dynamic head)",
+                    p * sc.pressure
+                )
+            })?;
+            let done = (l2n - l2).abs() <= 1e-15 * l2;
+            l2 = l2n;
+            u = q_d / sc.flow / (PI * l2 * l2);
+            p = pt - discrete::inlet_head(u).0;
+            if done {
+                break;
+            }
+        }
+        let ls = pr.l_star / sc.length;
+        for i in 0..=n {
+            work.y[i] = Vector4::new(u, p, l2, ls * i as f64 / n as f64);
+        }
+        Ok(())
+    }
+
+    /// Continuation from the unstressed state (uniform for any stiffness profile when L* = L): phase 0
+    /// the axial prestretch from L* = L to the given L* at p = 0, phase 1 the pressure and flow from 0 to
+    /// the inputs, with an adaptive continuation step.
+    fn continuation(&mut self, work: &mut Work, p_u: f64, q_d: f64) -> Result<(), String> {
+        let sc = self.scales;
+        let n = self.params.n_cells;
+        let dx = work.grid.dx;
+        let l_target = self.params.l_star / sc.length;
+        let l_len = self.params.length / sc.length;
+        for i in 0..=n {
+            work.y[i] = Vector4::new(0.0, 0.0, 1.0, i as f64 * dx);
+        }
+        let (pt, qt) = (p_u / sc.pressure, q_d / sc.flow);
+        for phase in 0..2 {
+            if phase == 0 && l_target == l_len {
+                continue;
+            }
+            let mut s: f64 = 0.0;
+            let mut ds: f64 = 0.125;
+            while s < 1.0 {
+                let s_new = (s + ds).min(1.0);
+                let (pp, qq) = if phase == 0 { (0.0, 0.0) } else { (s_new * pt, s_new * qt) };
+                work.grid.l_star = if phase == 0 { l_len + s_new * (l_target - l_len) } else { l_target };
+                let mode = Mode::Steady { p_u: pp, q_d: qq };
+                let mut y = work.y.clone();
+                if phase == 0 {
+                    for i in 0..=n {
+                        y[i][3] = work.y[i][3] * work.grid.l_star / work.y[n][3];
+                    }
+                }
+                y[0][1] = pp;
+                match work.newton.solve(&work.grid, mode, &mut y, &CONTINUATION) {
+                    Ok(c) => {
+                        self.stats.record_static_newton(&c);
+                        work.y = y;
+                        s = s_new;
+                        if c.evals <= 5 {
+                            ds = (ds * 1.5).min(0.25);
+                        }
+                    }
+                    Err(f) => {
+                        self.stats.record_static_newton(&f.count);
+                        ds *= 0.5;
+                        if ds < 1e-5 {
+                            return Err(format!(
+                                "static continuation stalled at {} = {:.6} of the target: {}",
+                                if phase == 0 { "prestretch" } else { "pressure" },
+                                s,
+                                f.message
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        work.grid.l_star = l_target;
+        Ok(())
+    }
+}

@@ -1,0 +1,195 @@
+//! Parameters of the segment ([`ArteryParams`]): SI values, defaults of the paper, validation that
+//! names the FMI variable, and the derived quantities (solver scales, stent contrast, Laplace state and
+//! linear wave speeds).
+
+use super::ArteryError;
+use super::physics::{self, Material, Scales};
+
+/// Parameters of the segment, SI units. Field names follow the paper; errors name them by their FMI
+/// variable names (`c0`, `c1`, `c2`, `c3`, `R_star`, `L`, `L_star`, `rho`, `mu`, `n_cells`, `dt_max`,
+/// `c_s`, `x_star`, `sigma`, `input_ramp`, `eta_w`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ArteryParams {
+    /// Zhou-Fung stiffness c0 (N/m); paper 2e5 dyn/cm = 200 N/m
+    pub c0: f64,
+    /// Zhou-Fung constants (nondimensional): 0.38, 0.26, 0.046
+    pub c1: f64,
+    pub c2: f64,
+    pub c3: f64,
+    /// unstressed radius R* (m): 0.008
+    pub r_star: f64,
+    /// segment length L (m): 0.08
+    pub length: f64,
+    /// undeformed wall length L* (m): S(L) = L*. L* = L (paper) means no axial prestretch;
+    /// L* = L/1.2 is the axial prestretch recommended for stented runs (docs/artery-numerics.md)
+    pub l_star: f64,
+    /// blood density rho (kg/m^3): 1050
+    pub rho: f64,
+    /// blood viscosity mu (Pa s): 0 (paper)
+    pub mu: f64,
+    /// number of cells n (n + 1 nodes): 800
+    pub n_cells: usize,
+    /// largest internal time step (s): 1e-4
+    pub dt_max: f64,
+    /// stent stiffness c_s (N/m); c_s = c0 means no stent
+    pub c_s: f64,
+    /// stent centre x* (m): 0.04
+    pub x_star: f64,
+    /// stent half-length sigma (m): 0.01
+    pub sigma: f64,
+    /// input ramp T_r (s), not in the paper: within one `advance(h, ..)` the inputs go linearly from
+    /// the previously applied values to the new ones over the first min(T_r, h) seconds, then stay
+    /// constant. The BDF step evaluates the inputs at its end, so when h <= dt_max (one internal step,
+    /// e.g. the paper's coupling at 1e-4 s) this is exactly zero-order hold. With large
+    /// communication steps it replaces the staircase of held inputs by a continuous, piecewise-linear
+    /// input lagging by h: a step in p_u makes the inlet radius jump, which the discrete free-end
+    /// conditions cannot follow, and staircases of ~5 mmHg steps (fmpy-size steps of 12.8 ms) excite
+    /// oscillations that drive the axial tension at the inlet below zero (see docs/artery-numerics.md).
+    /// 0 = pure zero-order hold always. Default 1 s (i.e. ramp over the whole communication step).
+    pub input_ramp: f64,
+    /// Kelvin-Voigt wall viscosity eta_w (s), not in the paper: the circumferential tension gets the
+    /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). 1e-4 s removes the
+    /// growing oscillation of stented segments with a mean flow against a reflecting outlet
+    /// (docs/artery-numerics.md section 11) and changes p and R at mid-length of the unstented coupled
+    /// run by < 1e-3 (relative).
+    #[serde(default)]
+    pub eta_w: f64,
+}
+
+impl Default for ArteryParams {
+    fn default() -> Self {
+        ArteryParams {
+            c0: 200.0,
+            c1: 0.38,
+            c2: 0.26,
+            c3: 0.046,
+            r_star: 0.008,
+            length: 0.08,
+            l_star: 0.08,
+            rho: 1050.0,
+            mu: 0.0,
+            n_cells: 800,
+            dt_max: 1e-4,
+            c_s: 200.0,
+            x_star: 0.04,
+            sigma: 0.01,
+            input_ramp: 1.0,
+            eta_w: 0.0,
+        }
+    }
+}
+
+fn perr(name: &str, message: impl Into<String>) -> ArteryError {
+    ArteryError::Parameter { name: name.to_string(), message: message.into() }
+}
+
+impl ArteryParams {
+    /// Refuse every parameter set that makes no sense, naming the (FMI) parameter.
+    pub fn validate(&self) -> Result<(), ArteryError> {
+        let reals = [
+            ("c0", self.c0),
+            ("c1", self.c1),
+            ("c2", self.c2),
+            ("c3", self.c3),
+            ("R_star", self.r_star),
+            ("L", self.length),
+            ("L_star", self.l_star),
+            ("rho", self.rho),
+            ("mu", self.mu),
+            ("dt_max", self.dt_max),
+            ("c_s", self.c_s),
+            ("x_star", self.x_star),
+            ("sigma", self.sigma),
+            ("input_ramp", self.input_ramp),
+            ("eta_w", self.eta_w),
+        ];
+        for (name, v) in reals {
+            if !v.is_finite() {
+                return Err(perr(name, format!("must be finite, got {v}")));
+            }
+        }
+        if self.n_cells < 4 {
+            return Err(perr("n_cells", format!("must be >= 4, got {}", self.n_cells)));
+        }
+        if self.n_cells > 1_000_000 {
+            return Err(perr("n_cells", format!("must be <= 1000000, got {}", self.n_cells)));
+        }
+        let positive = [
+            ("c0", self.c0, "N/m"),
+            ("c1", self.c1, ""),
+            ("R_star", self.r_star, "m"),
+            ("L", self.length, "m"),
+            ("L_star", self.l_star, "m"),
+            ("rho", self.rho, "kg/m^3"),
+            ("dt_max", self.dt_max, "s"),
+            ("c_s", self.c_s, "N/m"),
+            ("sigma", self.sigma, "m"),
+        ];
+        for (name, v, unit) in positive {
+            if !(v > 0.0) {
+                return Err(perr(name, format!("must be > 0, got {v} {unit}").trim_end().to_string()));
+            }
+        }
+        if !(self.input_ramp >= 0.0) {
+            return Err(perr("input_ramp", format!("must be >= 0, got {} s", self.input_ramp)));
+        }
+        if !(self.eta_w >= 0.0) {
+            return Err(perr("eta_w", format!("must be >= 0, got {} s", self.eta_w)));
+        }
+        if !(self.mu >= 0.0) {
+            return Err(perr("mu", format!("must be >= 0, got {} Pa s", self.mu)));
+        }
+        let det = self.c1 * self.c2 - self.c3 * self.c3;
+        if !(det > 0.0) {
+            return Err(perr(
+                "c3",
+                format!(
+                    "the strain energy must be convex at the unstressed state: c1 c2 - c3^2 = {det} must be > 0 (c1 = {}, c2 = {}, c3 = {})",
+                    self.c1, self.c2, self.c3
+                ),
+            ));
+        }
+        if !(self.x_star >= 0.0 && self.x_star <= self.length) {
+            return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, got {} m", self.length, self.x_star)));
+        }
+        Ok(())
+    }
+
+    /// The solver's unit scales for these parameters.
+    pub fn scales(&self) -> Scales {
+        Scales::new(self.c0, self.r_star, self.rho)
+    }
+
+    pub(crate) fn material(&self) -> Material {
+        Material { c1: self.c1, c2: self.c2, c3: self.c3 }
+    }
+
+    /// Stent contrast delta = (c_s - c0)/c0 of (7.1).
+    pub fn stent_delta(&self) -> f64 {
+        (self.c_s - self.c0) / self.c0
+    }
+
+    /// Linear wave speed about the unstressed state, paper (3.11), m/s:
+    /// gamma = sqrt(c0 (c1 c2 - c3^2)/(c1 rho R*)).
+    pub fn gamma_unstressed(&self) -> f64 {
+        physics::gamma_unstressed(&self.material()) * self.scales().velocity
+    }
+
+    /// Uniform Laplace state of the unstented wall at transmural pressure `p` (Pa) with the axial stretch
+    /// L/L*: returns the radius (m), or None if the wall collapses (no positive root).
+    pub fn laplace_radius(&self, p: f64) -> Option<f64> {
+        let sc = self.scales();
+        physics::laplace_stretch(p / sc.pressure, self.length / self.l_star, 1.0, &self.material()).map(|l2| l2 * self.r_star)
+    }
+
+    /// Long-wave linear speed (m/s) about the uniform Laplace state at pressure `p` (Pa), unstented
+    /// wall, zero mean flow (docs/artery-linearisation.md). Also returns the axial tension T1 (N/m)
+    /// of that state. None if the wall collapses.
+    pub fn laplace_wave_speed(&self, p: f64) -> Option<(f64, f64)> {
+        let sc = self.scales();
+        let l1 = self.length / self.l_star;
+        let l2 = physics::laplace_stretch(p / sc.pressure, l1, 1.0, &self.material())?;
+        let (c, _, t1) = physics::prestressed_speed(l1, l2, 1.0, &self.material());
+        Some((c * sc.velocity, t1 * sc.tension))
+    }
+}
