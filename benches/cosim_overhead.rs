@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use artery_cosim::cosim::direct::DirectModel;
+use artery_cosim::fmi2::direct::DirectModel;
 use artery_cosim::cosim::system::SetValue;
 use artery_cosim::cosim::{Algorithm, Master, RunOptions, System, SystemSpec, logging};
 

@@ -7,10 +7,11 @@
 //! - [`system`]: FMUs, connections (by name, explicit, or from an .ssd), values to set, stepping
 //!   order, with every name and unit checked;
 //! - [`master`]: initialisation and the coupling algorithms, CSV output and the run summary;
-//! - [`logging`]: the `log` backend that prints the FMUs' messages with their instance names;
-//! - [`direct`]: the project's own models called in-process (the benchmark's baseline).
+//! - [`logging`]: the `log` backend that prints the FMUs' messages with their instance names.
+//!
+//! Built with the cargo feature `master` (default on); the FMU cdylibs build the library without it,
+//! so they do not link the master's crates (clap, indicatif, zip, libloading, tempfile, log).
 
-pub mod direct;
 pub mod error;
 pub mod fmu;
 pub mod logging;

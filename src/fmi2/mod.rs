@@ -5,11 +5,14 @@
 //!   state and its serialisation, panic guard, logging);
 //! - [`export_fmi2!`](crate::export_fmi2): the macro an FMU crate calls to emit the C symbols;
 //! - [`xml`]: the model description generated from the same table;
-//! - [`units`]: SI units and display units.
+//! - [`units`]: SI units and display units;
+//! - [`direct`]: a model called in-process through an object-safe view of [`CoSimModel`], without the
+//!   C boundary (the baseline of the FMI-overhead benchmark).
 //!
 //! The C types are the bindgen bindings of the standard headers from the `fmi-sys` crate; each
 //! emitted symbol is checked at compile time against the header's function-pointer type.
 
+pub mod direct;
 pub mod export;
 pub mod model;
 pub mod table;

@@ -16,9 +16,9 @@ pub fn all_model_infos() -> Vec<crate::fmi2::ModelInfo> {
 }
 
 /// A fresh in-process instance of the project's model with this model identifier, behind the
-/// object-safe [`crate::cosim::direct::DirectModel`] (the same Rust code an FMU runs, without the C
+/// object-safe [`crate::fmi2::direct::DirectModel`] (the same Rust code an FMU runs, without the C
 /// boundary). Used by the benchmark `benches/cosim_overhead.rs`; add each new FMU here.
-pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::cosim::direct::DirectModel>> {
+pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::fmi2::direct::DirectModel>> {
     use crate::fmi2::CoSimModel;
     match model_identifier {
         "Circulation0D" => Some(Box::new(Circulation0D::new())),
