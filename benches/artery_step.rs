@@ -6,7 +6,7 @@
 use artery_cosim::artery::{Artery, ArteryParams};
 use std::time::Instant;
 
-const MMHG: f64 = 133.322;
+use artery_cosim::units::MMHG;
 
 fn p_inlet(t: f64) -> f64 {
     let tc = t % 0.8;

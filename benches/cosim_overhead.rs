@@ -12,9 +12,9 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use artery_cosim::fmi2::direct::DirectModel;
 use artery_cosim::cosim::system::SetValue;
 use artery_cosim::cosim::{Algorithm, Master, RunOptions, System, SystemSpec, logging};
+use artery_cosim::fmi2::direct::DirectModel;
 
 const STEP: f64 = 1e-4;
 

@@ -13,7 +13,7 @@ fn main() {
     let ls: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(1.0);
     let qs: Vec<f64> =
         if args.len() > 4 { args[4..].iter().map(|s| s.parse().unwrap()).collect() } else { vec![-100.0, 0.0, 50.0, 100.0, 200.0] };
-    let p0 = 95.0 * 133.322;
+    let p0 = 95.0 * artery_cosim::units::MMHG;
     for q0 in qs {
         let q = q0 * 1e-6;
         // optional stent: CS=c_s/c0 in the environment

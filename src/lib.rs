@@ -14,6 +14,8 @@ pub mod circulation;
 pub mod cosim;
 pub mod fmi2;
 pub mod fmus;
+pub mod units;
+pub mod windkessel;
 
 /// Re-export of the FMI C bindings so FMU crates and the macro use the same version.
 pub use fmi_sys;

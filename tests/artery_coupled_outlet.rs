@@ -9,7 +9,7 @@
 use artery_cosim::artery::{Artery, ArteryParams};
 use std::f64::consts::PI;
 
-const MMHG: f64 = 133.322;
+use artery_cosim::units::MMHG;
 const ML: f64 = 1e-6;
 const TC: f64 = 0.8;
 

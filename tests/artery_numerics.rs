@@ -4,7 +4,7 @@
 use artery_cosim::artery::{Artery, ArteryError, ArteryParams};
 use std::f64::consts::PI;
 
-const MMHG: f64 = 133.322;
+use artery_cosim::units::MMHG;
 
 fn p_inlet(t: f64) -> f64 {
     let tc = t % 0.8;

@@ -4,7 +4,7 @@
 use artery_cosim::artery::{Artery, ArteryParams};
 use std::f64::consts::PI;
 
-const MMHG: f64 = 133.322;
+use artery_cosim::units::MMHG;
 
 /// (a) constant p_u and Q_d = 0 with viscous damping: from the equilibrium at 6 kPa the inlet pressure
 /// is raised to 10 kPa (linear ramp over 50 ms, the default input ramp) and held; the segment settles

@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 
 /// Largest |p_d - p_d(0)| in the windows [0.1, 0.2] s and [1.1, 1.2] s.
 fn amplitudes(eta_w: f64) -> (f64, f64) {
-    let (p0, q, dt) = (95.0 * 133.322, 100e-6, 1e-4);
+    let (p0, q, dt) = (95.0 * artery_cosim::units::MMHG, 100e-6, 1e-4);
     let prm = ArteryParams { n_cells: 100, dt_max: dt, l_star: 0.08 / 1.2, c_s: 200.0 * 1000.0, eta_w, ..Default::default() };
     let mut a = Artery::new(prm).unwrap();
     a.equilibrate(p0, q).unwrap();

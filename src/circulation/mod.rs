@@ -27,8 +27,9 @@ mod tests;
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::units::{ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML};
 pub use metrics::{BeatMetrics, BeatSample, beat_metrics, measure_beat};
-pub use params::{CirculationParams, ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML, STATE_DESCRIPTIONS, STATE_NAMES};
+pub use params::{CirculationParams, STATE_DESCRIPTIONS, STATE_NAMES};
 use physics::{Phase, State, activation, rhs, valve_drives, valve_resistances, valve_states};
 pub use physics::{VALVE_NAMES, total_volume};
 

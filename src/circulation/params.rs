@@ -4,19 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::CirculationError;
-
-/// One millimetre of mercury in pascal.
-pub const MMHG: f64 = 133.322_387_415;
-/// One millilitre in cubic metres.
-pub const ML: f64 = 1.0e-6;
-/// Resistance (and elastance, inertance per second) display unit: 1 mmHg s/ml in Pa s/m^3.
-pub const MMHG_S_PER_ML: f64 = MMHG / ML;
-/// Compliance display unit: 1 ml/mmHg in m^3/Pa.
-pub const ML_PER_MMHG: f64 = ML / MMHG;
-/// Inertance display unit: 1 mmHg s^2/ml in Pa s^2/m^3.
-pub const MMHG_S2_PER_ML: f64 = MMHG / ML;
-/// Elastance display unit: 1 mmHg/ml in Pa/m^3.
-pub const MMHG_PER_ML: f64 = MMHG / ML;
+use crate::units::{ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML};
 
 /// Parameters of the six-compartment closed loop with two ventricles (DESIGN.md section 3), in SI:
 /// R in Pa s/m^3, C in m^3/Pa, L in Pa s^2/m^3, E in Pa/m^3, U0 in Pa, V0 in m^3, times in s.

@@ -70,6 +70,101 @@ pub fn real_slot(vr: u32, n_inputs: usize, n_outputs: usize, n_params: usize) ->
     }
 }
 
+/// A Real parameter whose value is the place `$place` of the settings `$s: $ty` (read and written
+/// there): `real_param!(Settings, |s| s.params.c0, "c0", "N/m", Some("dyn/cm"), "Stiffness c0")`.
+macro_rules! real_param {
+    ($ty:ty, |$s:ident| $place:expr, $name:literal, $unit:literal, $disp:expr, $desc:expr $(,)?) => {
+        $crate::fmi2::table::ParamSpec::<$ty> {
+            name: $name,
+            unit: $unit,
+            display: $disp,
+            description: $desc,
+            get: |$s: &$ty| $place,
+            set: |$s: &mut $ty, v| $place = v,
+        }
+    };
+}
+pub(crate) use real_param;
+
+/// A Real output computed from the model state `$s: $ty`:
+/// `output!(Artery, |a| a.q_u(), "Q_u", "m3/s", Some("ml/s"), "Inlet flow")`.
+macro_rules! output {
+    ($ty:ty, |$s:ident| $value:expr, $name:literal, $unit:literal, $disp:expr, $desc:expr $(,)?) => {
+        $crate::fmi2::table::OutputSpec::<$ty> { name: $name, unit: $unit, display: $disp, description: $desc, get: |$s: &$ty| $value }
+    };
+}
+pub(crate) use output;
+
+/// Every variable table of one FMU: Real inputs (values kept by the glue), Real outputs of the model
+/// state `S`, and the Real, Integer and Boolean parameters of the settings `P`. The value references
+/// follow from the order (Real: inputs, outputs, parameters; Integers and Booleans from 0 in their
+/// own spaces), and get and set by type work on the tables alone.
+pub struct Tables<P: 'static, S: 'static> {
+    pub inputs: &'static [InputSpec],
+    pub outputs: &'static [OutputSpec<S>],
+    pub reals: &'static [ParamSpec<P>],
+    pub ints: &'static [IntParamSpec<P>],
+    pub bools: &'static [BoolParamSpec<P>],
+}
+
+impl<P, S> Tables<P, S> {
+    /// Where a Real value reference points.
+    pub fn real_slot(&self, vr: u32) -> Option<RealSlot> {
+        real_slot(vr, self.inputs.len(), self.outputs.len(), self.reals.len())
+    }
+
+    /// The `ScalarVariable` list: inputs with the start values `input_starts`, outputs, parameters with
+    /// start values from `defaults`.
+    pub fn variables(&self, input_starts: &[f64], defaults: &P) -> Vec<Variable> {
+        variables_with_integers(self.inputs, input_starts, self.outputs, self.reals, self.ints, self.bools, defaults)
+    }
+
+    /// `CoSimModel::get_real`: an input (from `inputs`), an output of the model state (`None` before
+    /// initialisation) or a parameter of `p`.
+    pub fn get_real(&self, vr: u32, inputs: &[f64], state: Option<&S>, p: &P) -> Result<f64, String> {
+        match self.real_slot(vr) {
+            Some(RealSlot::Input(i)) => Ok(inputs[i]),
+            Some(RealSlot::Output(i)) => Ok((self.outputs[i].get)(state.ok_or("the model is not initialised")?)),
+            Some(RealSlot::Param(i)) => Ok((self.reals[i].get)(p)),
+            None => Err(format!("no Real variable with value reference {vr}")),
+        }
+    }
+
+    /// `CoSimModel::set_real`: an input or a parameter (outputs are not settable).
+    pub fn set_real(&self, vr: u32, value: f64, inputs: &mut [f64], p: &mut P) -> Result<(), String> {
+        match self.real_slot(vr) {
+            Some(RealSlot::Input(i)) => inputs[i] = value,
+            Some(RealSlot::Param(i)) => (self.reals[i].set)(p, value),
+            _ => return Err(format!("no settable Real variable with value reference {vr}")),
+        }
+        Ok(())
+    }
+
+    /// `CoSimModel::get_integer`.
+    pub fn get_integer(&self, vr: u32, p: &P) -> Result<i32, String> {
+        self.ints.get(vr as usize).map(|v| (v.get)(p)).ok_or_else(|| format!("no Integer variable with value reference {vr}"))
+    }
+
+    /// `CoSimModel::set_integer`.
+    pub fn set_integer(&self, vr: u32, value: i32, p: &mut P) -> Result<(), String> {
+        let v = self.ints.get(vr as usize).ok_or_else(|| format!("no Integer variable with value reference {vr}"))?;
+        (v.set)(p, value);
+        Ok(())
+    }
+
+    /// `CoSimModel::get_boolean`.
+    pub fn get_boolean(&self, vr: u32, p: &P) -> Result<bool, String> {
+        self.bools.get(vr as usize).map(|b| (b.get)(p)).ok_or_else(|| format!("no Boolean variable with value reference {vr}"))
+    }
+
+    /// `CoSimModel::set_boolean`.
+    pub fn set_boolean(&self, vr: u32, value: bool, p: &mut P) -> Result<(), String> {
+        let b = self.bools.get(vr as usize).ok_or_else(|| format!("no Boolean variable with value reference {vr}"))?;
+        (b.set)(p, value);
+        Ok(())
+    }
+}
+
 /// The `ScalarVariable` list of a model: inputs (start from `input_starts`), outputs, Real
 /// parameters with start values from `defaults`, Boolean parameters.
 pub fn variables<P, S>(
@@ -85,7 +180,7 @@ pub fn variables<P, S>(
 
 /// As [`variables`], with Integer parameters (numbered from 0 in their own value-reference space)
 /// after the Real ones.
-pub fn variables_with_integers<P, S>(
+fn variables_with_integers<P, S>(
     inputs: &[InputSpec],
     input_starts: &[f64],
     outputs: &[OutputSpec<S>],
@@ -132,32 +227,4 @@ pub fn variables_with_integers<P, S>(
         vars.push(var(b.name, i as u32, Parameter, Fixed, Value::Boolean((b.get)(defaults)), true, None, None, b.description, None));
     }
     vars
-}
-
-/// `CoSimModel::get_real` of a glue whose Real variables are the tables' `inputs` (values in
-/// `inputs`), `outputs` of the model state (`None` before initialisation) and `params` of `p`.
-pub fn get_real<P, S>(
-    vr: u32,
-    inputs: &[f64],
-    outputs: &[OutputSpec<S>],
-    state: Option<&S>,
-    params: &[ParamSpec<P>],
-    p: &P,
-) -> Result<f64, String> {
-    match real_slot(vr, inputs.len(), outputs.len(), params.len()) {
-        Some(RealSlot::Input(i)) => Ok(inputs[i]),
-        Some(RealSlot::Output(i)) => Ok((outputs[i].get)(state.ok_or("the model is not initialised")?)),
-        Some(RealSlot::Param(i)) => Ok((params[i].get)(p)),
-        None => Err(format!("no Real variable with value reference {vr}")),
-    }
-}
-
-/// `CoSimModel::set_real` of the same layout: an input or a parameter (outputs are not settable).
-pub fn set_real<P>(vr: u32, value: f64, inputs: &mut [f64], n_outputs: usize, params: &[ParamSpec<P>], p: &mut P) -> Result<(), String> {
-    match real_slot(vr, inputs.len(), n_outputs, params.len()) {
-        Some(RealSlot::Input(i)) => inputs[i] = value,
-        Some(RealSlot::Param(i)) => (params[i].set)(p, value),
-        _ => return Err(format!("no settable Real variable with value reference {vr}")),
-    }
-    Ok(())
 }

@@ -12,12 +12,7 @@ pub struct UnitDef {
     pub display: &'static [(&'static str, f64)],
 }
 
-/// 1 mmHg in Pa (conventional millimetre of mercury).
-pub const MMHG: f64 = 133.322387415;
-/// 1 ml in m^3.
-pub const ML: f64 = 1e-6;
-/// 1 dyn/cm in N/m.
-pub const DYN_PER_CM: f64 = 1e-3;
+pub use crate::units::{DYN_PER_CM, ML, MMHG};
 
 pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "s", kg: 0, m: 0, s: 1, display: &[("ms", 1e3)] },
