@@ -202,7 +202,7 @@ macro_rules! export_fmi2 {
                 _dk: *const fmi2Real,
                 _du: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { e::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false") }
+                unsafe { e::get_directional_derivative::<M>(c) }
             }
             // Model exchange: exported (importers may look every symbol up) but refused.
             #[unsafe(no_mangle)]
@@ -259,7 +259,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { e::unsupported::<M>(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false") }
+                unsafe { e::set_real_input_derivatives::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -269,7 +269,7 @@ macro_rules! export_fmi2 {
                 _o: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { e::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0") }
+                unsafe { e::get_real_output_derivatives::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
@@ -277,7 +277,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { e::unsupported::<M>(c, "fmi2CancelStep", "steps are never asynchronous (fmi2DoStep does not return fmi2Pending)") }
+                unsafe { e::cancel_step::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
