@@ -124,7 +124,7 @@ impl<M: CoSimModel> Instance<M> {
     /// Sends `message` to the importer's logger as `"%s"` plus text, so `%` in it is harmless.
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
         let always = category == "logStatusError" || category == "logStatusDiscard";
-        if !always && !(self.logging_on && self.category_enabled(category)) {
+        if !(always || (self.logging_on && self.category_enabled(category))) {
             return;
         }
         let Some(logger) = self.logger else { return };

@@ -26,10 +26,10 @@ pub unsafe fn do_step<M: CoSimModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real)
         if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * now.abs().max(1.0) {
             return Err(inst.error(&format!("expected currentCommunicationPoint = {now} but was {t}.")));
         }
-        if let Some(stop) = inst.core.stop_time {
-            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return Err(inst.error(&format!("the step from {t} by {h} would pass the stopTime {stop} given in fmi2SetupExperiment.")));
-            }
+        if let Some(stop) = inst.core.stop_time
+            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0)
+        {
+            return Err(inst.error(&format!("the step from {t} by {h} would pass the stopTime {stop} given in fmi2SetupExperiment.")));
         }
         match inst.core.model.do_step(t, h) {
             Ok(()) => {
