@@ -17,8 +17,8 @@
 //!   can restore.
 //!
 //! Every entry point that takes an instance starts the same way: it turns its raw arguments into
-//! references once, under one SAFETY comment (the instance with [`instance`], arrays with [`slice`]
-//! and [`slice_mut`]), then runs its body through one prologue, [`entry`] (the Reference-FMUs'
+//! references once, under one SAFETY comment (the instance with `instance`, arrays with `slice` and
+//! `slice_mut`), then runs its body through one prologue, `entry` (the Reference-FMUs'
 //! `BEGIN_FUNCTION`), which names the function once, checks for a NULL instance, checks that the call
 //! is allowed in the instance's state and catches panics.
 //!
