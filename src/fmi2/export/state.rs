@@ -9,7 +9,8 @@ use super::{ALL_PHASES, Core, Fail, Instance, entry, instance, slice, slice_mut}
 /// Magic bytes at the start of a serialised FMU state.
 pub const STATE_MAGIC: &[u8; 8] = b"ACFMUST\0";
 /// Version of the serialised FMU state layout; bump when [`Core`] or a model's state changes shape.
-pub const STATE_FORMAT_VERSION: u32 = 1;
+/// 2: the Artery1D settings (n_cells, c_s: Option) and the segment's Newton work struct.
+pub const STATE_FORMAT_VERSION: u32 = 2;
 /// Marker at the start of every FMU-state box this layer hands out.
 const STATE_BOX_MAGIC: u64 = 0x4143_464d_5553_5431;
 
