@@ -18,6 +18,9 @@ use artery_cosim::fmi2::direct::DirectModel;
 
 const STEP: f64 = 1e-4;
 
+/// The wall time of a run and the final value of every connection's source: (FMU, value reference, value).
+type Outcome = (Duration, Vec<(usize, u32, f64)>);
+
 fn fmu_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
@@ -39,8 +42,10 @@ fn env_f64(k: &str) -> Option<f64> {
 fn cases() -> Vec<Case> {
     let d = fmu_dir();
     let mut out = Vec::new();
-    let mut circ_wk = SystemSpec::default();
-    circ_wk.fmus = vec![("circ".into(), d.join("Circulation0D.fmu")), ("wk".into(), d.join("Windkessel.fmu"))];
+    let mut circ_wk = SystemSpec {
+        fmus: vec![("circ".into(), d.join("Circulation0D.fmu")), ("wk".into(), d.join("Windkessel.fmu"))],
+        ..SystemSpec::default()
+    };
     for (a, b) in [("circ.p_u", "wk.p_d"), ("wk.Q_d", "circ.Q_u"), ("wk.p_u", "circ.p_d"), ("circ.Q_d", "wk.Q_u")] {
         circ_wk.connections.push((a.into(), b.into(), "bench".into()));
     }
@@ -63,8 +68,10 @@ fn cases() -> Vec<Case> {
     });
     if d.join("Artery1D.fmu").exists() {
         for (label, zero_d) in [("Circulation0D + Artery1D", "Circulation0D.fmu"), ("Windkessel + Artery1D", "Windkessel.fmu")] {
-            let mut s = SystemSpec::default();
-            s.fmus = vec![("circulation".into(), d.join(zero_d)), ("artery".into(), d.join("Artery1D.fmu"))];
+            let s = SystemSpec {
+                fmus: vec![("circulation".into(), d.join(zero_d)), ("artery".into(), d.join("Artery1D.fmu"))],
+                ..SystemSpec::default()
+            };
             out.push(Case { label, spec: s, stop: env_f64("COSIM_BENCH_STOP").unwrap_or(0.8), repeat: repeat.unwrap_or(1) });
         }
     } else {
@@ -74,7 +81,7 @@ fn cases() -> Vec<Case> {
 }
 
 /// Through the FMUs: the master's initialisation, then its Gauss-Seidel steps (timed).
-fn run_fmi(case: &Case) -> Result<(Duration, Vec<(usize, u32, f64)>), String> {
+fn run_fmi(case: &Case) -> Result<Outcome, String> {
     let system = System::build(&case.spec).map_err(|e| e.to_string())?;
     let opts = RunOptions { stop: case.stop, step: STEP, algorithm: Algorithm::GaussSeidel, record: Some(vec![]), ..RunOptions::default() };
     let mut m = Master::new(system, opts).map_err(|e| e.to_string())?;
@@ -96,7 +103,7 @@ fn run_fmi(case: &Case) -> Result<(Duration, Vec<(usize, u32, f64)>), String> {
 }
 
 /// The same models in process: same initialisation order, same Gauss-Seidel sweep.
-fn run_direct(case: &Case) -> Result<Option<(Duration, Vec<(usize, u32, f64)>)>, String> {
+fn run_direct(case: &Case) -> Result<Option<Outcome>, String> {
     let system = System::build(&case.spec).map_err(|e| e.to_string())?;
     let mut models: Vec<Box<dyn DirectModel>> = Vec::new();
     for f in &system.fmus {
@@ -153,8 +160,8 @@ fn main() {
         "system", "sim [s]", "steps", "FMI wall [s]", "FMI RTF", "direct [s]", "direct RTF", "overhead", "per step"
     );
     for case in cases() {
-        let mut best_fmi: Option<(Duration, Vec<(usize, u32, f64)>)> = None;
-        let mut best_direct: Option<(Duration, Vec<(usize, u32, f64)>)> = None;
+        let mut best_fmi: Option<Outcome> = None;
+        let mut best_direct: Option<Outcome> = None;
         let mut direct_available = true;
         for _ in 0..case.repeat.max(1) {
             match run_fmi(&case) {

@@ -20,7 +20,7 @@ import tempfile
 import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import sweep  # noqa: E402
+import sweep
 
 R3 = 130655939.66670002  # Circulation0D's default peripheral resistance (Pa.s/m3)
 
@@ -54,7 +54,9 @@ def main():
     ap.add_argument("--no-raw", action="store_true", help="skip the plain cosim processes (the machine's ceiling)")
     a = ap.parse_args()
     cases = case_set(a.cases, a.n_cells, a.beats, a.step)
-    print(f"case set: {a.cases} cases, n_cells {a.n_cells}, {a.beats:g} beats ({a.beats * sweep.common.T_C:g} s simulated), step {a.step:g} s, measure mid_stats")
+    print(
+        f"case set: {a.cases} cases, n_cells {a.n_cells}, {a.beats:g} beats ({a.beats * sweep.common.T_C:g} s simulated), step {a.step:g} s, measure mid_stats"
+    )
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = pathlib.Path(tmp)
@@ -90,7 +92,7 @@ def main():
             for w in [int(x) for x in a.workers.split(",")]:
                 t0 = time.time()
                 with ThreadPoolExecutor(w) as pool:
-                    assert all(r.returncode == 0 for r in pool.map(lambda c: subprocess.run(c, capture_output=True), cmds))
+                    assert all(r.returncode == 0 for r in pool.map(lambda c: subprocess.run(c, check=False, capture_output=True), cmds))
                 raw[w] = len(cmds) / (time.time() - t0) * 3600
     base = None
     print(f"{'runner':<18} {'start+warm-up s':>15} {'wall s':>8} {'cases/hour':>11} {'per case s':>11} {'cosim s':>8} {'speed-up':>9}")
@@ -103,7 +105,9 @@ def main():
         sp = f"{rate / base:.2f}" if base and name.startswith("Dask") else "-"
         print(f"{name:<18} {start:>15.1f} {wall:>8.2f} {rate:>11.0f} {per:>11.3f} {cos:>8.3f} {sp:>9}")
     for w, rate in raw.items():
-        print(f"{'cosim alone, ' + str(w) + ' at a time':<26} {'':>7} {len(cases) / rate * 3600:>8.2f} {rate:>11.0f}   (no CSV read, no measures: the machine's ceiling)")
+        print(
+            f"{'cosim alone, ' + str(w) + ' at a time':<26} {'':>7} {len(cases) / rate * 3600:>8.2f} {rate:>11.0f}   (no CSV read, no measures: the machine's ceiling)"
+        )
     print("(per case: mean wall of a case on its worker, cosim run + CSV read + measures; cosim: the cosim process alone;")
     print(" speed-up against 1 Dask worker)")
     try:

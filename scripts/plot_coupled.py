@@ -12,8 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-
-MMHG = 133.322387415
+from units import MMHG
 
 
 def main():

@@ -11,19 +11,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 # shellcheck source=scripts/libclang.sh
 source scripts/libclang.sh
-if ! libclang_candidates | libclang_loadable; then
-  if [ "$(id -u)" = 0 ]; then
-    echo "setup: no libclang that bindgen can load (libclang.so*, libclang-*.so*): installing libclang-dev" >&2
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
-    libclang_candidates | libclang_loadable || {
-      echo "setup: libclang-dev is installed but bindgen still finds no libclang" >&2
-      exit 1
-    }
-  else
-    echo "setup: bindgen needs libclang (libclang.so*) and this is not root: install libclang-dev" >&2
-    exit 1
-  fi
-fi
+ensure_libclang
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, pytest, numpy, matplotlib, dask.distributed, tqdm, bokeh' 2>/dev/null \
   || [ ! -x .venv/bin/ruff ]; then
   python3 -m venv .venv

@@ -55,7 +55,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "paper"))
 
 
-import common  # noqa: E402  (scripts/paper/common.py: paths, RECORD, last_beats, beat_change)
+import common
 
 ROOT = common.ROOT
 DEFAULT_FMUS = {"circulation": "Circulation0D.fmu", "artery": "Artery1D.fmu"}
@@ -270,7 +270,7 @@ def _die_with_parent():  # the cosim child must not outlive a killed worker
         import ctypes
 
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except Exception:
+    except (OSError, AttributeError):  # no glibc prctl here: the worker then outlives a killed parent
         pass
 
 
@@ -290,7 +290,7 @@ def execute_case(case: dict, manifest: dict, timeout: float | None = None) -> di
         cmd += ["--stop", repr(case["stop"]), "--step", repr(case["step"]), "--record", ",".join(case["record"])]
         cmd += ["--out", str(out)]
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work, preexec_fn=_die_with_parent, timeout=timeout)
+            proc = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=work, preexec_fn=_die_with_parent, timeout=timeout)
         except subprocess.TimeoutExpired:
             msg = f"cosim did not finish within the case timeout of {timeout:g} s wall (killed)"
             return {"status": "failed", "error": msg, "returncode": None, "meta": meta}
@@ -303,7 +303,7 @@ def execute_case(case: dict, manifest: dict, timeout: float | None = None) -> di
         for m in case["measure"]:
             try:
                 measures[m] = MEASURES[m](run)
-            except Exception:
+            except Exception:  # noqa: BLE001 -- a measure is the user's code: whatever it raises is the case's recorded failure
                 return {"status": "failed", "error": f"measure {m} failed:\n{traceback.format_exc()}", "meta": meta}
         meta["wall_s"] = round(time.time() - t0, 4)
         return {"status": "ok", "measures": measures, "meta": meta}
@@ -411,8 +411,10 @@ def _register_by_value():
         for mod in (sys.modules.get(__name__), common):
             if mod is not None and mod.__name__ != "__main__":
                 cloudpickle.register_pickle_by_value(mod)
-    except Exception as e:
-        print(f"sweep: warning: could not register modules for pickling by value ({e}); workers need scripts/ on PYTHONPATH", file=sys.stderr)
+    except Exception as e:  # noqa: BLE001 -- optional speed-up; the warning says what the workers need instead
+        print(
+            f"sweep: warning: could not register modules for pickling by value ({e}); workers need scripts/ on PYTHONPATH", file=sys.stderr
+        )
 
 
 def run_sweep(
@@ -510,7 +512,7 @@ def _dask_loop(client, todo, assets, shared_path, finish, postfix, timeout):
     finally:  # the scheduler need not keep the files' bytes after the sweep; the workers' caches keep the files
         try:
             client.unregister_worker_plugin(name)
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 -- clean-up after the sweep: reported, never fatal
             print(f"sweep: warning: could not unregister the worker plugin {name}: {e}", file=sys.stderr)
 
 
@@ -531,7 +533,7 @@ def _collect(client, todo, manifest, timeout, nonce, task, finish, postfix):
                 asked = time.time()
                 try:
                     capacity = max(1, sum(client.nthreads().values()))
-                except Exception:
+                except Exception:  # noqa: BLE001, S110 -- the scheduler is busy or a worker left: keep the last capacity
                     pass
             while queue and len(inflight) < capacity:
                 k, c = queue.pop(0)
@@ -603,8 +605,10 @@ def cases_from_args(a):
 
 def build_parser():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("cases", nargs="?", help="JSON file: a list of cases (or {\"cases\": [...]})")
-    ap.add_argument("--vary", action="append", default=[], metavar="NAME.var=v1,v2,...", help="a swept value (repeatable: Cartesian product)")
+    ap.add_argument("cases", nargs="?", help='JSON file: a list of cases (or {"cases": [...]})')
+    ap.add_argument(
+        "--vary", action="append", default=[], metavar="NAME.var=v1,v2,...", help="a swept value (repeatable: Cartesian product)"
+    )
     ap.add_argument("--set", action="append", default=[], metavar="NAME.var=value", help="a value every case gets")
     ap.add_argument("--stop", type=float, help="simulated time, s (default 8 = 10 beats)")
     ap.add_argument("--step", type=float, help="communication step, s (default 1e-4)")
@@ -615,10 +619,20 @@ def build_parser():
     ap.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one a core)")
     ap.add_argument("--serial", action="store_true", help="run the cases one after the other here, no Dask")
     ap.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
-    ap.add_argument("--shared-path", action="store_true", help="workers read the FMUs and cosim from the client's paths (shared filesystem) instead of receiving them")
+    ap.add_argument(
+        "--shared-path",
+        action="store_true",
+        help="workers read the FMUs and cosim from the client's paths (shared filesystem) instead of receiving them",
+    )
     ap.add_argument("--fmu-dir", default=str(common.FMU_DIR))
     ap.add_argument("--cosim", default=str(common.COSIM))
-    ap.add_argument("--case-timeout", type=float, default=None, metavar="SECONDS", help="kill a cosim run after this wall time and record its case as failed (default: no limit)")
+    ap.add_argument(
+        "--case-timeout",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="kill a cosim run after this wall time and record its case as failed (default: no limit)",
+    )
     ap.add_argument("--no-dashboard", action="store_true")
     return ap
 

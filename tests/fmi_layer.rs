@@ -198,8 +198,6 @@ fn a_bad_parameter_is_refused_at_initialisation_and_a_null_instance_is_an_error(
 
 #[test]
 fn serialised_state_round_trips_and_rejects_another_guid() {
-    let mut core_model = Decay::new();
-    core_model.x = 0.123;
     let c = instantiate();
     start(c, &[]);
     unsafe {

@@ -15,19 +15,24 @@ import json
 import os
 import pathlib
 import subprocess
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+import units  # scripts/units.py, on the path just set
+
+MMHG = units.MMHG  # Pa (common.MMHG is what experiments.py and sweep.py use)
+DYN_PER_CM = units.DYN_PER_CM  # N/m
+
 TARGET = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 COSIM = TARGET / "release" / "cosim"
 FMU_DIR = TARGET / "fmu"
 RUNS = ROOT / "results" / "runs"
 
 T_C = 0.8  # cardiac period of the default Circulation0D (s)
-DYN_PER_CM = 1e-3  # N/m
-MMHG = 133.322387415
 RECORD = [
     "circulation.p_u",
     "circulation.Q_d",
@@ -78,7 +83,7 @@ def run_case(case: dict, out_dir: pathlib.Path = RUNS, force: bool = False) -> d
         cmd += ["--record", ",".join(case.get("record", RECORD))]
         tmp = csv_path.with_suffix(".partial")
         cmd += ["--out", str(tmp)]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"cosim failed for case {case}:\n{proc.stderr.strip()}")
         tmp.rename(csv_path)
@@ -108,7 +113,7 @@ def beat_change(r: dict, names=("artery.R_mid", "artery.p_mid"), t_c: float = T_
     """Largest relative difference between the last beat and the one before (periodicity)."""
     t = r["time"]
     dt = t[1] - t[0]
-    per = int(round(t_c / dt))
+    per = round(t_c / dt)
     worst = 0.0
     for n in names:
         y = r[n]

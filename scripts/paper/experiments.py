@@ -28,11 +28,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-
 from common import DYN_PER_CM, FMU_DIR, MMHG, RECORD, ROOT, T_C, foot_time, gamma_linear, last_beats
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-import sweep  # noqa: E402  (scripts/sweep.py)
+import sweep
 
 RHO = 1050.0
 R_STAR = 0.008
@@ -323,7 +322,9 @@ def main():
                 print(f"== {w}: not made: {e}", file=sys.stderr)
                 failed.append(w)
     if failed:
-        print(f"experiments: {len(failed)} figure(s) not made: {', '.join(failed)} (re-run with --retry-failed after a fix)", file=sys.stderr)
+        print(
+            f"experiments: {len(failed)} figure(s) not made: {', '.join(failed)} (re-run with --retry-failed after a fix)", file=sys.stderr
+        )
         sys.exit(1)
 
 

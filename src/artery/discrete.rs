@@ -165,13 +165,13 @@ pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid
             let r = y[i][R];
             ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
         };
-        for j in 0..n {
+        for (j, m) in mids.iter_mut().enumerate() {
             let (va, da) = rt(j);
             let (vb, db) = rt(j + 1);
-            mids[j].t2 += eta * 0.5 * (va + vb);
+            m.t2 += eta * 0.5 * (va + vb);
             if jac {
-                mids[j].g2[0] += eta * 0.5 * da;
-                mids[j].g2[2] += eta * 0.5 * db;
+                m.g2[0] += eta * 0.5 * da;
+                m.g2[2] += eta * 0.5 * db;
             }
         }
     }

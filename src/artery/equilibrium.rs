@@ -135,8 +135,9 @@ impl Artery {
                 let mode = Mode::Steady { p_u: pp, q_d: qq };
                 let mut y = work.y.clone();
                 if phase == 0 {
-                    for i in 0..=n {
-                        y[i][3] = work.y[i][3] * work.grid.l_star / work.y[n][3];
+                    let (ls, end) = (work.grid.l_star, work.y[n][3]);
+                    for (yi, wi) in y.iter_mut().zip(&work.y) {
+                        yi[3] = wi[3] * ls / end;
                     }
                 }
                 y[0][1] = pp;

@@ -212,11 +212,11 @@ impl Artery {
 
     fn store_solver(&mut self, y: &[Vector4<f64>]) {
         let sc = self.scales;
-        for i in 0..y.len() {
-            self.u[i] = y[i][0] * sc.velocity;
-            self.p[i] = y[i][1] * sc.pressure;
-            self.r[i] = y[i][2] * sc.length;
-            self.s[i] = y[i][3] * sc.length;
+        for (i, yi) in y.iter().enumerate() {
+            self.u[i] = yi[0] * sc.velocity;
+            self.p[i] = yi[1] * sc.pressure;
+            self.r[i] = yi[2] * sc.length;
+            self.s[i] = yi[3] * sc.length;
         }
     }
 

@@ -363,10 +363,10 @@ impl Drop for Instance {
         // SAFETY: the component came from fmi2Instantiate of this library and is freed once; the
         // saved state belongs to it.
         unsafe {
-            if !self.saved_state.is_null() {
-                if let Ok(f) = self.fmu.binding.fmi2FreeFMUstate.as_ref() {
-                    f(self.component, &mut self.saved_state);
-                }
+            if !self.saved_state.is_null()
+                && let Ok(f) = self.fmu.binding.fmi2FreeFMUstate.as_ref()
+            {
+                f(self.component, &mut self.saved_state);
             }
             self.fmu.binding.fmi2FreeInstance(self.component);
         }

@@ -533,11 +533,11 @@ impl Master {
                 self.time = if i + 1 == n { self.opts.stop } else { self.opts.start + (i + 1) as f64 * self.opts.step };
                 self.read_row()?;
                 self.write_row(out).map_err(io)?;
-                if let Some(b) = &bar {
-                    if (i + 1) % every == 0 || i + 1 == n {
-                        b.set_position((i + 1) as u64);
-                        b.set_message(format!("{:.3}", self.time));
-                    }
+                if let Some(b) = &bar
+                    && ((i + 1) % every == 0 || i + 1 == n)
+                {
+                    b.set_position((i + 1) as u64);
+                    b.set_message(format!("{:.3}", self.time));
                 }
             }
             if let Some(b) = bar {

@@ -164,10 +164,10 @@ impl ModelDescription {
         let mut type_units: HashMap<String, String> = HashMap::new();
         if let Some(td) = root.child("TypeDefinitions") {
             for st in td.children_named("SimpleType") {
-                if let (Some(name), Some(real)) = (st.attr("name"), st.child("Real")) {
-                    if let Some(u) = real.attr("unit") {
-                        type_units.insert(name.to_string(), u.to_string());
-                    }
+                if let (Some(name), Some(real)) = (st.attr("name"), st.child("Real"))
+                    && let Some(u) = real.attr("unit")
+                {
+                    type_units.insert(name.to_string(), u.to_string());
                 }
             }
         }

@@ -4,7 +4,7 @@ messages captured (through fmpy's logger proxy, which formats "%s" + text as an 
 import ctypes
 import os
 import pathlib
-from functools import lru_cache
+from functools import cache
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -50,12 +50,12 @@ def fmu_path(model_identifier):
     return str(path)
 
 
-@lru_cache(maxsize=None)
+@cache
 def unzipped(path):
     return extract(path)
 
 
-@lru_cache(maxsize=None)
+@cache
 def description(path):
     return read_model_description(path)
 
@@ -129,4 +129,4 @@ class Unit:
         self.slave.freeInstance()
 
 
-__all__ = ["Unit", "FMICallException", "fmu_path", "description", "unzipped", "ROOT", "FMU_DIR"]
+__all__ = ["FMU_DIR", "ROOT", "FMICallException", "Unit", "description", "fmu_path", "unzipped"]

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi2 import fmi2Discard, fmi2LastSuccessfulTime, fmi2Terminated
-
 from fmuutil import FMICallException, Unit, fmu_path
+from units import MMHG
 
-MMHG = 133.322387415
 C0, C1, C2, C3, R_STAR = 200.0, 0.38, 0.26, 0.046, 0.008
 
 

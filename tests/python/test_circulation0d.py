@@ -4,10 +4,9 @@ DESIGN.md section 3 (the ranges the default parameter set is calibrated to)."""
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmuutil import FMICallException, Unit, fmu_path
+from units import MMHG
 
-from fmuutil import Unit, fmu_path
-
-MMHG = 133.322387415
 ML = 1e-6
 
 
@@ -86,12 +85,12 @@ def test_coupled_mode_uses_the_inputs():
 
 
 def test_bad_parameter_is_refused_naming_it():
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         simulate_fmu(fmu_path("Circulation0D"), start_values={"C2": -1e-9}, stop_time=0.1)
     u = Unit("Circulation0D")
     u.slave.setupExperiment(startTime=0.0)
     u.set(t_s=0.9)  # systole longer than the period t_c = 0.8
     u.slave.enterInitializationMode()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         u.slave.exitInitializationMode()
     assert "t_s" in u.log_text()

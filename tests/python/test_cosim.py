@@ -7,7 +7,6 @@ import os
 import subprocess
 
 import pytest
-
 from fmuutil import FMU_DIR, ROOT, Unit
 
 TARGET = os.environ.get("CARGO_TARGET_DIR", str(ROOT / "target"))
@@ -40,7 +39,7 @@ def run_cosim(tmp_path, stop, step, algorithm="gauss-seidel"):
         for k, v in values.items():
             args += ["--set", f"{name}.{k}={v!r}"]
     args += ["--stop", repr(stop), "--step", repr(step), "--algorithm", algorithm, "--record", ",".join(RECORD), "--out", str(out)]
-    r = subprocess.run(args, capture_output=True, text=True)
+    r = subprocess.run(args, check=False, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     with open(out) as f:
         rows = list(csv.reader(f))

@@ -6,9 +6,8 @@ import sys
 import textwrap
 
 import pytest
-from fmpy.fmi2 import fmi2Discard, fmi2Error
+from fmpy.fmi2 import fmi2Error
 from fmpy.validation import validate_fmu
-
 from fmuutil import FMU_DIR, ROOT, FMICallException, Unit, description, fmu_path
 
 FMUS = ["Circulation0D", "Artery1D", "Windkessel"]
@@ -150,10 +149,10 @@ def test_serialized_state_restores_in_a_fresh_process(model, tmp_path):
     expected = run_outputs(u, 10)
     script = textwrap.dedent(f"""
         import sys, json
-        sys.path.insert(0, {str(ROOT / 'tests' / 'python')!r})
+        sys.path.insert(0, {str(ROOT / "tests" / "python")!r})
         from fmuutil import Unit
         u = Unit({model!r}, name="restored")
-        data = open({str(tmp_path / 'state.bin')!r}, 'rb').read()
+        data = open({str(tmp_path / "state.bin")!r}, 'rb').read()
         s = u.slave.deSerializeFMUstate(data)
         u.slave.setFMUstate(s)
         u.time = {t!r}
@@ -166,6 +165,7 @@ def test_serialized_state_restores_in_a_fresh_process(model, tmp_path):
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     import json
+
     assert json.loads(out.stdout.strip().splitlines()[-1]) == expected
     u.free()
 
@@ -174,7 +174,11 @@ def test_corrupt_serialized_state_is_refused(model):
     u = Unit(model)
     u.start(**SMALL[model])
     data = bytearray(u.slave.serializeFMUstate(u.slave.getFMUstate()))
-    for bad, why in ((data[:10], "truncated"), (b"not a state at all", "bad magic"), (data[:8] + b"\x09\x00\x00\x00" + data[12:], "format version")):
+    for bad, why in (
+        (data[:10], "truncated"),
+        (b"not a state at all", "bad magic"),
+        (data[:8] + b"\x09\x00\x00\x00" + data[12:], "format version"),
+    ):
         with pytest.raises(FMICallException):
             u.slave.deSerializeFMUstate(bytes(bad))
     assert "bad magic" in u.log_text() and "format version 9" in u.log_text()

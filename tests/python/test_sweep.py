@@ -13,14 +13,13 @@ import sys
 import time
 
 import pytest
-
 from fmuutil import FMU_DIR, ROOT
 
 sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT / "scripts" / "paper"))
 
-import common  # noqa: E402
-import sweep  # noqa: E402
+import common
+import sweep
 
 DYN = 1e-3
 
@@ -135,7 +134,7 @@ def direct_cosim(case):
     args = [str(common.COSIM), "run", "-q"] + [f"{i}={FMU_DIR / f}" for i, f in c["fmus"].items()]
     args += [a for k, v in c["set"].items() for a in ("--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}")]
     args += ["--stop", repr(c["stop"]), "--step", repr(c["step"]), "--record", ",".join(c["record"]), "--out", os.devnull]
-    r = subprocess.run(args, capture_output=True, text=True)
+    r = subprocess.run(args, check=False, capture_output=True, text=True)
     return r.returncode, r.stderr.strip()
 
 
@@ -143,7 +142,14 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
     good = small_cases(c0s=(200.0,), measure=("final",))[0]
     refused = {**good, "set": {**good["set"], "artery.n_cells": 2}}
     wk = {"circulation": "Windkessel.fmu", "artery": "Artery1D.fmu"}
-    discard = {"set": {"circulation.p_d_max": 11000.0, "artery.n_cells": 40}, "stop": 0.8, "step": 1e-4, "fmus": wk, "record": ["artery.p_mid"], "measure": "final"}
+    discard = {
+        "set": {"circulation.p_d_max": 11000.0, "artery.n_cells": 40},
+        "stop": 0.8,
+        "step": 1e-4,
+        "fmus": wk,
+        "record": ["artery.p_mid"],
+        "measure": "final",
+    }
     negative_c0 = {**good, "set": {**good["set"], "artery.c0": -1.0}}  # refused by the real Artery1D
     cases = [refused, good, discard, negative_c0]
     s = sweep.run_sweep(cases, tmp_path, client=client, progress=False)
@@ -191,7 +197,14 @@ def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
 
     out = {}
     for mode in ("serial", "dask"):
-        cfg = experiments.Config(True, tmp_path / mode, client=None if mode == "serial" else client, serial=mode == "serial", store=tmp_path / f"store-{mode}", progress=False)
+        cfg = experiments.Config(
+            True,
+            tmp_path / mode,
+            client=None if mode == "serial" else client,
+            serial=mode == "serial",
+            store=tmp_path / f"store-{mode}",
+            progress=False,
+        )
         cfg.n, cfg.beats = 40, 2
         out[mode] = {
             "fig4": experiments.fig4(cfg),
@@ -210,11 +223,11 @@ def test_experiment_figures_identical_through_dask_and_serial(client, tmp_path):
 def test_cli_counts_and_exit_status(tmp_path):
     args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--serial", "--store", str(tmp_path), "--vary", "artery.n_cells=2,40"]
     args += ["--stop", "0.4", "--step", "4e-4", "--measure", "final"]
-    r = subprocess.run(args, capture_output=True, text=True)
+    r = subprocess.run(args, check=False, capture_output=True, text=True)
     assert r.returncode == 1, r.stderr  # one case failed
     assert json.loads(r.stdout.splitlines()[0]) == {"total": 2, "skipped_ok": 0, "skipped_failed": 0, "ran": 2, "ok": 1, "failed": 1}
     assert "FAILED" in r.stderr and "must be at least 4, is 2" in r.stderr
-    r = subprocess.run(args, capture_output=True, text=True)
+    r = subprocess.run(args, check=False, capture_output=True, text=True)
     assert json.loads(r.stdout.splitlines()[0])["skipped_ok"] == 1 and json.loads(r.stdout.splitlines()[0])["skipped_failed"] == 1
 
 
@@ -223,7 +236,13 @@ def test_killed_worker_case_retried_elsewhere(client, tmp_path):
     (the nanny restarts the dead one, which gets the FMUs again from the plugin); every case ends
     with the serial run's results."""
     cases = [
-        {"set": {"artery.c0": c0, "artery.n_cells": 200}, "stop": 4.0, "step": 1e-4, "measure": "final", "record": ["artery.p_mid", "artery.R_mid"]}
+        {
+            "set": {"artery.c0": c0, "artery.n_cells": 200},
+            "stop": 4.0,
+            "step": 1e-4,
+            "measure": "final",
+            "record": ["artery.p_mid", "artery.R_mid"],
+        }
         for c0 in (110.0, 220.0, 330.0, 440.0, 550.0, 660.0)
     ]
     killed = {}
@@ -255,7 +274,9 @@ def test_killed_worker_case_retried_elsewhere(client, tmp_path):
     assert by_key[killed["key"]]["meta"]["pid"] != killed["pid"], "the killed worker's case was not run again"
     ser = sweep.run_sweep(cases, tmp_path / "serial", serial=True, progress=False)
     assert strip(dsk.records) == strip(ser.records)
-    print(f"\nkill test: killed worker pid {killed['pid']} during case {killed['key']}; 6/6 cases ok, identical to serial; sweep wall {wall:.1f} s")
+    print(
+        f"\nkill test: killed worker pid {killed['pid']} during case {killed['key']}; 6/6 cases ok, identical to serial; sweep wall {wall:.1f} s"
+    )
 
 
 def test_existing_cluster_via_scheduler_option(tmp_path):
@@ -266,36 +287,68 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
     env[sweep.CACHE_ENV] = str(tmp_path / "remote-cache")
     sched_file = tmp_path / "scheduler.json"  # a free port chosen by the scheduler, found here
     procs = []
-    try:
-        log = open(tmp_path / "dask.log", "w")
-        procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)], cwd=tmp_path, env=env, stdout=log, stderr=log))
-        procs.append(subprocess.Popen([str(dask), "worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers", "1", "--no-dashboard"], cwd=tmp_path, env=env, stdout=log, stderr=log))
-        from distributed import Client
+    with open(tmp_path / "dask.log", "w") as log:
+        try:
+            procs.append(
+                subprocess.Popen(
+                    [str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
+                    cwd=tmp_path,
+                    env=env,
+                    stdout=log,
+                    stderr=log,
+                )
+            )
+            procs.append(
+                subprocess.Popen(
+                    [str(dask), "worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers", "1", "--no-dashboard"],
+                    cwd=tmp_path,
+                    env=env,
+                    stdout=log,
+                    stderr=log,
+                )
+            )
+            from distributed import Client
 
-        deadline = time.time() + 30
-        while not sched_file.exists() and time.time() < deadline:
-            time.sleep(0.1)
-        with Client(scheduler_file=str(sched_file), timeout=30) as c:
-            c.wait_for_workers(1, timeout=30)
-            address = c.scheduler.address
-        args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", address, "--store", str(tmp_path / "store")]
-        args += ["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
-        r = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
-        assert json.loads(r.stdout.splitlines()[0]) == {"total": 2, "skipped_ok": 0, "skipped_failed": 0, "ran": 2, "ok": 1, "failed": 1}, r.stderr
-        assert f"{address}, 1 workers" in r.stderr
-        assert "must be at least 4, is 2" in r.stderr
-        assert len(list((tmp_path / "remote-cache").glob("*/Artery1D.fmu"))) == 1
-        # the same cases serially: the same records
-        ser = sweep.run_sweep(sweep.cases_from_args(sweep.build_parser().parse_args(["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"])), tmp_path / "serial", serial=True, progress=False)
-        remote = [json.loads((tmp_path / "store" / f"{rec['key']}.json").read_text()) for rec in ser.records]
-        assert strip(remote) == strip(ser.records)
-    finally:
-        t_stop = time.time()
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
-        print(f"\nscheduler/worker stopped in {time.time() - t_stop:.1f} s")
+            deadline = time.time() + 30
+            while not sched_file.exists() and time.time() < deadline:
+                time.sleep(0.1)
+            with Client(scheduler_file=str(sched_file), timeout=30) as c:
+                c.wait_for_workers(1, timeout=30)
+                address = c.scheduler.address
+            args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", address, "--store", str(tmp_path / "store")]
+            args += ["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
+            r = subprocess.run(args, check=False, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+            assert json.loads(r.stdout.splitlines()[0]) == {
+                "total": 2,
+                "skipped_ok": 0,
+                "skipped_failed": 0,
+                "ran": 2,
+                "ok": 1,
+                "failed": 1,
+            }, r.stderr
+            assert f"{address}, 1 workers" in r.stderr
+            assert "must be at least 4, is 2" in r.stderr
+            assert len(list((tmp_path / "remote-cache").glob("*/Artery1D.fmu"))) == 1
+            # the same cases serially: the same records
+            ser = sweep.run_sweep(
+                sweep.cases_from_args(
+                    sweep.build_parser().parse_args(
+                        ["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
+                    )
+                ),
+                tmp_path / "serial",
+                serial=True,
+                progress=False,
+            )
+            remote = [json.loads((tmp_path / "store" / f"{rec['key']}.json").read_text()) for rec in ser.records]
+            assert strip(remote) == strip(ser.records)
+        finally:
+            t_stop = time.time()
+            for p in reversed(procs):
+                p.terminate()
+            for p in procs:
+                p.wait(timeout=30)
+            print(f"\nscheduler/worker stopped in {time.time() - t_stop:.1f} s")
 
 
 def test_dashboard_note_without_bokeh(monkeypatch):
