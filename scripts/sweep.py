@@ -404,11 +404,11 @@ def dashboard_note(client, dashboard_requested=True):
 
 
 def _register_by_value():
-    """Remote workers may not have scripts/ on their path: send this module and common by value."""
+    """Remote workers may not have scripts/ on their path: send this module, common and units by value."""
     try:
         import cloudpickle
 
-        for mod in (sys.modules.get(__name__), common):
+        for mod in (sys.modules.get(__name__), common, common.units):
             if mod is not None and mod.__name__ != "__main__":
                 cloudpickle.register_pickle_by_value(mod)
     except Exception as e:  # noqa: BLE001 -- optional speed-up; the warning says what the workers need instead

@@ -318,6 +318,7 @@ def test_existing_cluster_via_scheduler_option(tmp_path):
             args = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scheduler", address, "--store", str(tmp_path / "store")]
             args += ["--vary", "artery.n_cells=2,40", "--stop", "0.4", "--step", "4e-4", "--measure", "final"]
             r = subprocess.run(args, check=False, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+            assert r.stdout, r.stderr
             assert json.loads(r.stdout.splitlines()[0]) == {
                 "total": 2,
                 "skipped_ok": 0,
