@@ -9,7 +9,7 @@
 //! ```
 //!
 //! The report runs the standalone model from the default x0 to periodic steady state, prints the
-//! beat metrics against the targets of DESIGN.md section 3, the valve timings, and the periodic
+//! beat metrics against the targets of ../shared/DESIGN.md section 3, the valve timings, and the periodic
 //! state at a beat start (the default x0 is that state). `--fit` minimises a weighted least-squares
 //! distance to the targets over a few free parameters (Nelder-Mead on their logarithms) starting
 //! from the defaults, and prints the fitted values to be copied into `CirculationParams::default`.

@@ -161,7 +161,7 @@ fn a_parameter_refused_at_initialisation_is_an_error_with_the_fmu_message() {
     fails_with(&strs(&args), &["wk: ", "returned fmi2Error at t = 0 s", "invalid parameter R_c: must be > 0, is -1"]);
     let mut args = circ_wk_args();
     args.extend(["--set", "circ.C1=0"].map(String::from));
-    fails_with(&strs(&args), &["circ: ", "returned fmi2Error", "parameter C1: must be > 0, got 0"]);
+    fails_with(&strs(&args), &["circ: ", "returned fmi2Error", "parameter C1: must be > 0, is 0"]);
 }
 
 #[test]

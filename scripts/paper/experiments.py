@@ -1,4 +1,4 @@
-"""Reproduces the numerical experiments of the paper (DESIGN.md section 7) with the project's FMUs
+"""Reproduces the numerical experiments of the paper (../shared/DESIGN.md section 7) with the project's FMUs
 and the `cosim` master, writing PNG figures and a JSON of measured numbers per figure.
 
 Usage:

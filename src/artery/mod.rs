@@ -1,5 +1,5 @@
 //! Quasi-1D arterial segment: the paper's Zhou-Fung membrane coupled to cross-section averaged flow
-//! (DESIGN.md section 2), solved implicitly (variable-step BDF2, Newton with an analytic Jacobian,
+//! (../shared/DESIGN.md section 2), solved implicitly (variable-step BDF2, Newton with an analytic Jacobian,
 //! block-tridiagonal solves). Pure Rust, no FMI: the FMU glue calls the [`Artery`] API below.
 //!
 //! - [`physics`]: pure functions (stretches (2.6), Zhou-Fung tensions (2.9), (2.10), stent profile (7.1),
@@ -133,7 +133,7 @@ struct History {
 }
 
 fn check_input(name: &str, v: f64) -> Result<(), ArteryError> {
-    if v.is_finite() { Ok(()) } else { Err(ArteryError::Input { name: name.to_string(), message: format!("must be finite, got {v}") }) }
+    if v.is_finite() { Ok(()) } else { Err(ArteryError::Input { name: name.to_string(), message: format!("must be finite, is {v}") }) }
 }
 
 impl Artery {
@@ -231,7 +231,7 @@ impl Artery {
     pub fn advance(&mut self, h: f64, p_u: f64, q_d: f64) -> Result<(), ArteryError> {
         check_input("h", h)?;
         if !(h > 0.0) {
-            return Err(ArteryError::Input { name: "h".into(), message: format!("step size must be > 0, got {h}") });
+            return Err(ArteryError::Input { name: "h".into(), message: format!("step size must be > 0, is {h}") });
         }
         check_input("p_u", p_u)?;
         check_input("Q_d", q_d)?;

@@ -39,19 +39,15 @@ pub struct ArteryParams {
     pub sigma: f64,
     /// input ramp T_r (s), not in the paper: within one `advance(h, ..)` the inputs go linearly from
     /// the previously applied values to the new ones over the first min(T_r, h) seconds, then stay
-    /// constant. The BDF step evaluates the inputs at its end, so when h <= dt_max (one internal step,
-    /// e.g. the paper's coupling at 1e-4 s) this is exactly zero-order hold. With large
-    /// communication steps it replaces the staircase of held inputs by a continuous, piecewise-linear
-    /// input lagging by h: a step in p_u makes the inlet radius jump, which the discrete free-end
-    /// conditions cannot follow, and staircases of ~5 mmHg steps (fmpy-size steps of 12.8 ms) excite
-    /// oscillations that drive the axial tension at the inlet below zero (see docs/artery-numerics.md).
-    /// 0 = pure zero-order hold always. Default 1 s (i.e. ramp over the whole communication step).
+    /// constant. The BDF step evaluates the inputs at its end, so when h <= dt_max (one internal step)
+    /// this is exactly zero-order hold; with larger communication steps the held staircase becomes a
+    /// continuous, piecewise-linear input lagging by h. 0 = pure zero-order hold always. Default 1 s
+    /// (ramp over the whole communication step). Why, and what it measures: docs/artery-numerics.md
+    /// section 4.
     pub input_ramp: f64,
     /// Kelvin-Voigt wall viscosity eta_w (s), not in the paper: the circumferential tension gets the
-    /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). 1e-4 s removes the
-    /// growing oscillation of stented segments with a mean flow against a reflecting outlet
-    /// (docs/artery-numerics.md section 11) and changes p and R at mid-length of the unstented coupled
-    /// run by < 1e-3 (relative).
+    /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). What it does to
+    /// stented and unstented coupled runs, measured: docs/artery-numerics.md section 11.
     #[serde(default)]
     pub eta_w: f64,
 }
@@ -105,14 +101,14 @@ impl ArteryParams {
         ];
         for (name, v) in reals {
             if !v.is_finite() {
-                return Err(perr(name, format!("must be finite, got {v}")));
+                return Err(perr(name, format!("must be finite, is {v}")));
             }
         }
         if self.n_cells < 4 {
-            return Err(perr("n_cells", format!("must be >= 4, got {}", self.n_cells)));
+            return Err(perr("n_cells", format!("must be at least 4, is {}", self.n_cells)));
         }
         if self.n_cells > 1_000_000 {
-            return Err(perr("n_cells", format!("must be <= 1000000, got {}", self.n_cells)));
+            return Err(perr("n_cells", format!("must be <= 1000000, is {}", self.n_cells)));
         }
         let positive = [
             ("c0", self.c0, "N/m"),
@@ -127,17 +123,17 @@ impl ArteryParams {
         ];
         for (name, v, unit) in positive {
             if !(v > 0.0) {
-                return Err(perr(name, format!("must be > 0, got {v} {unit}").trim_end().to_string()));
+                return Err(perr(name, format!("must be > 0, is {v} {unit}").trim_end().to_string()));
             }
         }
         if !(self.input_ramp >= 0.0) {
-            return Err(perr("input_ramp", format!("must be >= 0, got {} s", self.input_ramp)));
+            return Err(perr("input_ramp", format!("must be >= 0, is {} s", self.input_ramp)));
         }
         if !(self.eta_w >= 0.0) {
-            return Err(perr("eta_w", format!("must be >= 0, got {} s", self.eta_w)));
+            return Err(perr("eta_w", format!("must be >= 0, is {} s", self.eta_w)));
         }
         if !(self.mu >= 0.0) {
-            return Err(perr("mu", format!("must be >= 0, got {} Pa s", self.mu)));
+            return Err(perr("mu", format!("must be >= 0, is {} Pa s", self.mu)));
         }
         let det = self.c1 * self.c2 - self.c3 * self.c3;
         if !(det > 0.0) {
@@ -150,7 +146,7 @@ impl ArteryParams {
             ));
         }
         if !(self.x_star >= 0.0 && self.x_star <= self.length) {
-            return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, got {} m", self.length, self.x_star)));
+            return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, is {} m", self.length, self.x_star)));
         }
         Ok(())
     }

@@ -1,5 +1,5 @@
 //! Closed-loop lumped circulation: six compartments, two ventricles, four ideal-diode valves
-//! (DESIGN.md section 3; the paper's section "Boundary conditions and lumped parameter models" with
+//! (../shared/DESIGN.md section 3; the paper's section "Boundary conditions and lumped parameter models" with
 //! its misprints in (4.1) corrected, and the coupled lines (5.1)-(5.2)).
 //!
 //! Layers:
@@ -149,19 +149,19 @@ impl Circulation {
     /// `time`.
     pub fn advance(&mut self, h: f64, coupling: Option<(f64, f64)>) -> Result<(), CirculationError> {
         if !h.is_finite() || h <= 0.0 {
-            return Err(CirculationError::Input { name: "h".into(), message: format!("step size must be finite and > 0, got {h}") });
+            return Err(CirculationError::Input { name: "h".into(), message: format!("step size must be finite and > 0, is {h}") });
         }
         if let Some((q_u, p_d)) = coupling {
             for (name, v) in [("Q_u", q_u), ("p_d", p_d)] {
                 if !v.is_finite() {
-                    return Err(CirculationError::Input { name: name.into(), message: format!("coupling input must be finite, got {v}") });
+                    return Err(CirculationError::Input { name: name.into(), message: format!("coupling input must be finite, is {v}") });
                 }
             }
         }
         if !self.time.is_finite() {
             return Err(CirculationError::Input {
                 name: "time".into(),
-                message: format!("current time must be finite, got {} (set_time)", self.time),
+                message: format!("current time must be finite, is {} (set_time)", self.time),
             });
         }
         let t_end = self.time + h;

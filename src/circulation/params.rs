@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::CirculationError;
 use crate::units::{ML, ML_PER_MMHG, MMHG, MMHG_PER_ML, MMHG_S_PER_ML, MMHG_S2_PER_ML};
 
-/// Parameters of the six-compartment closed loop with two ventricles (DESIGN.md section 3), in SI:
+/// Parameters of the six-compartment closed loop with two ventricles (../shared/DESIGN.md section 3), in SI:
 /// R in Pa s/m^3, C in m^3/Pa, L in Pa s^2/m^3, E in Pa/m^3, U0 in Pa, V0 in m^3, times in s.
 ///
 /// Field names are the paper's names in lower case (`r_l` is R_l, `es_l` is Es_l, ...). The initial
@@ -264,36 +264,36 @@ impl CirculationParams {
         let bad = |name: &str, message: String| Err(CirculationError::Parameter { name: name.to_string(), message });
         for (name, v) in self.named_values() {
             if !v.is_finite() {
-                return bad(name, format!("must be finite, got {v}"));
+                return bad(name, format!("must be finite, is {v}"));
             }
         }
         for (i, v) in self.x0.iter().enumerate() {
             if !v.is_finite() {
-                return bad(STATE_NAMES[i], format!("initial {} must be finite, got {v}", STATE_DESCRIPTIONS[i]));
+                return bad(STATE_NAMES[i], format!("initial {} must be finite, is {v}", STATE_DESCRIPTIONS[i]));
             }
         }
         for (name, v) in self.named_values() {
             let strictly_positive = matches!(name.as_bytes()[0], b'R' | b'C' | b'L') && name != "R_l" && name != "R_r";
             if strictly_positive && v <= 0.0 {
-                return bad(name, format!("must be > 0, got {v}"));
+                return bad(name, format!("must be > 0, is {v}"));
             }
             let non_negative = matches!(name, "R_l" | "R_r" | "U0_l" | "Es_l" | "Ed_l" | "V0_l" | "U0_r" | "Es_r" | "Ed_r" | "V0_r");
             if non_negative && v < 0.0 {
-                return bad(name, format!("must be >= 0, got {v}"));
+                return bad(name, format!("must be >= 0, is {v}"));
             }
         }
         if self.t_c <= 0.0 {
-            return bad("t_c", format!("cardiac period must be > 0, got {} s", self.t_c));
+            return bad("t_c", format!("cardiac period must be > 0, is {} s", self.t_c));
         }
         if self.t_s <= 0.0 || self.t_s >= self.t_c {
-            return bad("t_s", format!("systole duration must satisfy 0 < t_s < t_c = {} s, got {} s", self.t_c, self.t_s));
+            return bad("t_s", format!("systole duration must satisfy 0 < t_s < t_c = {} s, is {} s", self.t_c, self.t_s));
         }
         if self.dt_max <= 0.0 {
-            return bad("dt_max", format!("internal step must be > 0, got {} s", self.dt_max));
+            return bad("dt_max", format!("internal step must be > 0, is {} s", self.dt_max));
         }
         for i in [5, 11] {
             if self.x0[i] < 0.0 {
-                return bad(STATE_NAMES[i], format!("initial {} must be >= 0, got {} m^3", STATE_DESCRIPTIONS[i], self.x0[i]));
+                return bad(STATE_NAMES[i], format!("initial {} must be >= 0, is {} m^3", STATE_DESCRIPTIONS[i], self.x0[i]));
             }
         }
         Ok(())

@@ -1,5 +1,5 @@
 //! Physics of the closed loop: pure functions of (parameters, time, state). The equations are
-//! DESIGN.md section 3 (the corrected (4.1)), the ventricle law (4.3)-(4.4) and the coupled lines
+//! ../shared/DESIGN.md section 3 (the corrected (4.1)), the ventricle law (4.3)-(4.4) and the coupled lines
 //! (5.1)-(5.2). Nothing here knows about time stepping.
 
 use super::CirculationParams;

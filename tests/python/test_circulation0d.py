@@ -1,5 +1,5 @@
 """Circulation0D run by fmpy's own driver, standalone, against the physiological targets of
-DESIGN.md section 3 (the ranges the default parameter set is calibrated to)."""
+../shared/DESIGN.md section 3 (the ranges the default parameter set is calibrated to)."""
 
 import numpy as np
 import pytest
