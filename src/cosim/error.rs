@@ -14,6 +14,9 @@ pub enum CosimError {
     /// The file is not a usable FMU archive (not a zip, no modelDescription.xml, ...).
     #[error("{}: not a valid FMU: {message}", path.display())]
     NotAnFmu { path: PathBuf, message: String },
+    /// The file is not a usable SSP archive (not a zip, an entry that escapes, no SystemStructure.ssd).
+    #[error("{}: not a valid SSP archive: {message}", path.display())]
+    NotAnSsp { path: PathBuf, message: String },
     /// A malformed XML file or a required element/attribute missing, with its line.
     #[error("{file}:{line}: {message}")]
     Xml { file: String, line: usize, message: String },

@@ -12,6 +12,7 @@ use fmi_sys::fmi2::*;
 use super::error::{CosimError, Result};
 use super::logging;
 use super::md::ModelDescription;
+use super::python;
 
 /// The platform folder this master loads binaries from.
 pub const PLATFORM: &str = "linux64";
@@ -50,17 +51,11 @@ macro_rules! require_symbols {
 impl Fmu {
     /// Unzips and loads the FMU at `path`.
     pub fn load(path: &Path) -> Result<Arc<Fmu>> {
-        if !path.exists() {
-            return Err(CosimError::MissingFile { path: path.to_path_buf() });
-        }
         let not_fmu = |message: String| CosimError::NotAnFmu { path: path.to_path_buf(), message };
-        let file = std::fs::File::open(path).map_err(|e| CosimError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| not_fmu(format!("not a zip archive ({e})")))?;
-        let dir = tempfile::Builder::new()
-            .prefix("cosim-fmu-")
-            .tempdir()
-            .map_err(|e| CosimError::Io { path: std::env::temp_dir(), message: format!("cannot create a temporary folder: {e}") })?;
-        zip.extract(dir.path()).map_err(|e| not_fmu(format!("cannot unpack the archive: {e}")))?;
+        let dir = unpack(path, "cosim-fmu-").map_err(|e| match e {
+            Unpack::Io(e) => e,
+            Unpack::Bad(message) => not_fmu(message),
+        })?;
 
         let md_path = dir.path().join("modelDescription.xml");
         if !md_path.is_file() {
@@ -85,9 +80,32 @@ impl Fmu {
             found.sort();
             return Err(CosimError::NoBinary { path: path.to_path_buf(), expected: rel, found });
         }
+        // A binary that embeds Python (pythonfmu) needs libpython loaded with global visibility
+        // first: when the archive's layout says so, before loading; else when loading fails with an
+        // undefined Python symbol (src/cosim/python.rs).
+        let load_err = |message: String| CosimError::Load { path: path.to_path_buf(), message };
+        let needs_python = python::needs_libpython(dir.path());
+        if let Some(reason) = &needs_python {
+            let lib = python::ensure_libpython(reason).map_err(load_err)?;
+            log::debug!(target: "cosim", "{}: {reason}: using {lib}", path.display());
+        }
         // SAFETY: loading a shared library runs its initialisers; an FMU is trusted code by nature.
-        let binding =
-            unsafe { Fmi2Binding::new(&so) }.map_err(|e| CosimError::Load { path: path.to_path_buf(), message: e.to_string() })?;
+        let binding = match unsafe { Fmi2Binding::new(&so) } {
+            Ok(b) => b,
+            Err(e) => {
+                let message = e.to_string();
+                match python::undefined_python_symbol(&message) {
+                    Some(sym) if needs_python.is_none() => {
+                        let reason = format!("its binary has the undefined symbol {sym}");
+                        let lib = python::ensure_libpython(&reason).map_err(load_err)?;
+                        log::debug!(target: "cosim", "{}: {reason}: using {lib}", path.display());
+                        // SAFETY: as above.
+                        unsafe { Fmi2Binding::new(&so) }.map_err(|e| load_err(format!("{e} (after loading {lib})")))?
+                    }
+                    _ => return Err(load_err(message)),
+                }
+            }
+        };
         require_symbols!(
             binding,
             path,
@@ -114,6 +132,74 @@ impl Fmu {
     pub fn unpacked_dir(&self) -> &Path {
         self._dir.path()
     }
+}
+
+/// Why [`unpack`] failed: the file could not be read or a folder made ([`CosimError`] as is), or the
+/// archive is not acceptable (the message says why; the caller names the kind of archive).
+pub enum Unpack {
+    Io(CosimError),
+    Bad(String),
+}
+
+/// Where a symbolic link entry at `entry` (a relative path inside the archive) pointing to `target`
+/// ends up, lexically; `None` when it leaves the archive's folder or is absolute.
+fn link_destination(entry: &Path, target: &str) -> Option<PathBuf> {
+    let target = Path::new(target);
+    if target.is_absolute() {
+        return None;
+    }
+    let mut parts: Vec<std::ffi::OsString> = entry.parent().map(|p| p.iter().map(|c| c.to_os_string()).collect()).unwrap_or_default();
+    for c in target.components() {
+        match c {
+            std::path::Component::Normal(n) => parts.push(n.to_os_string()),
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                parts.pop()?;
+            }
+            _ => return None,
+        }
+    }
+    Some(parts.iter().collect())
+}
+
+/// Unzips the archive at `path` (an FMU or an SSP) into a new temporary folder, refusing entries that
+/// would be written outside it: a name with `..` that climbs out of the folder, an absolute name, or
+/// a symbolic link whose target is absolute or climbs out. Every entry is checked before anything is
+/// written, and each refusal names the entry; the zip crate's own extraction checks the same again.
+pub fn unpack(path: &Path, prefix: &str) -> Result<tempfile::TempDir, Unpack> {
+    if !path.exists() {
+        return Err(Unpack::Io(CosimError::MissingFile { path: path.to_path_buf() }));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| Unpack::Io(CosimError::Io { path: path.to_path_buf(), message: e.to_string() }))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| Unpack::Bad(format!("not a zip archive ({e})")))?;
+    for i in 0..zip.len() {
+        let mut entry = zip.by_index(i).map_err(|e| Unpack::Bad(format!("cannot read entry {i} of the archive: {e}")))?;
+        let name = entry.name().map(|n| n.to_string()).unwrap_or_else(|_| format!("#{i}"));
+        let Some(rel) = entry.enclosed_name() else {
+            let why = if name.starts_with('/') || name.starts_with('\\') || name.get(1..3) == Some(":\\") {
+                "an absolute path"
+            } else {
+                "a path that leaves the folder it is unpacked to"
+            };
+            return Err(Unpack::Bad(format!("the archive entry `{name}` is {why}: refused (path traversal)")));
+        };
+        if entry.is_symlink() {
+            let mut target = String::new();
+            std::io::Read::read_to_string(&mut entry, &mut target)
+                .map_err(|e| Unpack::Bad(format!("cannot read the target of the symbolic link `{name}`: {e}")))?;
+            if link_destination(&rel, &target).is_none() {
+                return Err(Unpack::Bad(format!(
+                    "the archive entry `{name}` is a symbolic link to `{target}`, outside the archive: refused"
+                )));
+            }
+        }
+    }
+    let dir = tempfile::Builder::new().prefix(prefix).tempdir().map_err(|e| {
+        Unpack::Io(CosimError::Io { path: std::env::temp_dir(), message: format!("cannot create a temporary folder: {e}") })
+    })?;
+    zip.extract(dir.path()).map_err(|e| Unpack::Bad(format!("cannot unpack the archive: {e}")))?;
+    Ok(dir)
 }
 
 #[allow(non_upper_case_globals)]

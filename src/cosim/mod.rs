@@ -3,7 +3,9 @@
 //!
 //! - [`fmu`]: unzip, read the model description, load the binary (fmi-sys/libloading), and a safe
 //!   [`fmu::Instance`] over the C API;
-//! - [`md`] and [`xmltree`]: the tolerant modelDescription.xml reader; [`ssd`]: SSP 1.0 `.ssd` files;
+//! - [`md`] and [`xmltree`]: the tolerant modelDescription.xml reader; [`ssd`]: SSP 1.0 `.ssd` files
+//!   and `.ssp` archives (read and written);
+//! - [`python`]: libpython loaded with global visibility for FMUs that embed Python (pythonfmu);
 //! - [`system`]: FMUs, connections (by name, explicit, or from an .ssd), values to set, stepping
 //!   order, with every name and unit checked;
 //! - [`master`]: initialisation and the coupling algorithms, CSV output and the run summary;
@@ -17,6 +19,7 @@ pub mod fmu;
 pub mod logging;
 pub mod master;
 pub mod md;
+pub mod python;
 pub mod ssd;
 pub mod system;
 pub mod xmltree;
