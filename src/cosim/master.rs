@@ -125,15 +125,39 @@ impl fmt::Display for Summary {
     }
 }
 
-/// The exchange plan of one FMU: which connected outputs it owns, which inputs it takes.
+/// Connected variables of one base type: value references, their slots in the master's value
+/// table, and the buffer the C calls read or write.
+struct Typed<T> {
+    vrs: Vec<u32>,
+    slots: Vec<usize>,
+    buf: Vec<T>,
+}
+
+impl<T> Default for Typed<T> {
+    fn default() -> Self {
+        Typed { vrs: Vec::new(), slots: Vec::new(), buf: Vec::new() }
+    }
+}
+
+impl<T: Default + Clone> Typed<T> {
+    fn push(&mut self, vr: u32, slot: usize) {
+        self.vrs.push(vr);
+        self.slots.push(slot);
+        self.buf.push(T::default());
+    }
+}
+
+/// The exchange plan of one FMU: which connected outputs it owns, which inputs it takes, by type.
+/// The master's value table holds every exchanged value as f64 (an Integer is exact in it, a
+/// Boolean is 0 or 1).
 #[derive(Default)]
 struct Port {
-    out_vrs: Vec<u32>,
-    out_slots: Vec<usize>,
-    out_buf: Vec<f64>,
-    in_vrs: Vec<u32>,
-    in_slots: Vec<usize>,
-    in_buf: Vec<f64>,
+    out_real: Typed<f64>,
+    out_int: Typed<i32>,
+    out_bool: Typed<i32>,
+    in_real: Typed<f64>,
+    in_int: Typed<i32>,
+    in_bool: Typed<i32>,
     rec_real: (Vec<u32>, Vec<usize>, Vec<f64>),
     rec_int: (Vec<u32>, Vec<usize>, Vec<i32>),
     rec_bool: (Vec<u32>, Vec<usize>, Vec<i32>),
@@ -195,23 +219,28 @@ impl Master {
         steps_of(&opts)?;
         let n = system.fmus.len();
         let mut ports: Vec<Port> = (0..n).map(|_| Port::default()).collect();
-        let mut slots: Vec<(usize, u32)> = Vec::new();
+        // one slot per connected output (value references are unique per type only)
+        let mut slots: Vec<(usize, u32, VarType)> = Vec::new();
         for c in &system.connections {
-            let s = match slots.iter().position(|&x| x == (c.from, c.from_vr)) {
+            let s = match slots.iter().position(|&x| x == (c.from, c.from_vr, c.ty)) {
                 Some(s) => s,
                 None => {
-                    slots.push((c.from, c.from_vr));
-                    ports[c.from].out_vrs.push(c.from_vr);
-                    ports[c.from].out_slots.push(slots.len() - 1);
+                    slots.push((c.from, c.from_vr, c.ty));
+                    let p = &mut ports[c.from];
+                    match c.ty {
+                        VarType::Integer => p.out_int.push(c.from_vr, slots.len() - 1),
+                        VarType::Boolean => p.out_bool.push(c.from_vr, slots.len() - 1),
+                        _ => p.out_real.push(c.from_vr, slots.len() - 1),
+                    }
                     slots.len() - 1
                 }
             };
-            ports[c.to].in_vrs.push(c.to_vr);
-            ports[c.to].in_slots.push(s);
-        }
-        for p in ports.iter_mut() {
-            p.out_buf = vec![0.0; p.out_vrs.len()];
-            p.in_buf = vec![0.0; p.in_vrs.len()];
+            let p = &mut ports[c.to];
+            match c.ty {
+                VarType::Integer => p.in_int.push(c.to_vr, s),
+                VarType::Boolean => p.in_bool.push(c.to_vr, s),
+                _ => p.in_real.push(c.to_vr, s),
+            }
         }
 
         // Recorded variables.
@@ -296,19 +325,62 @@ impl Master {
 
     fn set_inputs(&mut self, k: usize, src: &[f64]) -> Result<()> {
         let p = &mut self.ports[k];
-        for (b, &s) in p.in_buf.iter_mut().zip(&p.in_slots) {
+        let inst = &mut self.instances[k];
+        for (b, &s) in p.in_real.buf.iter_mut().zip(&p.in_real.slots) {
             *b = src[s];
         }
-        self.instances[k].set_real(&p.in_vrs, &p.in_buf)
+        inst.set_real(&p.in_real.vrs, &p.in_real.buf)?;
+        if !p.in_int.vrs.is_empty() {
+            for (b, &s) in p.in_int.buf.iter_mut().zip(&p.in_int.slots) {
+                *b = src[s] as i32;
+            }
+            inst.set_integer(&p.in_int.vrs, &p.in_int.buf)?;
+        }
+        if !p.in_bool.vrs.is_empty() {
+            for (b, &s) in p.in_bool.buf.iter_mut().zip(&p.in_bool.slots) {
+                *b = (src[s] != 0.0) as i32;
+            }
+            inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
+        }
+        Ok(())
     }
 
     fn get_outputs(&mut self, k: usize) -> Result<()> {
         let p = &mut self.ports[k];
-        self.instances[k].get_real(&p.out_vrs, &mut p.out_buf)?;
-        for (&v, &s) in p.out_buf.iter().zip(&p.out_slots) {
+        let inst = &mut self.instances[k];
+        inst.get_real(&p.out_real.vrs, &mut p.out_real.buf)?;
+        for (&v, &s) in p.out_real.buf.iter().zip(&p.out_real.slots) {
             self.values[s] = v;
         }
+        if !p.out_int.vrs.is_empty() {
+            inst.get_integer(&p.out_int.vrs, &mut p.out_int.buf)?;
+            for (&v, &s) in p.out_int.buf.iter().zip(&p.out_int.slots) {
+                self.values[s] = v as f64;
+            }
+        }
+        if !p.out_bool.vrs.is_empty() {
+            inst.get_boolean(&p.out_bool.vrs, &mut p.out_bool.buf)?;
+            for (&v, &s) in p.out_bool.buf.iter().zip(&p.out_bool.slots) {
+                self.values[s] = if v != 0 { 1.0 } else { 0.0 };
+            }
+        }
         Ok(())
+    }
+
+    /// The slot of a connection's source output.
+    fn slot_of(&self, c: &super::system::Connection) -> Option<usize> {
+        let p = &self.ports[c.from];
+        let t = match c.ty {
+            VarType::Integer => &p.out_int.vrs,
+            VarType::Boolean => &p.out_bool.vrs,
+            _ => &p.out_real.vrs,
+        };
+        let j = t.iter().position(|&v| v == c.from_vr)?;
+        Some(match c.ty {
+            VarType::Integer => p.out_int.slots[j],
+            VarType::Boolean => p.out_bool.slots[j],
+            _ => p.out_real.slots[j],
+        })
     }
 
     /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
@@ -339,17 +411,22 @@ impl Master {
         let order = self.system.order.clone();
         let mut done: Vec<usize> = Vec::new();
         for &k in &order {
-            // inputs whose source is already initialised
-            let mut vrs = Vec::new();
-            let mut vals = Vec::new();
+            // inputs whose source is already initialised, by type
+            let (mut real, mut int, mut boolean) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
             for c in self.system.connections.iter().filter(|c| c.to == k && done.contains(&c.from)) {
-                let s = self.ports[c.from].out_vrs.iter().position(|&v| v == c.from_vr).map(|j| self.ports[c.from].out_slots[j]);
-                if let Some(s) = s {
-                    vrs.push(c.to_vr);
-                    vals.push(self.values[s]);
+                if let Some(s) = self.slot_of(c) {
+                    let x = self.values[s];
+                    match c.ty {
+                        VarType::Integer => (int.0.push(c.to_vr), int.1.push(x as i32)),
+                        VarType::Boolean => (boolean.0.push(c.to_vr), boolean.1.push((x != 0.0) as i32)),
+                        _ => (real.0.push(c.to_vr), real.1.push(x)),
+                    };
                 }
             }
-            self.instances[k].set_real(&vrs, &vals)?;
+            let inst = &mut self.instances[k];
+            inst.set_real(&real.0, &real.1)?;
+            inst.set_integer(&int.0, &int.1)?;
+            inst.set_boolean(&boolean.0, &boolean.1)?;
             self.get_outputs(k)?;
             done.push(k);
         }

@@ -44,7 +44,8 @@ impl SystemSpec {
     }
 }
 
-/// One resolved connection: output `from.from_vr` feeds input `to.to_vr` (Real).
+/// One resolved connection: output `from.from_vr` feeds input `to.to_vr`, both of type `ty` (Real,
+/// Integer or Boolean).
 #[derive(Clone, Debug)]
 pub struct Connection {
     pub from: usize,
@@ -53,6 +54,7 @@ pub struct Connection {
     pub to: usize,
     pub to_var: String,
     pub to_vr: u32,
+    pub ty: VarType,
 }
 
 /// A value for `--set`.
@@ -175,9 +177,17 @@ impl System {
 
     fn check_pair(&self, from: usize, fv: &ScalarVariable, to: usize, tv: &ScalarVariable, context: &str) -> Result<()> {
         let (a, b) = (format!("{}.{}", self.names[from], fv.name), format!("{}.{}", self.names[to], tv.name));
-        if fv.ty != VarType::Real || tv.ty != VarType::Real {
+        for (r, v) in [(&a, fv), (&b, tv)] {
+            if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+                return Err(CosimError::Config(format!(
+                    "{context}: {r} is a {} variable; only Real, Integer and Boolean variables can be connected",
+                    v.ty.as_str()
+                )));
+            }
+        }
+        if fv.ty != tv.ty {
             return Err(CosimError::Config(format!(
-                "{context}: {a} ({}) -> {b} ({}): only Real variables can be connected",
+                "{context}: type mismatch: {a} is {} but {b} is {}; a connection joins variables of the same type",
                 fv.ty.as_str(),
                 tv.ty.as_str()
             )));
@@ -207,6 +217,7 @@ impl System {
             to,
             to_var: tv.name.clone(),
             to_vr: tv.value_reference,
+            ty: fv.ty,
         });
     }
 
