@@ -224,3 +224,118 @@ fn an_fmu_returning_error_is_reported_with_its_message() {
         &["wk: fmi2GetReal returned fmi2Error at t = 0 s: fmi2GetReal: unknown Real value reference 99."],
     );
 }
+
+/// What an archive gets beside its normal entries.
+enum Evil {
+    File(String),
+    Symlink(&'static str, &'static str),
+}
+
+/// An FMU archive (`ssp` false: the Windkessel FMU's entries) or an SSP archive (`ssp` true: a
+/// SystemStructure.ssd with the Windkessel FMU under resources/) with one `evil` entry added.
+fn evil_archive(dst: &std::path::Path, ssp: bool, evil: Evil) {
+    use std::io::Write;
+    let opts = zip::write::SimpleFileOptions::default();
+    let mut z = zip::ZipWriter::new(std::fs::File::create(dst).unwrap());
+    if ssp {
+        z.start_file("SystemStructure.ssd", opts).unwrap();
+        z.write_all(
+            br#"<?xml version="1.0"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="s">
+  <ssd:System name="root"><ssd:Elements>
+    <ssd:Component name="wk" source="resources/Windkessel.fmu" type="application/x-fmu-sharedlibrary"/>
+  </ssd:Elements></ssd:System>
+</ssd:SystemStructureDescription>"#,
+        )
+        .unwrap();
+        z.start_file("resources/Windkessel.fmu", opts).unwrap();
+        z.write_all(&std::fs::read(fmu("Windkessel")).unwrap()).unwrap();
+    } else {
+        let mut zin = zip::ZipArchive::new(std::fs::File::open(fmu("Windkessel")).unwrap()).unwrap();
+        for i in 0..zin.len() {
+            let f = zin.by_index(i).unwrap();
+            z.raw_copy_file(f).unwrap();
+        }
+    }
+    match evil {
+        Evil::File(name) => {
+            z.start_file(name, opts).unwrap();
+            z.write_all(b"written outside").unwrap();
+        }
+        Evil::Symlink(name, target) => z.add_symlink(name, target, opts).unwrap(),
+    }
+    z.finish().unwrap();
+}
+
+#[test]
+fn archives_with_escaping_entries_are_refused_fmu_and_ssp() {
+    let dir = tempfile::tempdir().unwrap();
+    // the unpack folder is a fresh folder in the temporary directory: `../NAME` would land beside it
+    let climb = format!("../cosim-traversal-test-{}", std::process::id());
+    let landed = std::env::temp_dir().join(&climb[3..]);
+    for (ssp, kind, ext) in [(false, "not a valid FMU", "fmu"), (true, "not a valid SSP archive", "ssp")] {
+        let cases: Vec<(Evil, String)> = vec![
+            (
+                Evil::File(climb.clone()),
+                format!("the archive entry `{climb}` is a path that leaves the folder it is unpacked to: refused (path traversal)"),
+            ),
+            (Evil::File("resources/../../x".into()), "the archive entry `resources/../../x` is a path that leaves the folder".into()),
+            (Evil::File("/tmp/cosim-absolute".into()), "the archive entry `/tmp/cosim-absolute` is an absolute path: refused".into()),
+            (
+                Evil::Symlink("resources/up", "../../outside"),
+                "the archive entry `resources/up` is a symbolic link to `../../outside`, outside the archive: refused".into(),
+            ),
+            (Evil::Symlink("etc", "/etc"), "the archive entry `etc` is a symbolic link to `/etc`, outside the archive: refused".into()),
+        ];
+        for (i, (evil, message)) in cases.into_iter().enumerate() {
+            let p = dir.path().join(format!("evil{i}.{ext}"));
+            evil_archive(&p, ssp, evil);
+            let expected = format!("evil{i}.{ext}: {kind}: {message}");
+            if ssp {
+                fails_with(&["--ssd", p.to_str().unwrap()], &[&expected]);
+            } else {
+                fails_with(&[&format!("a={}", p.display())], &[&expected]);
+            }
+            assert!(!landed.exists(), "{} was written", landed.display());
+        }
+    }
+    // a symbolic link that stays inside is accepted (the system runs)
+    let p = dir.path().join("inside.ssp");
+    evil_archive(&p, true, Evil::Symlink("resources/same.fmu", "Windkessel.fmu"));
+    let o = cosim(&["--ssd", p.to_str().unwrap(), "--stop", "0.01", "--out", dir.path().join("o.csv").to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+}
+
+#[test]
+fn ssp_without_system_structure_or_with_a_source_outside() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("empty.ssp");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+    z.start_file("resources/readme.txt", zip::write::SimpleFileOptions::default()).unwrap();
+    z.write_all(b"no ssd").unwrap();
+    z.finish().unwrap();
+    fails_with(
+        &["--ssd", p.to_str().unwrap()],
+        &["empty.ssp: not a valid SSP archive: the archive has no SystemStructure.ssd at its root"],
+    );
+
+    // an .ssp whose component refers to a file beside the archive, not in it
+    std::fs::copy(fmu("Windkessel"), dir.path().join("Windkessel.fmu")).unwrap();
+    let p = dir.path().join("outside.ssp");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+    z.start_file("SystemStructure.ssd", zip::write::SimpleFileOptions::default()).unwrap();
+    z.write_all(
+        br#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="s">
+  <ssd:System name="root"><ssd:Elements>
+    <ssd:Component name="wk" source="../Windkessel.fmu"/>
+  </ssd:Elements></ssd:System>
+</ssd:SystemStructureDescription>"#,
+    )
+    .unwrap();
+    z.finish().unwrap();
+    fails_with(
+        &["--ssd", p.to_str().unwrap()],
+        &["outside.ssp!SystemStructure.ssd:3: component wk: source `../Windkessel.fmu` lies outside the archive: refused"],
+    );
+}

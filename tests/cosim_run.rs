@@ -355,3 +355,30 @@ fn info_lists_the_variables_of_an_fmu() {
     assert_eq!(o.code, Some(1));
     assert!(o.stderr.contains("/nonexistent.fmu: no such file"));
 }
+
+#[test]
+fn write_ssp_then_read_it_back_gives_the_same_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ssp, a, b) = (dir.path().join("system.ssp"), dir.path().join("a.csv"), dir.path().join("b.csv"));
+    let mut args = circ_wk_args();
+    args.extend(["--set", "wk.R_c=1.1e7", "--set", "circ.coupled=true", "--stop", "0.2", "--step", "1e-3"].map(String::from));
+    let mut first = args.clone();
+    first.extend(["--write-ssp", ssp.to_str().unwrap(), "--out", a.to_str().unwrap()].map(String::from));
+    let o = cosim(&strs(&first));
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stderr.contains(&format!("wrote the system to {}", ssp.display())), "{}", o.stderr);
+    // the archive: the .ssd and both FMUs
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+    let mut names: Vec<String> = z.file_names().map(|n| n.unwrap().to_string()).collect();
+    names.sort();
+    assert_eq!(names, ["SystemStructure.ssd", "resources/Circulation0D.fmu", "resources/Windkessel.fmu"]);
+    let mut ssd = String::new();
+    std::io::Read::read_to_string(&mut z.by_name("SystemStructure.ssd").unwrap(), &mut ssd).unwrap();
+    assert!(ssd.contains(r#"<ssv:Parameter name="R_c"><ssv:Real value="11000000.0"/></ssv:Parameter>"#), "{ssd}");
+    assert!(ssd.contains(r#"<ssv:Parameter name="coupled"><ssv:Boolean value="true"/></ssv:Parameter>"#), "{ssd}");
+    assert!(ssd.contains(r#"<ssd:Connection startElement="circ" startConnector="p_u" endElement="wk" endConnector="p_d"/>"#), "{ssd}");
+    // the archive alone (nothing else on the command line) runs the very system
+    let o = cosim(&["--ssd", ssp.to_str().unwrap(), "--stop", "0.2", "--step", "1e-3", "--out", b.to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
+}

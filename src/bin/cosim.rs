@@ -1,9 +1,10 @@
 //! `cosim`: a small FMI 2.0 co-simulation master.
 //!
 //! ```text
-//! cosim run NAME=PATH.fmu [NAME=PATH.fmu ...] [--connect A.x=B.y ...] [--ssd FILE]
+//! cosim run NAME=PATH.fmu [NAME=PATH.fmu ...] [--connect A.x=B.y ...] [--ssd FILE.ssd|FILE.ssp]
 //!           [--set NAME.var=value ...] [--stop T] [--step H]
 //!           [--algorithm gauss-seidel|jacobi|iterative] [--record NAME.var,...] [--out FILE.csv]
+//!           [--write-ssp FILE.ssp]
 //! cosim info PATH.fmu
 //! ```
 //! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
@@ -43,9 +44,13 @@ struct RunArgs {
     /// to the output of the same name of another FMU.
     #[arg(long = "connect", value_name = "A.x=B.y")]
     connect: Vec<String>,
-    /// An SSP 1.0 system structure file (.ssd): components, connections, parameter values.
-    #[arg(long, value_name = "FILE")]
+    /// An SSP 1.0 system: a bare .ssd or an .ssp archive (components, connections, parameter values).
+    #[arg(long, visible_alias = "ssp", value_name = "FILE")]
     ssd: Option<PathBuf>,
+    /// Write the system this run uses (its FMUs, connections, values set, start, stop and step) as
+    /// an SSP 1.0 archive, before running.
+    #[arg(long, value_name = "FILE.ssp")]
+    write_ssp: Option<PathBuf>,
     /// Set a parameter or start value before initialisation, NAME.var=value (SI units).
     #[arg(long = "set", value_name = "NAME.var=value")]
     set: Vec<String>,
@@ -118,6 +123,12 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
     if !a.quiet {
         for w in &system.warnings {
             eprintln!("cosim: warning: {w}");
+        }
+    }
+    if let Some(p) = &a.write_ssp {
+        artery_cosim::cosim::ssd::write_ssp(&system, 0.0, a.stop, a.step, p)?;
+        if !a.quiet {
+            eprintln!("cosim: wrote the system to {}", p.display());
         }
     }
     let opts = RunOptions {

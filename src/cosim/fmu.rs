@@ -141,9 +141,10 @@ pub enum Unpack {
     Bad(String),
 }
 
-/// Where a symbolic link entry at `entry` (a relative path inside the archive) pointing to `target`
-/// ends up, lexically; `None` when it leaves the archive's folder or is absolute.
-fn link_destination(entry: &Path, target: &str) -> Option<PathBuf> {
+/// Where a reference `target` made from the file `entry` (a relative path inside an archive: a
+/// symbolic link entry, or the .ssd of an .ssp) ends up, lexically; `None` when it leaves the
+/// archive's folder or is absolute.
+pub fn enclosed(entry: &Path, target: &str) -> Option<PathBuf> {
     let target = Path::new(target);
     if target.is_absolute() {
         return None;
@@ -170,25 +171,26 @@ pub fn unpack(path: &Path, prefix: &str) -> Result<tempfile::TempDir, Unpack> {
     if !path.exists() {
         return Err(Unpack::Io(CosimError::MissingFile { path: path.to_path_buf() }));
     }
-    let file =
-        std::fs::File::open(path).map_err(|e| Unpack::Io(CosimError::Io { path: path.to_path_buf(), message: e.to_string() }))?;
+    let file = std::fs::File::open(path).map_err(|e| Unpack::Io(CosimError::Io { path: path.to_path_buf(), message: e.to_string() }))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| Unpack::Bad(format!("not a zip archive ({e})")))?;
     for i in 0..zip.len() {
         let mut entry = zip.by_index(i).map_err(|e| Unpack::Bad(format!("cannot read entry {i} of the archive: {e}")))?;
         let name = entry.name().map(|n| n.to_string()).unwrap_or_else(|_| format!("#{i}"));
+        // (the zip crate would unpack `/x` as `x`, inside; an absolute name is refused all the same)
+        let absolute = name.starts_with('/') || name.starts_with('\\') || name.get(1..3) == Some(":\\") || name.get(1..3) == Some(":/");
+        if absolute {
+            return Err(Unpack::Bad(format!("the archive entry `{name}` is an absolute path: refused")));
+        }
         let Some(rel) = entry.enclosed_name() else {
-            let why = if name.starts_with('/') || name.starts_with('\\') || name.get(1..3) == Some(":\\") {
-                "an absolute path"
-            } else {
-                "a path that leaves the folder it is unpacked to"
-            };
-            return Err(Unpack::Bad(format!("the archive entry `{name}` is {why}: refused (path traversal)")));
+            return Err(Unpack::Bad(format!(
+                "the archive entry `{name}` is a path that leaves the folder it is unpacked to: refused (path traversal)"
+            )));
         };
         if entry.is_symlink() {
             let mut target = String::new();
             std::io::Read::read_to_string(&mut entry, &mut target)
                 .map_err(|e| Unpack::Bad(format!("cannot read the target of the symbolic link `{name}`: {e}")))?;
-            if link_destination(&rel, &target).is_none() {
+            if enclosed(&rel, &target).is_none() {
                 return Err(Unpack::Bad(format!(
                     "the archive entry `{name}` is a symbolic link to `{target}`, outside the archive: refused"
                 )));

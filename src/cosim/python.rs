@@ -30,7 +30,9 @@ static LOADED: Mutex<Option<(String, Option<Library>)>> = Mutex::new(None);
 /// Why the FMU unpacked at `dir` needs libpython before its binary is loaded, if its layout says so.
 pub fn needs_libpython(dir: &Path) -> Option<String> {
     let marker = dir.join("resources").join("slavemodule.txt");
-    marker.is_file().then(|| "it was built with pythonfmu (resources/slavemodule.txt), whose binary uses libpython without linking it".into())
+    marker
+        .is_file()
+        .then(|| "it was built with pythonfmu (resources/slavemodule.txt), whose binary uses libpython without linking it".into())
 }
 
 /// The Python symbol named in a loader error such as `undefined symbol: _Py_NoneStruct`.
@@ -56,7 +58,8 @@ fn candidates(asked: &mut Vec<String>) -> Vec<String> {
         Some(p) => vec![p.to_string_lossy().into_owned()],
         None => vec!["python3".into(), "python".into()],
     };
-    let script = "import sysconfig as s\nfor k in ('LIBDIR', 'INSTSONAME', 'LDLIBRARY', 'Py_ENABLE_SHARED'): print(s.get_config_var(k) or '')";
+    let script =
+        "import sysconfig as s\nfor k in ('LIBDIR', 'INSTSONAME', 'LDLIBRARY', 'Py_ENABLE_SHARED'): print(s.get_config_var(k) or '')";
     for py in interpreters {
         match Command::new(&py).args(["-c", script]).output() {
             Ok(o) if o.status.success() => {
@@ -123,14 +126,18 @@ pub fn ensure_libpython(reason: &str) -> Result<String, String> {
         }
     }
     let how = if std::env::var_os("COSIM_LIBPYTHON").is_some() {
-        "COSIM_LIBPYTHON names a libpython that cannot be loaded; point it to the libpython3.N.so.1.0 of the Python the FMU was built with".to_string()
+        "COSIM_LIBPYTHON names a libpython that cannot be loaded; point it to the libpython3.N.so.1.0 of the Python the FMU was built with"
+            .to_string()
     } else {
         format!(
             "interpreters asked: {}; install a Python with a shared libpython (Debian: libpython3-dev) or set COSIM_LIBPYTHON=/path/to/libpython3.N.so.1.0",
             if asked.is_empty() { "none".into() } else { asked.join(", ") }
         )
     };
-    Err(format!("the FMU needs libpython loaded with global visibility ({reason}), but none could be loaded; tried: {}; {how}", tried.join(", ")))
+    Err(format!(
+        "the FMU needs libpython loaded with global visibility ({reason}), but none could be loaded; tried: {}; {how}",
+        tried.join(", ")
+    ))
 }
 
 #[cfg(test)]

@@ -21,14 +21,23 @@ pub struct SystemSpec {
     pub sets: Vec<(String, String)>,
     /// An explicit stepping order (FMU names), if given.
     pub order: Option<Vec<String>>,
+    /// Unpacked .ssp archives the FMU paths point into (kept until the FMUs are loaded).
+    pub archives: Vec<std::sync::Arc<tempfile::TempDir>>,
 }
 
 impl SystemSpec {
-    /// Adds the components, connections and parameter values of an SSP 1.0 `.ssd` file. FMUs already
-    /// named on the command line keep their path; the .ssd's parameter values come before the
-    /// command line's `--set`, so the command line wins.
+    /// Adds the components, connections and parameter values of an SSP 1.0 `.ssd` file or `.ssp`
+    /// archive (told apart by content: an archive is a zip). FMUs already named on the command line
+    /// keep their path; the .ssd's parameter values come before the command line's `--set`, so the
+    /// command line wins.
     pub fn add_ssd(&mut self, path: &std::path::Path) -> Result<()> {
-        let s = ssd::read_ssd(path)?;
+        let s = if ssd::is_archive(path) {
+            let (s, dir) = ssd::read_ssp(path)?;
+            self.archives.push(std::sync::Arc::new(dir));
+            s
+        } else {
+            ssd::read_ssd(path)?
+        };
         let origin = format!("{}", path.display());
         for (name, p) in s.components {
             if !self.fmus.iter().any(|(n, _)| *n == name) {

@@ -12,6 +12,7 @@ import sys
 import zipfile
 
 import pytest
+from fmpy.ssp.ssd import read_ssd
 from fmuutil import FMU_DIR, ROOT
 from test_cosim import cosim_binary
 
@@ -147,9 +148,17 @@ def test_integer_and_boolean_connections(pyfmus, tmp_path):
     out = tmp_path / "ib.csv"
     fmus = [f"c={pyfmus / 'PyCounter.fmu'}", f"r={pyfmus / 'PyReceiver.fmu'}"]
     args = ["run", *fmus, "--connect", "c.count=r.n", "--connect", "r.flag=c.even", "--set", "c.increment=3"]
-    r = cosim([*args, "--stop", "0.02", "--step", "0.001", "--out", str(out)])
+    ssp = tmp_path / "ib.ssp"
+    r = cosim([*args, "--stop", "0.02", "--step", "0.001", "--out", str(out), "--write-ssp", str(ssp)])
     assert r.returncode == 0, r.stderr
     v = read(out)
+    # the system with its Integer and Boolean connections, written as an .ssp: fmpy validates and
+    # reads it, and cosim runs it to the same values
+    ssd = read_ssd(str(ssp))
+    assert {(c.startConnector, c.endConnector) for c in ssd.system.connections} == {("count", "n"), ("even", "flag")}
+    r = cosim(["run", "--ssd", str(ssp), "--stop", "0.02", "--step", "0.001", "--out", str(tmp_path / "again.csv")])
+    assert r.returncode == 0, r.stderr
+    assert read(tmp_path / "again.csv") == v
     assert v["c.count"] == [3.0 * k for k in range(21)]
     # Gauss-Seidel, the counter first: the receiver sees the count of the same communication point
     assert v["r.n_seen"] == v["c.count"]
