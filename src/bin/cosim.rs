@@ -27,7 +27,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Load, connect and run a system of FMUs; writes CSV (SI units) of the recorded variables.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Print the variables of an FMU (name, causality, type, unit, start).
     Info {
         /// The .fmu file.
@@ -180,7 +180,7 @@ fn info(path: PathBuf) -> Result<(), CosimError> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.command {
-        Command::Run(a) => run(a),
+        Command::Run(a) => run(*a),
         Command::Info { fmu } => info(fmu),
     };
     match r {
