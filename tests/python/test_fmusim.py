@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmuutil import ROOT, fmu_path
+from units import MMHG
 
 TARGET = os.environ.get("CARGO_TARGET_DIR", str(ROOT / "target"))
 FMUSIM = os.path.join(TARGET, "fmusim")
 DT = 2.0**-10
-MMHG = 133.322387415
 
 # (model identifier, parameter set, stop time, inputs as (name, [(t, value), ...]) or None)
 CASES = [

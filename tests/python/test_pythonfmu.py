@@ -15,20 +15,23 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 from fmuutil import FMU_DIR, ROOT
 from test_cosim import cosim_binary
+from units import ML, MMHG
 
 PYFMU = ROOT / "tests" / "python" / "pyfmu"
-MMHG = 133.322387415
-R = 1.1 * MMHG * 1e6  # PyLumped's outlet resistance, Pa.s/m3
+UNITS = ROOT / "scripts" / "units.py"
+R = 1.1 * MMHG / ML  # PyLumped's outlet resistance, Pa.s/m3
 
 
 @pytest.fixture(scope="module")
 def pyfmus(tmp_path_factory):
-    """Builds every model in tests/python/pyfmu with the pythonfmu of this interpreter."""
+    """Builds every model in tests/python/pyfmu with the pythonfmu of this interpreter (scripts/units.py
+    goes into each FMU as a project file: pythonfmu imports the model while building, so it is on the
+    builder's PYTHONPATH too)."""
     out = tmp_path_factory.mktemp("pyfmu")
+    env = dict(os.environ, PYTHONPATH=str(UNITS.parent))
     for script in sorted(PYFMU.glob("Py*.py")):
-        r = subprocess.run(
-            [sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(out)], check=False, capture_output=True, text=True
-        )
+        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(out), str(UNITS)]
+        r = subprocess.run(cmd, check=False, capture_output=True, text=True, env=env)
         assert r.returncode == 0, r.stdout + r.stderr
     return out
 

@@ -1,12 +1,12 @@
 """A lumped partner for Artery1D written in Python (pythonfmu): the Windkessel FMU's prescribed inlet
 pressure p_u and a pure resistance at the outlet, Q_d = p_d / R with the p_d of the last step (the
-Windkessel's Q_d = (p_d - P_c) / R_c with P_c = 0). Built into an FMU by tests/python/test_pythonfmu.py."""
+Windkessel's Q_d = (p_d - P_c) / R_c with P_c = 0). Built into an FMU by tests/python/test_pythonfmu.py,
+with scripts/units.py as a project file (the one Python definition of mmHg travels inside the FMU)."""
 
 import math
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
-
-MMHG = 133.322387415
+from units import ML, MMHG
 
 
 class PyLumped(Fmi2Slave):
@@ -19,7 +19,7 @@ class PyLumped(Fmi2Slave):
         self.p_dia = 80.0 * MMHG
         self.t_s = 0.3
         self.t_c = 0.8
-        self.R = 1.1 * MMHG * 1e6  # 1.1 mmHg.s/ml in Pa.s/m3
+        self.R = 1.1 * MMHG / ML  # 1.1 mmHg.s/ml in Pa.s/m3
         self.Q_u = 0.0
         self.p_d = 80.0 * MMHG
         self.p_u = self.inlet(0.0)
