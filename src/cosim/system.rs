@@ -21,14 +21,23 @@ pub struct SystemSpec {
     pub sets: Vec<(String, String)>,
     /// An explicit stepping order (FMU names), if given.
     pub order: Option<Vec<String>>,
+    /// Unpacked .ssp archives the FMU paths point into (kept until the FMUs are loaded).
+    pub archives: Vec<std::sync::Arc<tempfile::TempDir>>,
 }
 
 impl SystemSpec {
-    /// Adds the components, connections and parameter values of an SSP 1.0 `.ssd` file. FMUs already
-    /// named on the command line keep their path; the .ssd's parameter values come before the
-    /// command line's `--set`, so the command line wins.
+    /// Adds the components, connections and parameter values of an SSP 1.0 `.ssd` file or `.ssp`
+    /// archive (told apart by content: an archive is a zip). FMUs already named on the command line
+    /// keep their path; the .ssd's parameter values come before the command line's `--set`, so the
+    /// command line wins.
     pub fn add_ssd(&mut self, path: &std::path::Path) -> Result<()> {
-        let s = ssd::read_ssd(path)?;
+        let s = if ssd::is_archive(path) {
+            let (s, dir) = ssd::read_ssp(path)?;
+            self.archives.push(std::sync::Arc::new(dir));
+            s
+        } else {
+            ssd::read_ssd(path)?
+        };
         let origin = format!("{}", path.display());
         for (name, p) in s.components {
             if !self.fmus.iter().any(|(n, _)| *n == name) {
@@ -44,7 +53,8 @@ impl SystemSpec {
     }
 }
 
-/// One resolved connection: output `from.from_vr` feeds input `to.to_vr` (Real).
+/// One resolved connection: output `from.from_vr` feeds input `to.to_vr`, both of type `ty` (Real,
+/// Integer or Boolean).
 #[derive(Clone, Debug)]
 pub struct Connection {
     pub from: usize,
@@ -53,6 +63,7 @@ pub struct Connection {
     pub to: usize,
     pub to_var: String,
     pub to_vr: u32,
+    pub ty: VarType,
 }
 
 /// A value for `--set`.
@@ -175,9 +186,17 @@ impl System {
 
     fn check_pair(&self, from: usize, fv: &ScalarVariable, to: usize, tv: &ScalarVariable, context: &str) -> Result<()> {
         let (a, b) = (format!("{}.{}", self.names[from], fv.name), format!("{}.{}", self.names[to], tv.name));
-        if fv.ty != VarType::Real || tv.ty != VarType::Real {
+        for (r, v) in [(&a, fv), (&b, tv)] {
+            if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
+                return Err(CosimError::Config(format!(
+                    "{context}: {r} is a {} variable; only Real, Integer and Boolean variables can be connected",
+                    v.ty.as_str()
+                )));
+            }
+        }
+        if fv.ty != tv.ty {
             return Err(CosimError::Config(format!(
-                "{context}: {a} ({}) -> {b} ({}): only Real variables can be connected",
+                "{context}: type mismatch: {a} is {} but {b} is {}; a connection joins variables of the same type",
                 fv.ty.as_str(),
                 tv.ty.as_str()
             )));
@@ -207,6 +226,7 @@ impl System {
             to,
             to_var: tv.name.clone(),
             to_vr: tv.value_reference,
+            ty: fv.ty,
         });
     }
 
