@@ -65,7 +65,10 @@ impl WindkesselParams {
             }
         }
         if self.t_s > self.t_c {
-            return Err(format!("invalid parameter t_s: must be <= t_c = {} s (the systole lies within the period), is {} s", self.t_c, self.t_s));
+            return Err(format!(
+                "invalid parameter t_s: must be <= t_c = {} s (the systole lies within the period), is {} s",
+                self.t_c, self.t_s
+            ));
         }
         if self.p_sys < self.p_dia {
             return Err(format!("invalid parameter p_sys: must be >= p_dia = {} Pa, is {} Pa", self.p_dia, self.p_sys));

@@ -90,6 +90,9 @@ const NEWTON_MAX_IT: usize = 12;
 const THETA_REFRESH: u32 = 8;
 /// smallest internal step after rejections, as a fraction of dt_max
 const MIN_STEP_FRACTION: f64 = 1.0 / 64.0;
+/// Relative tolerance of the sub-step count of a communication step: h <= m dt_max (1 + SUBSTEP_TOL)
+/// is m equal sub-steps (each then up to SUBSTEP_TOL longer than dt_max).
+const SUBSTEP_TOL: f64 = 1e-9;
 
 /// The arterial segment: parameters, state at the last accepted step, BDF2 history.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -224,7 +227,8 @@ impl Artery {
 
     /// Advance by `h` > 0 seconds with the inputs held constant: inlet pressure `p_u` (Pa; the total
     /// pressure p + rho u^2/2 of an inflow, the transmural pressure of an outflow, see
-    /// [`discrete::inlet_head`]), outlet flow `q_d` (m^3/s). Internal steps are equal, at most dt_max, at most twice the previous
+    /// [`discrete::inlet_head`]), outlet flow `q_d` (m^3/s). Internal steps are equal, at most dt_max (a step within a relative 1e-9 of m dt_max is m
+    /// steps), at most twice the previous
     /// step (BDF2 zero-stability), and land exactly on time + h. A step whose Newton iteration fails is
     /// retried with half the step, down to dt_max/64; if that fails, returns `Err(Solver)` with the state
     /// at the last accepted internal step (see [`Artery::time`]), which is consistent and resumable.
@@ -252,7 +256,9 @@ impl Artery {
             if let Some(hp) = self.last_h {
                 cap = cap.min(2.0 * hp);
             }
-            let m = (remaining / cap * (1.0 - 1e-12)).ceil().max(1.0);
+            // a step within SUBSTEP_TOL of m caps is m sub-steps, not m + 1 (masters compute h from
+            // their own time points, one rounding error off k dt_max)
+            let m = (remaining / cap * (1.0 - SUBSTEP_TOL)).ceil().max(1.0);
             let dt = remaining / m;
             // input ramp (see ArteryParams::input_ramp): weight 1 = the new inputs
             let w = if m == 1.0 || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };

@@ -49,6 +49,8 @@ pub enum CirculationError {
 const Z_TOL: f64 = 1.0e-9;
 /// Tolerance on the located step fraction.
 const THETA_TOL: f64 = 1.0e-13;
+/// Relative tolerance of the internal step count: a span up to n dt_max (1 + SUBSTEP_TOL) is n steps.
+const SUBSTEP_TOL: f64 = 1.0e-9;
 /// Consecutive switching events without time progress before giving up (valve chattering).
 const MAX_STALLED_EVENTS: u32 = 16;
 
@@ -174,7 +176,8 @@ impl Circulation {
             let (phase, seg_end) = self.segment(self.time);
             let stop = if seg_end < t_end - eps { seg_end } else { t_end };
             let span = stop - self.time;
-            let n = (span / self.params.dt_max - 1.0e-9).ceil().max(1.0);
+            // relative tolerance: a span one rounding error longer than n dt_max is n steps
+            let n = (span / self.params.dt_max * (1.0 - SUBSTEP_TOL)).ceil().max(1.0);
             // The step ends on a representable time and its length is exactly the clock's
             // increment, so that the state's elapsed time never drifts from the clock.
             let t_next = if n <= 1.0 { stop } else { self.time + span / n };

@@ -166,7 +166,8 @@ fn steps_of(opts: &RunOptions) -> Result<(usize, f64)> {
     if !(span > 0.0) || !span.is_finite() {
         return Err(CosimError::Config(format!("--stop ({}) must be after the start time ({})", opts.stop, opts.start)));
     }
-    let n = ((span / opts.step) - 1e-9).ceil().max(1.0) as usize;
+    // relative tolerance: a span one rounding error longer than n steps is n steps
+    let n = (span / opts.step * (1.0 - 1e-9)).ceil().max(1.0) as usize;
     let last = opts.stop - (opts.start + (n - 1) as f64 * opts.step);
     // within round-off of a whole number of steps: every step has the same size
     let last = if (last - opts.step).abs() <= 1e-9 * opts.step { opts.step } else { last };
