@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the FMU cdylibs in release mode and packages target/fmu/<modelIdentifier>.fmu:
-#   modelDescription.xml, binaries/linux64/<modelIdentifier>.so, documentation/index.html
+#   modelDescription.xml, binaries/linux64/<modelIdentifier>.so (debug info stripped; the build in
+#   target/release keeps it), documentation/ (scripts/package_fmu.py: normal file modes)
 # Usage: scripts/build-fmus.sh [crate ...]   (default: every crate under fmu/)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -25,14 +26,8 @@ for c in "${crates[@]}"; do
   so="$target/release/lib$c.so"
   [ -f "$xml" ] || { echo "build-fmus: missing $xml (run: cargo run --bin gen-model-description)" >&2; exit 1; }
   [ -f "$so" ] || { echo "build-fmus: missing $so" >&2; exit 1; }
-  python3 - "$xml" "$so" "$id" "$target/fmu/$id.fmu" <<'PY'
-import sys, zipfile, html
-xml, so, ident, out = sys.argv[1:]
-doc = f"<html><body><h1>{html.escape(ident)}</h1><p>FMI 2.0 co-simulation FMU built by artery-cosim. See the project README for the model, its parameters and units.</p></body></html>"
-with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-    z.write(xml, "modelDescription.xml")
-    z.write(so, f"binaries/linux64/{ident}.so")
-    z.writestr("documentation/index.html", doc)
-print(f"wrote {out}")
-PY
+  doc="$target/fmu-doc/$id"
+  mkdir -p "$doc"
+  [ -f "$doc/index.html" ] || printf '<html><body><h1>%s</h1><p>FMI 2.0 co-simulation FMU built by artery-cosim.</p></body></html>\n' "$id" >"$doc/index.html"
+  python3 scripts/package_fmu.py "$xml" "$so" "$id" "$doc" "$target/fmu/$id.fmu"
 done
