@@ -174,8 +174,7 @@ fn a_failed_step_is_a_discard_with_the_last_successful_time() {
         let mut x = 0.0;
         assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
         assert!((x - (-0.36f64).exp()).abs() < 1e-9, "x = {x}");
-        // doStep is refused in StepFailed; terminate is allowed
-        assert_eq!(e::do_step::<Decay>(c, 0.36, 0.1), fmi2Status_fmi2Error);
+        // terminate is allowed in StepFailed
         assert_eq!(e::terminate::<Decay>(c), fmi2Status_fmi2OK);
         e::free_instance::<Decay>(c);
     }
@@ -220,6 +219,98 @@ fn serialised_state_round_trips_and_rejects_another_guid() {
         assert_eq!(e::free_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
         assert!(s.is_null());
         assert_eq!(e::free_fmu_state::<Decay>(c, &mut s2), fmi2Status_fmi2OK);
+        e::free_instance::<Decay>(c);
+    }
+}
+
+#[test]
+fn a_serialised_state_with_one_byte_flipped_is_refused_by_its_checksum() {
+    let c = instantiate();
+    start(c, &[]);
+    unsafe {
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.4), fmi2Status_fmi2OK);
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::get_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
+        let mut size = 0usize;
+        assert_eq!(e::serialized_fmu_state_size::<Decay>(c, s, &mut size), fmi2Status_fmi2OK);
+        let mut buf = vec![0 as fmi2Byte; size];
+        assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size), fmi2Status_fmi2OK);
+        let good: Vec<u8> = buf.iter().map(|b| *b as u8).collect();
+        assert!(e::deserialize_core::<Decay>("{decay}", &good).is_ok());
+        // the GUID, the start, middle and end of the payload, the checksum itself (the magic and
+        // the version have their own messages)
+        let guid_at = 16;
+        for pos in [guid_at, guid_at + 3, 24, size / 2, size - 5, size - 1] {
+            for bit in [0x01u8, 0x80] {
+                let mut bad = good.clone();
+                bad[pos] ^= bit;
+                let err = e::deserialize_core::<Decay>("{decay}", &bad).err().unwrap_or_else(|| panic!("byte {pos} ^ {bit:#x} accepted"));
+                assert!(err.contains("CRC-32 checksum"), "byte {pos}: {err}");
+                // through the C API: fmi2Error with the message, the state slot untouched
+                let mut s2: fmi2FMUstate = std::ptr::null_mut();
+                let raw: Vec<fmi2Byte> = bad.iter().map(|b| *b as fmi2Byte).collect();
+                assert_eq!(e::deserialize_fmu_state::<Decay>(c, raw.as_ptr(), size, &mut s2), fmi2Status_fmi2Error);
+                assert!(s2.is_null());
+                assert_eq!(e::reset::<Decay>(c), fmi2Status_fmi2OK);
+            }
+        }
+        assert!(log_contains("fmi2DeSerializeFMUstate: serialised FMU state is corrupt: its CRC-32 checksum is"));
+        let mut cut = good.clone();
+        cut.truncate(size - 9);
+        assert!(e::deserialize_core::<Decay>("{decay}", &cut).err().unwrap().contains("checksum"));
+        assert!(e::deserialize_core::<Decay>("{decay}", &good[..18]).err().unwrap().contains("truncated"));
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
+        e::free_instance::<Decay>(c);
+    }
+}
+
+#[test]
+fn after_an_error_only_reset_free_state_restore_and_diagnosis_are_allowed() {
+    let c = instantiate();
+    start(c, &[]);
+    unsafe {
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.1), fmi2Status_fmi2OK);
+        let mut saved: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::get_fmu_state::<Decay>(c, &mut saved), fmi2Status_fmi2OK);
+        // a bad argument: fmi2Error, and from now on the instance is in state Error
+        assert_eq!(e::do_step::<Decay>(c, 0.5, 0.1), fmi2Status_fmi2Error);
+        assert!(log_contains("fmi2DoStep: expected currentCommunicationPoint = 0.1 but was 0.5"));
+        // refused, each naming itself and the state
+        assert_eq!(e::do_step::<Decay>(c, 0.1, 0.1), fmi2Status_fmi2Error);
+        assert!(log_contains("fmi2DoStep: Illegal call sequence: the instance is in state Error"));
+        assert_eq!(e::set_real::<Decay>(c, &1, 1, &2.0), fmi2Status_fmi2Error);
+        assert!(log_contains("fmi2SetReal: Illegal call sequence: the instance is in state Error"));
+        assert_eq!(e::terminate::<Decay>(c), fmi2Status_fmi2Error);
+        assert!(log_contains("fmi2Terminate: Illegal call sequence: the instance is in state Error"));
+        assert_eq!(e::setup_experiment::<Decay>(c, 0, 0.0, 0.0, 0, 0.0), fmi2Status_fmi2Error);
+        assert_eq!(e::enter_initialization_mode::<Decay>(c), fmi2Status_fmi2Error);
+        assert_eq!(e::exit_initialization_mode::<Decay>(c), fmi2Status_fmi2Error);
+        // allowed, for diagnosis: getters, status queries, FMU-state functions, debug logging
+        let mut x = 0.0;
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        assert!((x - (-0.1f64).exp()).abs() < 1e-12);
+        let mut t = -1.0;
+        assert_eq!(
+            e::get_status::<Decay>(c, "fmi2GetRealStatus", fmi2StatusKind_fmi2LastSuccessfulTime, e::StatusValue::Real(&mut t)),
+            fmi2Status_fmi2OK
+        );
+        assert!((t - 0.1).abs() < 1e-15);
+        let mut in_error: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::get_fmu_state::<Decay>(c, &mut in_error), fmi2Status_fmi2OK);
+        let mut size = 0usize;
+        assert_eq!(e::serialized_fmu_state_size::<Decay>(c, in_error, &mut size), fmi2Status_fmi2OK);
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut in_error), fmi2Status_fmi2OK);
+        assert_eq!(e::set_debug_logging::<Decay>(c, 1, 0, std::ptr::null()), fmi2Status_fmi2OK);
+        // a state saved before the error brings the instance back to StepComplete
+        assert_eq!(e::set_fmu_state::<Decay>(c, saved), fmi2Status_fmi2OK);
+        assert_eq!(e::do_step::<Decay>(c, 0.1, 0.1), fmi2Status_fmi2OK);
+        // so does fmi2Reset, after another error
+        assert_eq!(e::get_real::<Decay>(c, &99, 1, &mut x), fmi2Status_fmi2Error);
+        assert_eq!(e::do_step::<Decay>(c, 0.2, 0.1), fmi2Status_fmi2Error);
+        assert_eq!(e::reset::<Decay>(c), fmi2Status_fmi2OK);
+        start(c, &[]);
+        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.1), fmi2Status_fmi2OK);
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut saved), fmi2Status_fmi2OK);
         e::free_instance::<Decay>(c);
     }
 }

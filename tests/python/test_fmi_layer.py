@@ -6,7 +6,7 @@ import sys
 import textwrap
 
 import pytest
-from fmpy.fmi2 import fmi2Error
+from fmpy.fmi2 import fmi2Error, fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 from fmuutil import FMU_DIR, ROOT, FMICallException, Unit, description, fmu_path
 
@@ -42,13 +42,16 @@ def test_a_call_in_the_wrong_state_is_an_error_not_a_crash(model):
         u.slave.doStep(0.0, H)
     assert e.value.status == fmi2Error
     assert "Illegal call sequence" in u.log_text()
+    # after an fmi2Error the instance is in state Error (FMI 2.0): fmi2Reset brings it back
+    u.slave.reset()
     # getReal in Instantiated is not allowed by FMI 2.0
     with pytest.raises(FMICallException):
         u.slave.getReal([0])
+    u.slave.reset()
     # exitInitializationMode before enter
     with pytest.raises(FMICallException):
         u.slave.exitInitializationMode()
-    # the instance is still usable afterwards
+    u.slave.reset()
     u.start(**SMALL[model])
     u.step(H, 3)
     assert all(math.isfinite(x) for x in u.get(*outputs(u.md)))
@@ -69,9 +72,14 @@ def test_step_arguments_are_checked(model):
     for h in (0.0, -1e-3, float("nan")):
         with pytest.raises(FMICallException):
             u.slave.doStep(0.0, h)
+        u.slave.reset()
+        u.start(**SMALL[model])
+    assert "communicationStepSize must be positive and finite, was NaN" in u.log_text()
     with pytest.raises(FMICallException):
         u.slave.doStep(0.5, H)  # not the current communication point
     assert "expected currentCommunicationPoint = 0" in u.log_text()
+    u.slave.reset()
+    u.start(**SMALL[model])
     # a point within round-off of the expected one is accepted
     u.slave.doStep(1e-15, H)
     u.free()
@@ -98,8 +106,39 @@ def test_nan_input_is_refused_with_its_name(model):
     with pytest.raises(FMICallException):
         u.set(**{inputs[0]: float("nan")})
     assert f"value of {inputs[0]} is NaN" in u.log_text()
-    assert u.get(inputs[0]) == before
-    u.step(H)  # still usable
+    assert u.get(inputs[0]) == before  # nothing was set; the getters still answer, for diagnosis
+    u.free()
+
+
+def test_after_an_error_the_instance_is_in_state_error(model):
+    u = Unit(model)
+    u.start(**SMALL[model])
+    u.step(H)
+    saved = u.slave.getFMUstate()
+    with pytest.raises(FMICallException):
+        u.slave.doStep(0.5, H)  # a bad argument: fmi2Error
+    # FMI 2.0: only reset, free, the FMU-state functions, the getters and the status queries now
+    for call, name in (
+        (lambda: u.slave.doStep(H, H), "fmi2DoStep"),
+        (lambda: u.slave.setReal([0], [1.0]), "fmi2SetReal"),
+        (lambda: u.slave.terminate(), "fmi2Terminate"),
+        (lambda: u.slave.setupExperiment(startTime=0.0), "fmi2SetupExperiment"),
+    ):
+        with pytest.raises(FMICallException) as e:
+            call()
+        assert e.value.status == fmi2Error
+        assert f"{name}: Illegal call sequence: the instance is in state Error" in u.log_text()
+    assert all(math.isfinite(x) for x in u.get(*outputs(u.md)))  # for diagnosis
+    assert u.slave.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(H)
+    # a state saved before the error: back to StepComplete at t = H
+    u.slave.setFMUstate(saved)
+    u.slave.doStep(H, H)
+    u.slave.freeFMUstate(saved)
+    with pytest.raises(FMICallException):
+        u.slave.doStep(0.5, H)
+    u.slave.reset()
+    u.start(**SMALL[model])
+    u.step(H, 2)
     u.free()
 
 
@@ -182,6 +221,14 @@ def test_corrupt_serialized_state_is_refused(model):
         with pytest.raises(FMICallException):
             u.slave.deSerializeFMUstate(bytes(bad))
     assert "bad magic" in u.log_text() and "format version 9" in u.log_text()
+    # one byte flipped anywhere after the header: the CRC-32 checksum refuses it
+    for pos in (20, 40, len(data) // 2, len(data) - 10, len(data) - 1):
+        bad = bytearray(data)
+        bad[pos] ^= 0x10
+        with pytest.raises(FMICallException):
+            u.slave.deSerializeFMUstate(bytes(bad))
+        assert u.log_text().count("CRC-32 checksum") == 1, pos
+        u.messages.clear()
     u.free()
 
 

@@ -4,16 +4,19 @@
 //! macro only emits the `#[unsafe(no_mangle)] extern "C"` shims. The contract follows the
 //! Reference-FMUs' `fmi2Functions.c` (state machine with "Illegal call sequence" errors, GUID check,
 //! status handling) with these choices:
-//! - a call in the wrong state, a bad argument or a refused value is an fmi2Error that changes
-//!   nothing (the instance stays where it was);
-//! - a model error (initialisation refused, solver broken) is an fmi2Error that puts the instance in
-//!   the `Error` state, from which only fmi2SetFMUstate, fmi2Reset, getters and fmi2FreeInstance help;
+//! - every fmi2Error puts the instance in the `Error` state (FMI 2.0, section 2.1.3: "the simulation
+//!   cannot be continued with this FMU instance"): a call in the wrong state, a bad argument or a
+//!   refused value changes no value but does that too, as does a model error (initialisation
+//!   refused, solver broken). In `Error` the standard's state table allows only
+//!   fmi2FreeInstance, fmi2Reset, fmi2SetFMUstate with a state saved before (and the other
+//!   FMU-state functions), fmi2SetDebugLogging, the getters and the status queries (for diagnosis);
+//!   anything else is refused with a message naming the function and the state;
 //! - a step the solver cannot complete is an fmi2Discard: the state stays at the last good internal
 //!   time, `fmi2LastSuccessfulTime` answers it, and `fmi2Terminated` is true;
 //! - no panic crosses the C boundary: each entry point runs under `catch_unwind`; a panic is logged
 //!   and returned as fmi2Error with the instance put in `Error`;
 //! - FMU states are owned boxes of the serialisable core; serialised states are a versioned,
-//!   pointer-free byte buffer (magic, format version, GUID, postcard payload) that another process
+//!   pointer-free byte buffer (magic, format version, GUID, postcard payload, CRC-32) that another process
 //!   can restore.
 //!
 //! Every entry point that takes an instance starts the same way: it turns its raw arguments into
@@ -154,6 +157,11 @@ impl<M: CoSimModel> Instance<M> {
         if allowed.contains(&self.core.phase) {
             return Ok(());
         }
+        if self.core.phase == Phase::Error {
+            return Err(self.error(
+                "Illegal call sequence: the instance is in state Error (an earlier call returned fmi2Error), where FMI 2.0 allows only fmi2FreeInstance, fmi2Reset, fmi2SetFMUstate (and the other FMU-state functions), fmi2SetDebugLogging, the getters and the status queries.",
+            ));
+        }
         let names: Vec<&str> = allowed.iter().map(|p| p.name()).collect();
         Err(self.error(&format!(
             "Illegal call sequence: the instance is in state {} but this function is allowed only in {}.",
@@ -217,7 +225,13 @@ fn entry<M: CoSimModel>(
         inst.require(allowed)?;
         body(&mut *inst)
     })) {
-        Ok(Ok(s)) | Ok(Err(s)) => s,
+        Ok(Ok(s)) | Ok(Err(s)) => {
+            // FMI 2.0: after fmi2Error the instance cannot go on (fmi2Reset or a saved state can)
+            if s == fmi2Status_fmi2Error {
+                inst.core.phase = Phase::Error;
+            }
+            s
+        }
         Err(payload) => {
             let what = payload
                 .downcast_ref::<&str>()

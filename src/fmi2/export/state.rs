@@ -10,7 +10,8 @@ use super::{ALL_PHASES, Core, Fail, Instance, entry, instance, slice, slice_mut}
 pub const STATE_MAGIC: &[u8; 8] = b"ACFMUST\0";
 /// Version of the serialised FMU state layout; bump when [`Core`] or a model's state changes shape.
 /// 2: the Artery1D settings (n_cells, c_s: Option) and the segment's Newton work struct.
-pub const STATE_FORMAT_VERSION: u32 = 2;
+/// 3: a CRC-32 of the whole buffer at its end.
+pub const STATE_FORMAT_VERSION: u32 = 3;
 /// Marker at the start of every FMU-state box this layer hands out.
 const STATE_BOX_MAGIC: u64 = 0x4143_464d_5553_5431;
 
@@ -109,7 +110,8 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi2Component, state: *mut fmi2FM
     })
 }
 
-/// The serialised form of an FMU state: magic, format version, GUID, postcard payload.
+/// The serialised form of an FMU state: magic, format version, GUID (length-prefixed), postcard
+/// payload, and the CRC-32 (IEEE, little endian) of all the bytes before it.
 pub fn serialize_core<M: CoSimModel>(guid: &str, core: &Core<M>) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
     out.extend_from_slice(STATE_MAGIC);
@@ -118,10 +120,13 @@ pub fn serialize_core<M: CoSimModel>(guid: &str, core: &Core<M>) -> Result<Vec<u
     out.extend_from_slice(guid.as_bytes());
     let payload = postcard::to_stdvec(core).map_err(|e| format!("cannot serialise the FMU state: {e}"))?;
     out.extend_from_slice(&payload);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
     Ok(out)
 }
 
-/// Reads a buffer written by [`serialize_core`], checking every header field.
+/// Reads a buffer written by [`serialize_core`], checking every header field and the checksum
+/// before the payload is decoded.
 pub fn deserialize_core<M: CoSimModel>(guid: &str, bytes: &[u8]) -> Result<Core<M>, String> {
     let head = STATE_MAGIC.len();
     if bytes.len() < head + 8 || &bytes[..head] != STATE_MAGIC {
@@ -133,13 +138,23 @@ pub fn deserialize_core<M: CoSimModel>(guid: &str, bytes: &[u8]) -> Result<Core<
     }
     let glen = u32::from_le_bytes(bytes[head + 4..head + 8].try_into().unwrap()) as usize;
     let gstart = head + 8;
-    let Some(g) = bytes.get(gstart..gstart + glen) else {
-        return Err("serialised FMU state is truncated (GUID)".into());
+    let Some(body_len) = bytes.len().checked_sub(4).filter(|&n| n >= gstart.saturating_add(glen)) else {
+        return Err(format!("serialised FMU state is truncated ({} bytes)", bytes.len()));
     };
+    let (body, tail) = bytes.split_at(body_len);
+    let stored = u32::from_le_bytes(tail.try_into().unwrap());
+    let computed = crc32fast::hash(body);
+    if stored != computed {
+        return Err(format!(
+            "serialised FMU state is corrupt: its CRC-32 checksum is {stored:#010x} but the {} bytes before it give {computed:#010x} (the buffer was changed or cut after fmi2SerializeFMUstate wrote it)",
+            body.len()
+        ));
+    }
+    let g = &body[gstart..gstart + glen];
     if g != guid.as_bytes() {
         return Err(format!("serialised FMU state belongs to GUID {} but this FMU is {guid}", String::from_utf8_lossy(g)));
     }
-    postcard::from_bytes(&bytes[gstart + glen..]).map_err(|e| format!("serialised FMU state is corrupt: {e}"))
+    postcard::from_bytes(&body[gstart + glen..]).map_err(|e| format!("serialised FMU state is corrupt: {e}"))
 }
 
 /// fmi2SerializedFMUstateSize.

@@ -4,7 +4,7 @@
 use fmi_sys::fmi2::*;
 
 use super::super::model::{CoSimModel, Phase, VarType};
-use super::{ALL_PHASES, Fail, Instance, entry, instance, slice, slice_mut, unsupported};
+use super::{Fail, Instance, entry, instance, slice, slice_mut, unsupported};
 
 /// The states in which values may be read.
 const GET_PHASES: &[Phase] = &[Phase::InitializationMode, Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
@@ -189,7 +189,8 @@ pub unsafe fn set_boolean<M: CoSimModel>(
 pub unsafe fn no_strings<M: CoSimModel>(c: fmi2Component, function: &'static str, nvr: usize) -> fmi2Status {
     // SAFETY: `c` as the caller promises.
     let inst = unsafe { instance::<M>(c) };
-    entry(inst, function, ALL_PHASES, |inst| {
+    let phases = if function == "fmi2SetString" { SET_PHASES } else { GET_PHASES };
+    entry(inst, function, phases, |inst| {
         if nvr == 0 {
             return Ok(fmi2Status_fmi2OK);
         }
