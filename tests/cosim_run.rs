@@ -123,6 +123,28 @@ fn windkessel_in_place_of_the_circulation_drives_artery1d() {
     assert!(column(&h, &rows, "artery.p_mid").iter().all(|x| x.is_finite()));
 }
 
+#[test]
+fn the_first_row_shows_the_values_after_the_initial_exchange() {
+    // Circulation0D is initialised first, so its inputs Q_u, p_d had only their start values when
+    // Artery1D took its equilibrium; row 0 must show the connected values (as libcosim does)
+    if !has_fmu("Artery1D") {
+        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let o = cosim(&["--stop", "0.001", "--set", "artery.n_cells=100", "--out", out.to_str().unwrap()]);
+    assert!(o.ok, "{}", o.stderr);
+    let (h, rows) = read_csv(&out);
+    for (input, source) in [("circulation.p_d", "artery.p_d"), ("circulation.Q_u", "artery.Q_u"), ("artery.p_u", "circulation.p_u")] {
+        let (a, b) = (column(&h, &rows, input)[0], column(&h, &rows, source)[0]);
+        assert_eq!(a, b, "t = 0: {input} = {a} but its source {source} = {b}");
+    }
+    // the start value of circulation.p_d (x3(0)) is not what the segment's equilibrium gives
+    let start = 10528.32;
+    assert!((column(&h, &rows, "circulation.p_d")[0] - start).abs() > 1.0);
+}
+
 fn run_exchange(dir: &std::path::Path, tag: &str, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>, String) {
     let out = dir.join(format!("{tag}.csv"));
     let mut args = circ_wk_args();

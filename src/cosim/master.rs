@@ -314,7 +314,8 @@ impl Master {
 
     /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
     /// the connected start values are propagated in the stepping order (each FMU's inputs from the
-    /// outputs of the FMUs initialised before it, read in initialisation mode) -> exit.
+    /// outputs of the FMUs initialised before it, read in initialisation mode) -> exit -> the initial
+    /// exchange (every connected input set from its source's output).
     pub fn initialize(&mut self) -> Result<()> {
         let (start, stop) = (self.opts.start, self.opts.stop);
         for inst in self.instances.iter_mut() {
@@ -360,6 +361,13 @@ impl Master {
         for k in 0..self.instances.len() {
             self.get_outputs(k)?;
         }
+        // the initial exchange: every connected input gets its source's value after initialisation
+        // (the FMUs initialised first in the order had only start values), so that the t = 0 row
+        // shows what each FMU holds; the first step sets the same values again
+        let values = std::mem::take(&mut self.values);
+        let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
+        self.values = values;
+        r?;
         for (n, v) in self.nominal.iter_mut().zip(&self.values) {
             *n = v.abs();
         }
