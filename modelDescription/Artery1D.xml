@@ -20,7 +20,7 @@
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="1.0" stepSize="0.0001"/>
+  <DefaultExperiment startTime="0.0" stopTime="8.0" stepSize="0.0001"/>
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow">

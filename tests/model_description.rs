@@ -36,3 +36,22 @@ fn value_references_are_unique_per_type_and_names_unique() {
         }
     }
 }
+
+#[test]
+fn default_experiments_cover_ten_beats_at_a_step_each_unit_is_accurate_at() {
+    use artery_cosim::artery::ArteryParams;
+    use artery_cosim::circulation::CirculationParams;
+    let beat = CirculationParams::default().t_c;
+    for info in all_model_infos() {
+        let de = &info.default_experiment;
+        assert_eq!((de.start_time, de.stop_time), (0.0, 10.0 * beat), "{}: 10 beats of {beat} s", info.model_identifier);
+        let step = match info.model_identifier {
+            // the segment: its internal step dt_max, the paper's coupling step (docs/fmus.md)
+            "Artery1D" => ArteryParams::default().dt_max,
+            // the lumped models sub-step (RK4 at dt_max with located valve switches) or integrate
+            // exactly: a 1 ms output step loses nothing alone
+            _ => 1e-3,
+        };
+        assert_eq!(de.step_size, step, "{}", info.model_identifier);
+    }
+}

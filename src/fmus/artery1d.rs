@@ -160,7 +160,9 @@ impl CoSimModel for Artery1D {
             guid: GUID,
             description: "Quasi-1D segment of the descending aorta with a nonlinear Zhou-Fung membrane wall moving radially and axially",
             version: env!("CARGO_PKG_VERSION"),
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-4, tolerance: None },
+            // 10 beats of the partner's 0.8 s cycle, as the other two FMUs, at the internal step dt_max
+            // (the paper's coupling step): docs/fmus.md
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 8.0, step_size: defaults.params.dt_max, tolerance: None },
             variables: TABLES.variables(&[P_U_START, 0.0], &defaults),
         }
     }
