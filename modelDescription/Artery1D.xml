@@ -15,8 +15,8 @@
     <Unit name="1"><BaseUnit/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Step statistics, valve and solver events"/>
-    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
+    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>

@@ -13,8 +13,8 @@
     <Unit name="Pa/m3"><BaseUnit kg="1" m="-4" s="-2"/><DisplayUnit name="mmHg/ml" factor="7.500615758456563e-9"/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Step statistics, valve and solver events"/>
-    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
+    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>

@@ -11,8 +11,8 @@
     <Unit name="m3/Pa"><BaseUnit kg="-1" m="4" s="2"/><DisplayUnit name="ml/mmHg" factor="133322387.41500002"/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Step statistics, valve and solver events"/>
-    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
+    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>

@@ -26,6 +26,9 @@ impl<M: CoSimModel> DirectModel for M {
         CoSimModel::initialize(self, start_time)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        CoSimModel::do_step(self, t, h)
+        let r = CoSimModel::do_step(self, t, h);
+        // no logger here: drop the messages, as the FMU does with its categories off
+        self.take_log();
+        r
     }
 }

@@ -19,7 +19,9 @@ pub mod table;
 pub mod units;
 pub mod xml;
 
-pub use model::{Causality, CoSimModel, DefaultExperiment, ModelInfo, Phase, StepFailure, Value, VarType, Variability, Variable};
+pub use model::{
+    Causality, CoSimModel, DefaultExperiment, LOG_EVENTS, LogEvent, ModelInfo, Phase, StepFailure, Value, VarType, Variability, Variable,
+};
 
 /// Emits every FMI 2.0 function (`fmi2GetVersion` ... `fmi2GetStringStatus`) for the model type
 /// `$model`, which implements [`CoSimModel`]. Call it once, at the root of a cdylib crate.

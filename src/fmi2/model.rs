@@ -176,6 +176,27 @@ pub enum StepFailure {
     Error(String),
 }
 
+/// The log category of model events (valve switches, solver trouble, the summary at terminate),
+/// declared in the model description ([`crate::fmi2::xml::LOG_CATEGORIES`]).
+pub const LOG_EVENTS: &str = "logEvents";
+
+/// A message a model hands to the export layer, which passes it to the importer's logger under
+/// `category` if logging is on for that category (fmi2Instantiate's loggingOn, fmi2SetDebugLogging)
+/// and drops it otherwise. The model knows nothing of the C logger.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogEvent {
+    /// One of the declared categories, normally [`LOG_EVENTS`].
+    pub category: &'static str,
+    pub message: String,
+}
+
+impl LogEvent {
+    /// A `logEvents` message.
+    pub fn event(message: String) -> Self {
+        LogEvent { category: LOG_EVENTS, message }
+    }
+}
+
 /// A model exported as an FMI 2.0 co-simulation FMU.
 ///
 /// Contract with the export layer:
@@ -186,7 +207,10 @@ pub enum StepFailure {
 /// - [`CoSimModel::initialize`] is called when values changed in initialisation mode before a getter
 ///   and at `fmi2ExitInitializationMode`: it validates the parameters (naming the bad one) and
 ///   builds the initial state from the start values and inputs;
-/// - [`CoSimModel::do_step`] advances from `t` by `h`, sub-stepping as it needs.
+/// - [`CoSimModel::do_step`] advances from `t` by `h`, sub-stepping as it needs;
+/// - after each call of `initialize`, `do_step` and `terminate` the layer takes the model's pending
+///   messages with [`CoSimModel::take_log`] and logs them (the model keeps the rate reasonable:
+///   events, not one line per internal step).
 pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
     fn info() -> ModelInfo;
     fn new() -> Self;
@@ -206,4 +230,10 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
     }
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+    /// The messages produced since the last call (none by default).
+    fn take_log(&mut self) -> Vec<LogEvent> {
+        Vec::new()
+    }
+    /// fmi2Terminate: the model may queue a summary of the run for [`CoSimModel::take_log`].
+    fn terminate(&mut self) {}
 }

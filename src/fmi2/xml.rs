@@ -12,8 +12,8 @@ use super::units;
 
 /// Log categories understood by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logEvents", "Step statistics, valve and solver events"),
-    ("logStatusWarning", "Warnings"),
+    ("logEvents", "Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"),
+    ("logStatusWarning", "Warnings (none of these FMUs returns fmi2Warning today)"),
     ("logStatusDiscard", "Steps that could not be completed"),
     ("logStatusError", "Errors (always logged)"),
 ];

@@ -9,9 +9,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::artery::{Artery, ArteryError, ArteryParams};
+use crate::artery::{Artery, ArteryError, ArteryParams, SolverStats};
 use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, output, real_param};
-use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
+use crate::fmi2::{CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
 use crate::units::MMHG;
 
 pub const GUID: &str = "{8d4f0b6e-1a2c-4e7d-b3f5-a17e41d00001}";
@@ -139,6 +139,45 @@ pub struct Artery1D {
     pub settings: Settings,
     pub inputs: [f64; 2],
     pub model: Option<Artery>,
+    /// Messages for the layer's logger (not part of the FMU state).
+    #[serde(skip)]
+    log: Vec<LogEvent>,
+    /// Trouble messages sent so far (at most [`MAX_TROUBLE_MESSAGES`], then one "suppressed" note).
+    #[serde(skip)]
+    trouble_messages: u32,
+}
+
+/// Step-rejection and Newton messages per instance before they are suppressed (the totals are in
+/// the summary at fmi2Terminate).
+const MAX_TROUBLE_MESSAGES: u32 = 20;
+/// An accepted internal step that needed this many Newton iterations or more is Newton trouble
+/// (a normal step takes 1-2, at most 12 are tried).
+const NEWTON_TROUBLE: u32 = 6;
+
+impl Artery1D {
+    /// One message a communication step at most about step rejections and a new largest Newton
+    /// iteration count, compared with the counters before the step.
+    fn note_trouble(&mut self, t: f64, h: f64, before: SolverStats) {
+        let Some(a) = &self.model else { return };
+        let now = a.stats();
+        let mut what = Vec::new();
+        let rejected = now.rejected_steps - before.rejected_steps;
+        if rejected > 0 {
+            what.push(format!("{rejected} internal step(s) rejected (Newton did not converge; retried with half the step)"));
+        }
+        if now.max_iterations_per_step > before.max_iterations_per_step && now.max_iterations_per_step >= NEWTON_TROUBLE {
+            what.push(format!("an internal step needed {} Newton iterations (the most so far)", now.max_iterations_per_step));
+        }
+        if what.is_empty() || self.trouble_messages > MAX_TROUBLE_MESSAGES {
+            return;
+        }
+        self.trouble_messages += 1;
+        let mut msg = format!("step from t = {t} s by {h} s: {}", what.join("; "));
+        if self.trouble_messages > MAX_TROUBLE_MESSAGES {
+            msg = format!("{MAX_TROUBLE_MESSAGES} solver messages sent, further ones suppressed (totals at fmi2Terminate); {msg}");
+        }
+        self.log.push(LogEvent::event(msg));
+    }
 }
 
 /// Inlet pressure start value: a mean aortic pressure.
@@ -168,7 +207,7 @@ impl CoSimModel for Artery1D {
     }
 
     fn new() -> Self {
-        Artery1D { settings: Settings::default(), inputs: [P_U_START, 0.0], model: None }
+        Artery1D { settings: Settings::default(), inputs: [P_U_START, 0.0], model: None, log: Vec::new(), trouble_messages: 0 }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -199,6 +238,29 @@ impl CoSimModel for Artery1D {
         let [p_u, q_d] = self.inputs;
         let a = self.model.as_mut().ok_or_else(|| StepFailure::Error("the segment is not initialised".into()))?;
         a.set_time(t);
-        a.advance(h, p_u, q_d).map_err(solver_failure)
+        let before = a.stats();
+        let r = a.advance(h, p_u, q_d).map_err(solver_failure);
+        self.note_trouble(t, h, before);
+        r
+    }
+
+    fn take_log(&mut self) -> Vec<LogEvent> {
+        std::mem::take(&mut self.log)
+    }
+
+    fn terminate(&mut self) {
+        let Some(a) = &self.model else { return };
+        let s = a.stats();
+        self.log.push(LogEvent::event(format!(
+            "summary at t = {} s: {} internal steps, {} rejected, {} Newton iterations ({:.2} a step, at most {} in one), {} Jacobian factorisations; static equilibrium: {} Newton iterations",
+            a.time(),
+            s.steps,
+            s.rejected_steps,
+            s.newton_iterations,
+            s.newton_iterations as f64 / s.steps.max(1) as f64,
+            s.max_iterations_per_step,
+            s.jacobians,
+            s.static_iterations
+        )));
     }
 }

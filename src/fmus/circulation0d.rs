@@ -7,9 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::circulation::VALVE_NAMES;
 use crate::circulation::{Circulation, CirculationError, CirculationParams};
 use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
-use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
+use crate::fmi2::{CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
 
 /// Parameters of the FMU: the model's own plus the coupling switch.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -131,6 +132,9 @@ pub struct Circulation0D {
     pub settings: Settings,
     pub inputs: [f64; 2],
     pub model: Option<Circulation>,
+    /// Messages for the layer's logger (not part of the FMU state).
+    #[serde(skip)]
+    log: Vec<LogEvent>,
 }
 
 fn input_starts(s: &Settings) -> [f64; 2] {
@@ -159,7 +163,7 @@ impl CoSimModel for Circulation0D {
 
     fn new() -> Self {
         let settings = Settings::default();
-        Circulation0D { inputs: input_starts(&settings), settings, model: None }
+        Circulation0D { inputs: input_starts(&settings), settings, model: None, log: Vec::new() }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -195,10 +199,35 @@ impl CoSimModel for Circulation0D {
         let coupling = self.settings.coupled.then_some((self.inputs[0], self.inputs[1]));
         let m = self.model.as_mut().ok_or_else(|| StepFailure::Error("the model is not initialised".into()))?;
         m.set_time(t);
-        match m.advance(h, coupling) {
+        let before = m.valves_open();
+        let r = m.advance(h, coupling);
+        // valve openings and closings: a few a beat, reported at the communication point after them
+        let after = m.valves_open();
+        for (i, name) in VALVE_NAMES.iter().enumerate() {
+            if before[i] != after[i] {
+                let what = if after[i] { "opened" } else { "closed" };
+                self.log.push(LogEvent::event(format!("{name} valve {what} in the step from t = {t} s to {} s", m.time())));
+            }
+        }
+        match r {
             Ok(()) => Ok(()),
             Err(CirculationError::Solver { time, message }) => Err(StepFailure::Discard { last_good_time: time, message }),
             Err(e) => Err(StepFailure::Error(e.to_string())),
         }
+    }
+
+    fn take_log(&mut self) -> Vec<LogEvent> {
+        std::mem::take(&mut self.log)
+    }
+
+    fn terminate(&mut self) {
+        let Some(m) = &self.model else { return };
+        self.log.push(LogEvent::event(format!(
+            "summary at t = {} s: {} internal RK4 steps, {} valve switchings located, {:.2} beats",
+            m.time(),
+            m.step_count(),
+            m.switch_count(),
+            m.time() / m.params().t_c
+        )));
     }
 }

@@ -229,6 +229,8 @@ pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` as the caller promises (FMI contract).
     let inst = unsafe { instance::<M>(c) };
     entry(inst, "fmi2Terminate", &[Phase::StepComplete, Phase::StepFailed], |inst| {
+        inst.core.model.terminate();
+        inst.flush_model_log();
         inst.core.phase = Phase::Terminated;
         Ok(fmi2Status_fmi2OK)
     })

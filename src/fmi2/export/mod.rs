@@ -140,6 +140,13 @@ impl<M: CoSimModel> Instance<M> {
         }
     }
 
+    /// Passes the model's pending messages to the logger (each dropped unless its category is on).
+    fn flush_model_log(&mut self) {
+        for ev in self.core.model.take_log() {
+            self.log(fmi2Status_fmi2OK, ev.category, &ev.message);
+        }
+    }
+
     /// Logs `"<function>: <detail>"` as an error and returns fmi2Error.
     fn error(&self, detail: &str) -> Fail {
         self.log(fmi2Status_fmi2Error, "logStatusError", &format!("{}: {detail}", self.function));
@@ -183,7 +190,9 @@ impl<M: CoSimModel> Instance<M> {
     fn ensure_initialized(&mut self) -> Result<(), Fail> {
         if self.core.phase == Phase::InitializationMode && self.core.dirty {
             let t0 = self.core.start_time;
-            self.core.model.initialize(t0).map_err(|m| self.error(&format!("initialisation failed: {m}")))?;
+            let r = self.core.model.initialize(t0);
+            self.flush_model_log();
+            r.map_err(|m| self.error(&format!("initialisation failed: {m}")))?;
             self.core.dirty = false;
         }
         Ok(())

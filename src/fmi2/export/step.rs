@@ -31,7 +31,9 @@ pub unsafe fn do_step<M: CoSimModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real)
         {
             return Err(inst.error(&format!("the step from {t} by {h} would pass the stopTime {stop} given in fmi2SetupExperiment.")));
         }
-        match inst.core.model.do_step(t, h) {
+        let result = inst.core.model.do_step(t, h);
+        inst.flush_model_log();
+        match result {
             Ok(()) => {
                 inst.core.time = t + h;
                 inst.core.last_successful_time = t + h;
