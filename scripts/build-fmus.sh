@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the FMU cdylibs in release mode and packages target/fmu/<modelIdentifier>.fmu:
 #   modelDescription.xml, binaries/linux64/<modelIdentifier>.so (debug info stripped; the build in
-#   target/release keeps it), documentation/ (scripts/package_fmu.py: normal file modes)
+#   target/release keeps it), documentation/ (index.html from gen-fmu-docs, the reference result of docs/reference/;
+#   scripts/package_fmu.py: normal file modes)
 # Usage: scripts/build-fmus.sh [crate ...]   (default: every crate under fmu/)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -19,6 +20,9 @@ cargo build --release --quiet "${args[@]}"
 
 target=${CARGO_TARGET_DIR:-$root/target}
 mkdir -p "$target/fmu"
+# documentation/index.html of each FMU, from the variable tables (src/fmi2/doc.rs, src/fmus/docs.rs)
+rm -rf "$target/fmu-doc"
+cargo run --release --quiet --bin gen-fmu-docs -- "$target/fmu-doc" >/dev/null
 for c in "${crates[@]}"; do
   id=${IDS[$c]:-}
   [ -n "$id" ] || { echo "build-fmus: no model identifier known for crate $c" >&2; exit 1; }
@@ -27,7 +31,10 @@ for c in "${crates[@]}"; do
   [ -f "$xml" ] || { echo "build-fmus: missing $xml (run: cargo run --bin gen-model-description)" >&2; exit 1; }
   [ -f "$so" ] || { echo "build-fmus: missing $so" >&2; exit 1; }
   doc="$target/fmu-doc/$id"
-  mkdir -p "$doc"
-  [ -f "$doc/index.html" ] || printf '<html><body><h1>%s</h1><p>FMI 2.0 co-simulation FMU built by artery-cosim.</p></body></html>\n' "$id" >"$doc/index.html"
+  # the reference result (committed; scripts/reference_results.py makes it, a test checks it is current)
+  for ext in csv png; do
+    [ -f "docs/reference/$id.$ext" ] || { echo "build-fmus: missing docs/reference/$id.$ext (run scripts/reference_results.py)" >&2; exit 1; }
+    cp "docs/reference/$id.$ext" "$doc/reference.$ext"
+  done
   python3 scripts/package_fmu.py "$xml" "$so" "$id" "$doc" "$target/fmu/$id.fmu"
 done

@@ -13,6 +13,7 @@
 //! emitted symbol is checked at compile time against the header's function-pointer type.
 
 pub mod direct;
+pub mod doc;
 pub mod export;
 pub mod model;
 pub mod table;

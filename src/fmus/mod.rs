@@ -3,6 +3,7 @@
 
 pub mod artery1d;
 pub mod circulation0d;
+pub mod docs;
 pub mod windkessel;
 
 pub use artery1d::Artery1D;
