@@ -11,11 +11,11 @@ import pathlib
 import sys
 
 import numpy as np
+from units import MMHG  # scripts/units.py, next to this script
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FMU_DIR = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "fmu"
 OUT = ROOT / "docs" / "reference"
-MMHG = 133.322387415
 
 # what each reference run is: start values, stop time, output step, recorded outputs
 CASES = {

@@ -4,8 +4,7 @@ fmi2Terminate) at a rate that does not flood; with logging off, nothing."""
 
 import pytest
 from fmuutil import FMICallException, Unit
-
-MMHG = 133.322387415
+from units import MMHG  # scripts/units.py (on the path: conftest.py)
 
 
 def events(u):
