@@ -15,12 +15,12 @@
     <Unit name="1"><BaseUnit/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Step statistics, valve and solver events"/>
-    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
+    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="1.0" stepSize="0.0001"/>
+  <DefaultExperiment startTime="0.0" stopTime="8.0" stepSize="0.0001"/>
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow">

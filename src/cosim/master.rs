@@ -190,7 +190,8 @@ fn steps_of(opts: &RunOptions) -> Result<(usize, f64)> {
     if !(span > 0.0) || !span.is_finite() {
         return Err(CosimError::Config(format!("--stop ({}) must be after the start time ({})", opts.stop, opts.start)));
     }
-    let n = ((span / opts.step) - 1e-9).ceil().max(1.0) as usize;
+    // relative tolerance: a span one rounding error longer than n steps is n steps
+    let n = (span / opts.step * (1.0 - 1e-9)).ceil().max(1.0) as usize;
     let last = opts.stop - (opts.start + (n - 1) as f64 * opts.step);
     // within round-off of a whole number of steps: every step has the same size
     let last = if (last - opts.step).abs() <= 1e-9 * opts.step { opts.step } else { last };
@@ -385,7 +386,8 @@ impl Master {
 
     /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
     /// the connected start values are propagated in the stepping order (each FMU's inputs from the
-    /// outputs of the FMUs initialised before it, read in initialisation mode) -> exit.
+    /// outputs of the FMUs initialised before it, read in initialisation mode) -> exit -> the initial
+    /// exchange (every connected input set from its source's output).
     pub fn initialize(&mut self) -> Result<()> {
         let (start, stop) = (self.opts.start, self.opts.stop);
         for inst in self.instances.iter_mut() {
@@ -436,6 +438,13 @@ impl Master {
         for k in 0..self.instances.len() {
             self.get_outputs(k)?;
         }
+        // the initial exchange: every connected input gets its source's value after initialisation
+        // (the FMUs initialised first in the order had only start values), so that the t = 0 row
+        // shows what each FMU holds; the first step sets the same values again
+        let values = std::mem::take(&mut self.values);
+        let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
+        self.values = values;
+        r?;
         for (n, v) in self.nominal.iter_mut().zip(&self.values) {
             *n = v.abs();
         }
