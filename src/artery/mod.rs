@@ -17,6 +17,7 @@
 pub mod discrete;
 pub mod numerics;
 pub mod physics;
+pub mod stability;
 
 use discrete::{Grid, Mid, Mode};
 use nalgebra::Vector4;

@@ -1,0 +1,106 @@
+//! Eigenvalues of the linearised semi-discrete segment (issue 14, docs/stability.md).
+//!
+//! usage: cargo run --release --example eigen -- [options]
+//!   --n 50,100,200,400     cells
+//!   --q 0,50,100           mean flow (ml/s)
+//!   --closure held,lumped  ends: p_u, Q_d prescribed / linearised Circulation0D branches
+//!   --cs 1                 c_s/c0 (stent; then L* = L/1.2 unless --lstar is given)
+//!   --lstar 1              L*/L
+//!   --eta-w 0              Kelvin-Voigt wall viscosity (s)
+//!   --p 95                 steady inlet pressure (mmHg)
+//!   --variant laplace      end rows: laplace | natural; also holds (no axial motion), lumpmass
+//!                          (lumped outlet half-cell mass), nodalin (nodal inlet momentum); comma list
+//!   --lowest 6             how many of the lowest frequencies to print
+//!   --sigma 0.5            shift (solver units)
+//!   --tol 1e-6             growth rates above this (1/s) are listed as unstable
+use artery_cosim::artery::stability::{self, Closure, EndRows, Lumped, Variant};
+use artery_cosim::artery::{Artery, ArteryParams};
+
+fn list<T: std::str::FromStr>(s: &str) -> Vec<T>
+where
+    T::Err: std::fmt::Debug,
+{
+    s.split(',').map(|v| v.trim().parse().unwrap()).collect()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let get = |k: &str, d: &str| -> String {
+        args.iter().position(|a| a == k).map(|i| args[i + 1].clone()).unwrap_or_else(|| d.to_string())
+    };
+    let ns: Vec<usize> = list(&get("--n", "50,100,200,400"));
+    let qs: Vec<f64> = list(&get("--q", "0,50,100"));
+    let closures: Vec<String> = list(&get("--closure", "held,lumped"));
+    let cs: f64 = get("--cs", "1").parse().unwrap();
+    let lstar: f64 = get("--lstar", if cs != 1.0 { "0.8333333333333334" } else { "1" }).parse().unwrap();
+    let eta_w: f64 = get("--eta-w", "0").parse().unwrap();
+    let p_mmhg: f64 = get("--p", "95").parse().unwrap();
+    let lowest: usize = get("--lowest", "6").parse().unwrap();
+    let sigma: f64 = get("--sigma", "0.5").parse().unwrap();
+    let tol: f64 = get("--tol", "1e-6").parse().unwrap();
+    let mut variant = Variant::default();
+    for v in get("--variant", "laplace").split(',') {
+        match v {
+            "laplace" => variant.end_rows = EndRows::Laplace,
+            "natural" => variant.end_rows = EndRows::Natural,
+            "holds" => variant.hold_s = true,
+            "lumpmass" => variant.lumped_outlet_mass = true,
+            "nodalin" => variant.nodal_inlet_momentum = true,
+            _ => panic!("unknown variant {v}"),
+        }
+    }
+    println!(
+        "# p_u = {p_mmhg} mmHg, c_s/c0 = {cs}, L*/L = {lstar:.4}, eta_w = {eta_w} s, variant {variant:?}, sigma = {sigma}"
+    );
+    for cl in &closures {
+        let closure = match cl.as_str() {
+            "held" => Closure::Held,
+            "lumped" => Closure::Lumped(Lumped::default()),
+            _ => panic!("closure held or lumped"),
+        };
+        for &q in &qs {
+            for &n in &ns {
+                let prm = ArteryParams {
+                    n_cells: n,
+                    c_s: 200.0 * cs,
+                    l_star: 0.08 * lstar,
+                    eta_w,
+                    ..Default::default()
+                };
+                let mut a = Artery::new(prm).unwrap();
+                a.equilibrate(p_mmhg * 133.322387415, q * 1e-6).unwrap();
+                let (c, _) = a.params().laplace_wave_speed(a.p()[0]).unwrap();
+                let t0 = std::time::Instant::now();
+                let pen = stability::pencil(&a, closure, variant).unwrap();
+                let e = stability::eigenvalues(&pen, sigma);
+                let un = stability::unstable(&e, tol);
+                let maxre = e.iter().map(|e| e.growth_per_s).fold(f64::NEG_INFINITY, f64::max);
+                println!(
+                    "\n## {cl}, Q = {q} ml/s, n = {n}: {} eigenvalues (Im >= 0), residual {:.1e}, max Re {maxre:+.4e} 1/s, {} with Re > {tol:e} 1/s ({:.1} s); c(95) = {c:.3} m/s, c/4L = {:.2} Hz, c/2L = {:.2} Hz",
+                    e.len(),
+                    pen.residual,
+                    un.len(),
+                    t0.elapsed().as_secs_f64(),
+                    c / 0.32,
+                    c / 0.16
+                );
+                print!("lowest (Hz, 1/s):");
+                for x in e.iter().filter(|x| x.freq_hz > 1e-6).take(lowest) {
+                    print!(" {:.3} ({:+.2e})", x.freq_hz, x.growth_per_s);
+                }
+                let real: Vec<_> = e.iter().filter(|x| x.freq_hz.abs() <= 1e-6).collect();
+                print!("\nreal eigenvalues: {}, largest", real.len());
+                for x in real.iter().rev().take(3) {
+                    print!(" {:+.4e}", x.growth_per_s);
+                }
+                println!();
+                if !un.is_empty() {
+                    println!("unstable: freq (Hz)  growth (1/s)");
+                    for x in &un {
+                        println!("  {:10.3}  {:+.5e}", x.freq_hz, x.growth_per_s);
+                    }
+                }
+            }
+        }
+    }
+}
