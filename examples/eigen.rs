@@ -25,9 +25,8 @@ where
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let get = |k: &str, d: &str| -> String {
-        args.iter().position(|a| a == k).map(|i| args[i + 1].clone()).unwrap_or_else(|| d.to_string())
-    };
+    let get =
+        |k: &str, d: &str| -> String { args.iter().position(|a| a == k).map(|i| args[i + 1].clone()).unwrap_or_else(|| d.to_string()) };
     let ns: Vec<usize> = list(&get("--n", "50,100,200,400"));
     let qs: Vec<f64> = list(&get("--q", "0,50,100"));
     let closures: Vec<String> = list(&get("--closure", "held,lumped"));
@@ -46,12 +45,12 @@ fn main() {
             "holds" => variant.hold_s = true,
             "lumpmass" => variant.lumped_outlet_mass = true,
             "nodalin" => variant.nodal_inlet_momentum = true,
+            "lumpin" => variant.lumped_inlet_flux = true,
+            "sbp" => variant = Variant::sbp(),
             _ => panic!("unknown variant {v}"),
         }
     }
-    println!(
-        "# p_u = {p_mmhg} mmHg, c_s/c0 = {cs}, L*/L = {lstar:.4}, eta_w = {eta_w} s, variant {variant:?}, sigma = {sigma}"
-    );
+    println!("# p_u = {p_mmhg} mmHg, c_s/c0 = {cs}, L*/L = {lstar:.4}, eta_w = {eta_w} s, variant {variant:?}, sigma = {sigma}");
     for cl in &closures {
         let closure = match cl.as_str() {
             "held" => Closure::Held,
@@ -60,13 +59,7 @@ fn main() {
         };
         for &q in &qs {
             for &n in &ns {
-                let prm = ArteryParams {
-                    n_cells: n,
-                    c_s: 200.0 * cs,
-                    l_star: 0.08 * lstar,
-                    eta_w,
-                    ..Default::default()
-                };
+                let prm = ArteryParams { n_cells: n, c_s: 200.0 * cs, l_star: 0.08 * lstar, eta_w, ..Default::default() };
                 let mut a = Artery::new(prm).unwrap();
                 a.equilibrate(p_mmhg * 133.322387415, q * 1e-6).unwrap();
                 let (c, _) = a.params().laplace_wave_speed(a.p()[0]).unwrap();
@@ -94,10 +87,49 @@ fn main() {
                     print!(" {:+.4e}", x.growth_per_s);
                 }
                 println!();
+                if args.iter().any(|a| a == "--wall") && closure == Closure::Held {
+                    let wo = stability::wall_operator(&pen);
+                    let w = stability::trapezoid_weights(n);
+                    let (ra, big, lo, hi) = stability::symmetry(&wo.g, &w);
+                    println!(
+                        "wall G (p = G r), trapezoid weights: |anti|/|sym| = {ra:.3e}, largest anti entry ({}, {}) = {:.3e}, sym eigenvalues [{lo:.4e}, {hi:.4e}]",
+                        big.0, big.1, big.2
+                    );
+                    if eta_w > 0.0 {
+                        let (ra, big, lo, hi) = stability::symmetry(&wo.h, &w);
+                        println!(
+                            "viscous H (p += H r_t): |anti|/|sym| = {ra:.3e}, largest anti ({}, {}) = {:.3e}, sym eigenvalues [{lo:.4e}, {hi:.4e}]",
+                            big.0, big.1, big.2
+                        );
+                    }
+                }
+                let budget = args.iter().any(|a| a == "--budget") && closure == Closure::Held;
                 if !un.is_empty() {
-                    println!("unstable: freq (Hz)  growth (1/s)");
+                    if budget {
+                        println!(
+                            "unstable: freq (Hz)  growth (1/s) | energy budget (1/s): total, wall: nodes 0-2, inner, n-2..n; fluid: node 0, 1..n-1, node n"
+                        );
+                    } else {
+                        println!("unstable: freq (Hz)  growth (1/s)");
+                    }
                     for x in &un {
-                        println!("  {:10.3}  {:+.5e}", x.freq_hz, x.growth_per_s);
+                        print!("  {:10.3}  {:+.5e}", x.freq_hz, x.growth_per_s);
+                        if budget {
+                            let (z, lam) = stability::eigenvector(&pen, x.lambda);
+                            let b = stability::energy_budget(&pen, lam, &z);
+                            let sum = |v: &[f64]| v.iter().sum::<f64>();
+                            print!(
+                                " | {:+.3e}, wall {:+.3e} {:+.3e} {:+.3e}; fluid {:+.3e} {:+.3e} {:+.3e}",
+                                b.total_per_s,
+                                sum(&b.wall[0..3]),
+                                sum(&b.wall[3..n - 2]),
+                                sum(&b.wall[n - 2..]),
+                                b.fluid[0],
+                                sum(&b.fluid[1..n]),
+                                b.fluid[n]
+                            );
+                        }
+                        println!();
                     }
                 }
             }

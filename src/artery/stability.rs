@@ -84,6 +84,17 @@ pub struct Variant {
     pub lumped_outlet_mass: bool,
     /// the inlet momentum row with D_t u_0 (collocated at x = 0, one-sided difference) instead of the box
     pub nodal_inlet_momentum: bool,
+    /// (lumped ends only) Q_u = pi [G_{1/2} + (dx/2) D_t A_0], the inlet half cell with lumped mass,
+    /// instead of pi [G_{1/2} + (dx/2) D_t (3 A_0 + A_1)/4]
+    pub lumped_inlet_flux: bool,
+}
+
+impl Variant {
+    /// All the summation-by-parts closures: mirror-node end rows, nodal inlet momentum, lumped outlet
+    /// half-cell mass and lumped inlet half-cell flux.
+    pub fn sbp() -> Self {
+        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true }
+    }
 }
 
 /// The linearised semi-discrete system M z' + K z = 0. z = (y_0, ..., y_n[, x1, x2, x3, x4]),
@@ -163,18 +174,27 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     // ---- variants (row replacements, linearised about the steady state) ----
     let mid = |j: usize| discrete::midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, true);
     if variant.end_rows == EndRows::Natural {
-        // row 2 at the ends: -(R p - T2)/R - 2 T1 (R_nb - R_end)/dx^2 (normal equation with a mirror node)
+        // row 2 at the ends: the inner normal row with a mirror node (R_{-1} = R_1, T_{-1/2} = T_{1/2}):
+        //   F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e, T1_m, T2_m of the end cell
         for (e, nb, j) in [(0usize, 1usize, 0usize), (n, n - 1, n - 1)] {
-            let t1 = mid(j)?.t1;
-            let r0 = y[e][R];
+            let md = mid(j)?;
+            let re = y[e][R];
             let row = ix(e, 2);
-            for c in 0..nseg {
-                k[(row, c)] = -k[(row, c)] / r0;
-                m[(row, c)] = -m[(row, c)] / r0;
+            for c in 0..nt {
+                k[(row, c)] = 0.0;
+                m[(row, c)] = 0.0;
             }
-            let cc = 2.0 * t1 / (dx * dx);
-            k[(row, ix(nb, R))] -= cc;
-            k[(row, ix(e, R))] += cc;
+            let cc = 2.0 / (dx * dx);
+            let curv = y[nb][R] - y[e][R];
+            k[(row, ix(nb, R))] -= cc * md.t1;
+            k[(row, ix(e, R))] += cc * md.t1;
+            // gradients over (R_j, S_j, R_{j+1}, S_{j+1})
+            let cols = [ix(j, R), ix(j, S), ix(j + 1, R), ix(j + 1, S)];
+            for q in 0..4 {
+                k[(row, cols[q])] += -cc * curv * md.g1[q] + md.g2[q] / re;
+            }
+            k[(row, ix(e, R))] -= md.t2 / (re * re);
+            k[(row, ix(e, P))] = -1.0;
         }
     }
     if variant.hold_s {
@@ -234,7 +254,13 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
             let (ri, ui) = (y[i][R], y[i][U]);
             k[(x3, ix(i, U))] += PI * 0.5 * ri * ri;
             k[(x3, ix(i, R))] += PI * ri * ui;
-            let wgt = if i == 0 { 3.0 } else { 1.0 };
+            let wgt = if variant.lumped_inlet_flux {
+                if i == 0 { 4.0 } else { 0.0 }
+            } else if i == 0 {
+                3.0
+            } else {
+                1.0
+            };
             m[(x3, ix(i, R))] += PI * dx / 8.0 * wgt * 2.0 * ri;
         }
         // L2 x4' - p_n + R3 x4 = 0
@@ -313,4 +339,122 @@ pub fn eigenvector(p: &Pencil, lambda: Complex<f64>) -> (DVector<Complex<f64>>, 
 /// Summary of the eigenvalues with positive real part above `tol_per_s` (1/s).
 pub fn unstable(e: &[Eig], tol_per_s: f64) -> Vec<Eig> {
     e.iter().filter(|e| e.growth_per_s > tol_per_s).cloned().collect()
+}
+
+/// The linearised wall law of the segment alone: the rows 2 and 3 of every node (normal and tangential
+/// equilibrium, end rows) solved for (p, S) given R: p = G r + H r' (H from the Kelvin-Voigt term,
+/// zero for an elastic wall). Requires a pencil without the lumped ends.
+#[derive(Clone, Debug)]
+pub struct WallOperator {
+    pub g: DMatrix<f64>,
+    pub h: DMatrix<f64>,
+}
+
+pub fn wall_operator(p: &Pencil) -> WallOperator {
+    let n = p.n;
+    let rows: Vec<usize> = (0..=n).flat_map(|i| [ix(i, 2), ix(i, 3)]).collect();
+    let zc: Vec<usize> = (0..=n).map(|i| ix(i, P)).chain((0..=n).map(|i| ix(i, S))).collect();
+    let rc: Vec<usize> = (0..=n).map(|i| ix(i, R)).collect();
+    let kz = p.k.select_rows(&rows).select_columns(&zc);
+    let kr = p.k.select_rows(&rows).select_columns(&rc);
+    let mr = p.m.select_rows(&rows).select_columns(&rc);
+    let lu = kz.lu();
+    let g = -lu.solve(&kr).expect("wall rows singular");
+    let h = -lu.solve(&mr).expect("wall rows singular");
+    WallOperator { g: g.rows(0, n + 1).into_owned(), h: h.rows(0, n + 1).into_owned() }
+}
+
+/// Trapezoid weights (1/2, 1, ..., 1, 1/2): the diagonal norm of the summation-by-parts pairing.
+pub fn trapezoid_weights(n: usize) -> DVector<f64> {
+    DVector::from_fn(n + 1, |i, _| if i == 0 || i == n { 0.5 } else { 1.0 })
+}
+
+/// Symmetry of diag(w) A: (|anti|_F/|sym|_F, largest |anti| entry (row, col, value), smallest and
+/// largest eigenvalue of the symmetric part).
+pub fn symmetry(a: &DMatrix<f64>, w: &DVector<f64>) -> (f64, (usize, usize, f64), f64, f64) {
+    let wa = DMatrix::from_diagonal(w) * a;
+    let sym = (&wa + wa.transpose()) * 0.5;
+    let anti = (&wa - wa.transpose()) * 0.5;
+    let mut big = (0, 0, 0.0f64);
+    for r in 0..anti.nrows() {
+        for c in 0..anti.ncols() {
+            if anti[(r, c)].abs() > big.2.abs() {
+                big = (r, c, anti[(r, c)]);
+            }
+        }
+    }
+    let ev = sym.clone().symmetric_eigenvalues();
+    let (lo, hi) = ev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    (anti.norm() / sym.norm().max(1e-300), big, lo, hi)
+}
+
+/// Energy budget of one mode (lambda, z) of a held-end pencil (z from [`eigenvector`]), in the
+/// summation-by-parts norm H = dx diag(1/2, 1, ..., 1, 1/2) with the energy density of the
+/// linearised model about the uniform mean flow U (rho = 1, A = R^2 as in the mass rows):
+///
+/// e = A0 u^2/2 + U u a + p a/2,  a = 2 R0 r, m = A0 u + U a, B = p + U u,
+///
+/// whose rate is e_t = u_t m + a_t B + (p_t a - p a_t)/2. The production at node i is
+/// P_i = H_i e_t,i + F_{i+1/2} - F_{i-1/2} with the face fluxes F_{i+1/2} = (m_i B_{i+1} + B_i m_{i+1})/2
+/// (they telescope exactly the centred inner rows) and the physical end fluxes F_{-1/2} = m_0 B_0,
+/// F_{n+1/2} = m_n B_n (zero for held ends). Split into the wall part H_i (p_t a - p a_t)_i/2 (zero for a
+/// wall operator symmetric in H) and the rest (the fluid rows that are not summation by parts).
+/// Everything phase-averaged and divided by 2 E, so that sum_i P_i/(2E) = Re lambda (1/s).
+#[derive(Clone, Debug)]
+pub struct Budget {
+    pub growth_per_s: f64,
+    /// sum of the production over all nodes / 2E (1/s): equals growth_per_s when the ends are neutral
+    pub total_per_s: f64,
+    pub wall: Vec<f64>,
+    pub fluid: Vec<f64>,
+    /// end fluxes (1/s): into the segment at x = 0, out at x = L
+    pub flux_in: f64,
+    pub flux_out: f64,
+}
+
+pub fn energy_budget(p: &Pencil, lambda: Complex<f64>, z: &DVector<Complex<f64>>) -> Budget {
+    let n = p.n;
+    let dx = p.dx;
+    let ts = p.time_scale;
+    let avg = |x: Complex<f64>, y: Complex<f64>| 0.5 * (x.conj() * y).re;
+    let get = |i: usize, c: usize| z[ix(i, c)];
+    let mut e = 0.0;
+    let (mut mm, mut bb) = (Vec::new(), Vec::new());
+    let mut wall = vec![0.0; n + 1];
+    let mut et = vec![0.0; n + 1];
+    for i in 0..=n {
+        let (r0, u0) = (p.y[i][R], p.y[i][U]);
+        let a0 = r0 * r0;
+        let (u, pr, a) = (get(i, U), get(i, P), get(i, R) * 2.0 * r0);
+        let m = u * a0 + a * u0;
+        let b = pr + u * u0;
+        let w = if i == 0 || i == n { 0.5 * dx } else { dx };
+        let ei = 0.5 * a0 * avg(u, u) + u0 * avg(u, a) + 0.5 * avg(pr, a);
+        e += w * ei;
+        et[i] = w * 2.0 * lambda.re * ei;
+        wall[i] = w * 0.5 * (avg(lambda * pr, a) - avg(pr, lambda * a));
+        mm.push(m);
+        bb.push(b);
+    }
+    let face = |i: usize| 0.5 * (avg(mm[i], bb[i + 1]) + avg(bb[i], mm[i + 1]));
+    let flux_in = avg(mm[0], bb[0]);
+    let flux_out = avg(mm[n], bb[n]);
+    let mut fluid = vec![0.0; n + 1];
+    let mut total = 0.0;
+    for i in 0..=n {
+        let fl = if i == 0 { flux_in } else { face(i - 1) };
+        let fr = if i == n { flux_out } else { face(i) };
+        let pi = et[i] + fr - fl;
+        total += pi;
+        fluid[i] = pi - wall[i];
+    }
+    let s = 1.0 / (2.0 * e * ts);
+    Budget {
+        growth_per_s: lambda.re / ts,
+        total_per_s: total * s,
+        wall: wall.iter().map(|v| v * s).collect(),
+        fluid: fluid.iter().map(|v| v * s).collect(),
+        flux_in: flux_in * s,
+        flux_out: flux_out * s,
+    }
 }
