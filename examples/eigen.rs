@@ -47,6 +47,10 @@ fn main() {
             "nodalin" => variant.nodal_inlet_momentum = true,
             "lumpin" => variant.lumped_inlet_flux = true,
             "sbp" => variant = Variant::sbp(),
+            "weakout" => variant.weak_outlet = true,
+            "ptotal" => variant.outlet_pressure = 1,
+            "phalf" => variant.outlet_pressure = 2,
+            "pstatic" => variant.outlet_pressure = 3,
             _ => panic!("unknown variant {v}"),
         }
     }
@@ -119,11 +123,12 @@ fn main() {
                             let b = stability::energy_budget(&pen, lam, &z);
                             let sum = |v: &[f64]| v.iter().sum::<f64>();
                             print!(
-                                " | {:+.3e}, wall {:+.3e} {:+.3e} {:+.3e}; fluid {:+.3e} {:+.3e} {:+.3e}",
+                                " | {:+.3e}; wall {:+.3e} {:+.3e} {:+.3e} (check {:+.1e}); fluid {:+.3e} {:+.3e} {:+.3e}",
                                 b.total_per_s,
-                                sum(&b.wall[0..3]),
-                                sum(&b.wall[3..n - 2]),
-                                sum(&b.wall[n - 2..]),
+                                b.wall_split[0],
+                                b.wall_split[1],
+                                b.wall_split[2],
+                                sum(&b.wall) - b.wall_split.iter().sum::<f64>(),
                                 b.fluid[0],
                                 sum(&b.fluid[1..n]),
                                 b.fluid[n]

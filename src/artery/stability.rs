@@ -87,13 +87,22 @@ pub struct Variant {
     /// (lumped ends only) Q_u = pi [G_{1/2} + (dx/2) D_t A_0], the inlet half cell with lumped mass,
     /// instead of pi [G_{1/2} + (dx/2) D_t (3 A_0 + A_1)/4]
     pub lumped_inlet_flux: bool,
+    /// the outlet with the flow imposed weakly, as the flux of the half cell: row 0 the nodal momentum
+    /// D_t u_n + u_n (u_n - u_{n-1})/dx + (p_n - p_{n-1})/dx = 0, row 1 the lumped half-cell mass
+    /// (dx/2) D_t A_n + Q_d/pi - (G_{n-1} + G_n)/2 = 0 (replaces `lumped_outlet_mass`)
+    pub weak_outlet: bool,
+    /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n (as coupled), 1 the total
+    /// pressure B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
+    /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
+    /// u_n^2/2, i.e. p_n - (dx/2) [D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx]
+    pub outlet_pressure: u8,
 }
 
 impl Variant {
     /// All the summation-by-parts closures: mirror-node end rows, nodal inlet momentum, lumped outlet
     /// half-cell mass and lumped inlet half-cell flux.
     pub fn sbp() -> Self {
-        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true }
+        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true, weak_outlet: false, outlet_pressure: 0 }
     }
 }
 
@@ -228,6 +237,29 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         k[(row, ix(1, P))] = 1.0 / dx;
     }
 
+    if variant.weak_outlet {
+        let (r0, r1) = (ix(n, 0), ix(n, 1));
+        for row in [r0, r1] {
+            for c in 0..nt {
+                k[(row, c)] = 0.0;
+                m[(row, c)] = 0.0;
+            }
+        }
+        let (un, um) = (y[n][U], y[n - 1][U]);
+        m[(r0, ix(n, U))] = 1.0;
+        k[(r0, ix(n, U))] = (un - um) / dx + un / dx;
+        k[(r0, ix(n - 1, U))] = -un / dx;
+        k[(r0, ix(n, P))] = 1.0 / dx;
+        k[(r0, ix(n - 1, P))] = -1.0 / dx;
+        // divided by dx/2: D_t A_n + (2 Q_d/pi - G_{n-1} - G_n)/dx
+        m[(r1, ix(n, R))] = 2.0 * y[n][R];
+        for i in [n - 1, n] {
+            let (ri, ui) = (y[i][R], y[i][U]);
+            k[(r1, ix(i, U))] = -ri * ri / dx;
+            k[(r1, ix(i, R))] = -2.0 * ri * ui / dx;
+        }
+    }
+
     // ---- lumped ends ----
     if let Closure::Lumped(l) = closure {
         // solver units: C P/(T F), L F/(T P), R F/P
@@ -265,11 +297,32 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         }
         // L2 x4' - p_n + R3 x4 = 0
         m[(x4, x4)] = l2;
-        k[(x4, ix(n, P))] = -1.0;
+        match variant.outlet_pressure {
+            0 => k[(x4, ix(n, P))] = -1.0,
+            1 => {
+                k[(x4, ix(n, P))] = -1.0;
+                k[(x4, ix(n, U))] = -y[n][U];
+            }
+            _ => {
+                for i in [n - 1, n] {
+                    k[(x4, ix(i, P))] = -0.5;
+                    k[(x4, ix(i, U))] = -0.5 * y[i][U];
+                }
+                m[(x4, ix(n, U))] = 0.5 * dx;
+                if variant.outlet_pressure == 3 {
+                    // minus the dynamic head u_n^2/2 of the outflow: the static pressure
+                    k[(x4, ix(n, U))] += y[n][U];
+                }
+            }
+        }
         k[(x4, x4)] = r3;
         // the segment's inputs: inlet row p_0 + head(u_0) - p_u, outlet row R_n^2 u_n - q_d/pi
         k[(ix(0, 1), x3)] = -1.0;
-        k[(ix(n, 0), x4)] = -1.0 / PI;
+        if variant.weak_outlet {
+            k[(ix(n, 1), x4)] = 2.0 / (PI * dx);
+        } else {
+            k[(ix(n, 0), x4)] = -1.0 / PI;
+        }
     }
     Ok(Pencil { n, m, k, time_scale: sc.time, y, dx, residual: res })
 }
@@ -410,6 +463,10 @@ pub struct Budget {
     /// end fluxes (1/s): into the segment at x = 0, out at x = L
     pub flux_in: f64,
     pub flux_out: f64,
+    /// the wall production from the antisymmetric part of H G (p = G r, elastic wall, held ends),
+    /// split by the entries (i, j) it comes from: touching nodes 0-1, touching n-1..n, neither (1/s).
+    /// Its sum equals the sum of `wall`.
+    pub wall_split: [f64; 3],
 }
 
 pub fn energy_budget(p: &Pencil, lambda: Complex<f64>, z: &DVector<Complex<f64>>) -> Budget {
@@ -449,7 +506,32 @@ pub fn energy_budget(p: &Pencil, lambda: Complex<f64>, z: &DVector<Complex<f64>>
         fluid[i] = pi - wall[i];
     }
     let s = 1.0 / (2.0 * e * ts);
+    // sum_i wall_i = lambda_im R0 sum_ij anti(HG)_ij Im(conj(r_j) r_i), H = dx diag(1/2, 1, .., 1/2)
+    let mut wall_split = [0.0; 3];
+    if p.k.nrows() == 4 * (n + 1) {
+        let g = wall_operator(p).g;
+        let hg = DMatrix::from_diagonal(&(trapezoid_weights(n) * dx)) * g;
+        let r0 = p.y[0][R];
+        for i in 0..=n {
+            for j in 0..=n {
+                let anti = 0.5 * (hg[(i, j)] - hg[(j, i)]);
+                let v = lambda.im * r0 * anti * (get(j, R).conj() * get(i, R)).im;
+                let inl = i <= 1 || j <= 1;
+                let out = i + 1 >= n || j + 1 >= n;
+                match (inl, out) {
+                    (true, true) => {
+                        wall_split[0] += 0.5 * v;
+                        wall_split[1] += 0.5 * v;
+                    }
+                    (true, false) => wall_split[0] += v,
+                    (false, true) => wall_split[1] += v,
+                    _ => wall_split[2] += v,
+                }
+            }
+        }
+    }
     Budget {
+        wall_split: wall_split.map(|v| v * s),
         growth_per_s: lambda.re / ts,
         total_per_s: total * s,
         wall: wall.iter().map(|v| v * s).collect(),
