@@ -51,6 +51,8 @@ fn main() {
             "ptotal" => variant.outlet_pressure = 1,
             "phalf" => variant.outlet_pressure = 2,
             "pstatic" => variant.outlet_pressure = 3,
+            "consmom" => variant.conservative_momentum = true,
+            "lagrange" => variant.lagrangian_stiffness = true,
             _ => panic!("unknown variant {v}"),
         }
     }
@@ -73,9 +75,10 @@ fn main() {
                 let un = stability::unstable(&e, tol);
                 let maxre = e.iter().map(|e| e.growth_per_s).fold(f64::NEG_INFINITY, f64::max);
                 println!(
-                    "\n## {cl}, Q = {q} ml/s, n = {n}: {} eigenvalues (Im >= 0), residual {:.1e}, max Re {maxre:+.4e} 1/s, {} with Re > {tol:e} 1/s ({:.1} s); c(95) = {c:.3} m/s, c/4L = {:.2} Hz, c/2L = {:.2} Hz",
+                    "\n## {cl}, Q = {q} ml/s, n = {n}: {} eigenvalues (Im >= 0), residual {:.1e} (given {:.1e}), max Re {maxre:+.4e} 1/s, {} with Re > {tol:e} 1/s ({:.1} s); c(95) = {c:.3} m/s, c/4L = {:.2} Hz, c/2L = {:.2} Hz",
                     e.len(),
                     pen.residual,
+                    pen.residual_given,
                     un.len(),
                     t0.elapsed().as_secs_f64(),
                     c / 0.32,

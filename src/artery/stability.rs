@@ -91,6 +91,11 @@ pub struct Variant {
     /// D_t u_n + u_n (u_n - u_{n-1})/dx + (p_n - p_{n-1})/dx = 0, row 1 the lumped half-cell mass
     /// (dx/2) D_t A_n + Q_d/pi - (G_{n-1} + G_n)/2 = 0 (replaces `lumped_outlet_mass`)
     pub weak_outlet: bool,
+    /// the inner momentum rows with the conservative flux (u^2/2)_x, (u_{i+1}^2 - u_{i-1}^2)/(4 dx)
+    pub conservative_momentum: bool,
+    /// the stiffness attached to the material point, c(X) with X = S L/L* (a hyperelastic wall), instead
+    /// of the Eulerian c(x) of (7.1); K by central differences
+    pub lagrangian_stiffness: bool,
     /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n (as coupled), 1 the total
     /// pressure B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
     /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
@@ -102,7 +107,7 @@ impl Variant {
     /// All the summation-by-parts closures: mirror-node end rows, nodal inlet momentum, lumped outlet
     /// half-cell mass and lumped inlet half-cell flux.
     pub fn sbp() -> Self {
-        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true, weak_outlet: false, outlet_pressure: 0 }
+        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true, weak_outlet: false, outlet_pressure: 0, conservative_momentum: false, lagrangian_stiffness: false }
     }
 }
 
@@ -118,8 +123,10 @@ pub struct Pencil {
     /// the steady state (solver units)
     pub y: Vec<Vector4<f64>>,
     pub dx: f64,
-    /// max-norm of the residual at the steady state (should be round-off)
+    /// max-norm of the residual at the steady state used (after refinement; round-off)
     pub residual: f64,
+    /// max-norm of the residual at the state given (before the refinement)
+    pub residual_given: f64,
 }
 
 #[inline]
@@ -150,6 +157,7 @@ fn dense(sys: &BlockTridiag, n: usize) -> DMatrix<f64> {
 /// [`Artery::equilibrate`]) with the given ends and variant.
 pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, String> {
     let w = a.build_work();
+    let mut gl = w.grid.clone();
     let g = &w.grid;
     let n = g.n;
     let dx = g.dx;
@@ -157,21 +165,81 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     let mut y = vec![Vector4::zeros(); n + 1];
     a.to_solver(&a.u, &a.p, &a.r, &a.s, &mut y);
     let a0 = 1.0;
-    let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
-    let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
     let (p_u, q_d) = (a.p_u_applied / sc.pressure, a.q_d_applied / sc.flow);
     let mut sys = BlockTridiag::new(n + 1);
     let mut mids = Vec::new();
-    let mut jac = |h: f64, sys: &mut BlockTridiag| -> Result<(DMatrix<f64>, f64), String> {
+    // J(h) at y with the history of a steady state (hist = -a0 y), and the residual -F(y)
+    let mut jac = |y: &[Vector4<f64>], h: f64, sys: &mut BlockTridiag| -> Result<(DMatrix<f64>, DVector<f64>), String> {
+        let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
+        let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
         let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
-        discrete::assemble(g, mode, &y, sys, &mut mids, true)?;
-        let res = sys.rhs.iter().fold(0.0f64, |m, v| m.max(v.amax()));
-        Ok((dense(sys, n), res))
+        discrete::assemble(g, mode, y, sys, &mut mids, true)?;
+        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
+        Ok((dense(sys, n), rhs))
     };
-    let (j1, res) = jac(1.0, &mut sys)?;
-    let (j2, _) = jac(0.5, &mut sys)?;
-    let ms = &j2 - &j1;
-    let ks = &j1 * 2.0 - &j2;
+    // the steady state of `equilibrate` is exact for a uniform wall; otherwise (stent, mu > 0) its
+    // integrated (Bernoulli) momentum rows differ from the dynamic rows by O(dx^2), and a variant
+    // changes the rows: Newton on the (variant's) rows with zero time derivatives (Jacobian K) makes
+    // it a steady state of the scheme analysed
+    let s_given: Vec<f64> = y.iter().map(|v| v[S]).collect();
+    let mut res0 = f64::NAN;
+    let mut res;
+    let (mut ms, mut ks);
+    let mut it = 0;
+    loop {
+        let (j1, mut rhs) = jac(&y, 1.0, &mut sys)?;
+        let (j2, _) = jac(&y, 0.5, &mut sys)?;
+        ms = &j2 - &j1;
+        ks = &j1 * 2.0 - &j2;
+        if variant.lagrangian_stiffness {
+            // c at the material point: c_j = c(X_j), X_j = (S_j + S_{j+1})/2 L/L*; residual and K by
+            // central differences of the steady residual (the time-derivative entries M are unchanged)
+            let pr = &a.params;
+            let (delta, xs, sg) = (pr.stent_delta(), pr.x_star / sc.length, pr.sigma / sc.length);
+            let stretch = pr.length / pr.l_star;
+            let mut mids2 = Vec::new();
+            let mut fres = |y: &[Vector4<f64>]| -> Result<DVector<f64>, String> {
+                for j in 0..n {
+                    gl.c_mid[j] = super::physics::stent_profile(0.5 * (y[j][S] + y[j + 1][S]) * stretch, delta, xs, sg);
+                }
+                let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
+                let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
+                let mode = Mode::Dynamic { h: 1.0, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
+                discrete::assemble(&gl, mode, y, &mut sys, &mut mids2, false)?;
+                Ok(DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned())))
+            };
+            rhs = fres(&y)?;
+            let mut yp = y.clone();
+            for i in 0..=n {
+                for c in 0..4 {
+                    let hfd = 1e-6 * y[i][c].abs().max(1e-2);
+                    yp[i][c] = y[i][c] + hfd;
+                    let fp = fres(&yp)?;
+                    yp[i][c] = y[i][c] - hfd;
+                    let fm = fres(&yp)?;
+                    yp[i][c] = y[i][c];
+                    // K = dF/dy = -d rhs/dy
+                    let col = -(fp - fm) / (2.0 * hfd);
+                    ks.set_column(ix(i, c), &col);
+                }
+            }
+        }
+        apply_variant(g, &y, &s_given, q_d, variant, &mut ms, &mut ks, &mut rhs)?;
+        res = rhs.amax();
+        if it == 0 {
+            res0 = res;
+        }
+        if res <= 1e-12 || it >= 8 {
+            break;
+        }
+        let d = ks.clone().lu().solve(&rhs).ok_or("steady Jacobian singular")?;
+        for i in 0..=n {
+            for c in 0..4 {
+                y[i][c] += d[ix(i, c)];
+            }
+        }
+        it += 1;
+    }
     let nseg = 4 * (n + 1);
     let extra = if matches!(closure, Closure::Lumped(_)) { 4 } else { 0 };
     let nt = nseg + extra;
@@ -179,86 +247,6 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     let mut k = DMatrix::zeros(nt, nt);
     m.view_mut((0, 0), (nseg, nseg)).copy_from(&ms);
     k.view_mut((0, 0), (nseg, nseg)).copy_from(&ks);
-
-    // ---- variants (row replacements, linearised about the steady state) ----
-    let mid = |j: usize| discrete::midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, true);
-    if variant.end_rows == EndRows::Natural {
-        // row 2 at the ends: the inner normal row with a mirror node (R_{-1} = R_1, T_{-1/2} = T_{1/2}):
-        //   F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e, T1_m, T2_m of the end cell
-        for (e, nb, j) in [(0usize, 1usize, 0usize), (n, n - 1, n - 1)] {
-            let md = mid(j)?;
-            let re = y[e][R];
-            let row = ix(e, 2);
-            for c in 0..nt {
-                k[(row, c)] = 0.0;
-                m[(row, c)] = 0.0;
-            }
-            let cc = 2.0 / (dx * dx);
-            let curv = y[nb][R] - y[e][R];
-            k[(row, ix(nb, R))] -= cc * md.t1;
-            k[(row, ix(e, R))] += cc * md.t1;
-            // gradients over (R_j, S_j, R_{j+1}, S_{j+1})
-            let cols = [ix(j, R), ix(j, S), ix(j + 1, R), ix(j + 1, S)];
-            for q in 0..4 {
-                k[(row, cols[q])] += -cc * curv * md.g1[q] + md.g2[q] / re;
-            }
-            k[(row, ix(e, R))] -= md.t2 / (re * re);
-            k[(row, ix(e, P))] = -1.0;
-        }
-    }
-    if variant.hold_s {
-        for i in 1..n {
-            let row = ix(i, 3);
-            for c in 0..nt {
-                k[(row, c)] = 0.0;
-                m[(row, c)] = 0.0;
-            }
-            k[(row, ix(i, S))] = 1.0;
-        }
-    }
-    if variant.lumped_outlet_mass {
-        // M row (n,1): d/dt of (3 A_n + A_{n-1})/4 -> A_n (the flux part is unchanged)
-        let row = ix(n, 1);
-        m[(row, ix(n - 1, R))] = 0.0;
-        m[(row, ix(n, R))] = 2.0 * y[n][R];
-    }
-    if variant.nodal_inlet_momentum {
-        // D_t u_0 + u_0 (u_1 - u_0)/dx + (p_1 - p_0)/dx = 0 (first order, collocated at x = 0)
-        let row = ix(0, 0);
-        for c in 0..nt {
-            k[(row, c)] = 0.0;
-            m[(row, c)] = 0.0;
-        }
-        let (u0, u1) = (y[0][U], y[1][U]);
-        m[(row, ix(0, U))] = 1.0;
-        k[(row, ix(0, U))] = (u1 - u0) / dx - u0 / dx;
-        k[(row, ix(1, U))] = u0 / dx;
-        k[(row, ix(0, P))] = -1.0 / dx;
-        k[(row, ix(1, P))] = 1.0 / dx;
-    }
-
-    if variant.weak_outlet {
-        let (r0, r1) = (ix(n, 0), ix(n, 1));
-        for row in [r0, r1] {
-            for c in 0..nt {
-                k[(row, c)] = 0.0;
-                m[(row, c)] = 0.0;
-            }
-        }
-        let (un, um) = (y[n][U], y[n - 1][U]);
-        m[(r0, ix(n, U))] = 1.0;
-        k[(r0, ix(n, U))] = (un - um) / dx + un / dx;
-        k[(r0, ix(n - 1, U))] = -un / dx;
-        k[(r0, ix(n, P))] = 1.0 / dx;
-        k[(r0, ix(n - 1, P))] = -1.0 / dx;
-        // divided by dx/2: D_t A_n + (2 Q_d/pi - G_{n-1} - G_n)/dx
-        m[(r1, ix(n, R))] = 2.0 * y[n][R];
-        for i in [n - 1, n] {
-            let (ri, ui) = (y[i][R], y[i][U]);
-            k[(r1, ix(i, U))] = -ri * ri / dx;
-            k[(r1, ix(i, R))] = -2.0 * ri * ui / dx;
-        }
-    }
 
     // ---- lumped ends ----
     if let Closure::Lumped(l) = closure {
@@ -324,7 +312,115 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
             k[(ix(n, 0), x4)] = -1.0 / PI;
         }
     }
-    Ok(Pencil { n, m, k, time_scale: sc.time, y, dx, residual: res })
+    Ok(Pencil { n, m, k, time_scale: sc.time, y, dx, residual: res, residual_given: res0 })
+}
+
+/// Replace the rows of a variant in the segment's M, K and residual rhs = -F (steady state y).
+#[allow(clippy::too_many_arguments)]
+fn apply_variant(
+    g: &discrete::Grid,
+    y: &[Vector4<f64>],
+    s_given: &[f64],
+    q_d: f64,
+    variant: Variant,
+    m: &mut DMatrix<f64>,
+    k: &mut DMatrix<f64>,
+    rhs: &mut DVector<f64>,
+) -> Result<(), String> {
+    let n = g.n;
+    let dx = g.dx;
+    let nt = m.ncols();
+    let clear = |row: usize, m: &mut DMatrix<f64>, k: &mut DMatrix<f64>| {
+        for c in 0..nt {
+            k[(row, c)] = 0.0;
+            m[(row, c)] = 0.0;
+        }
+    };
+    if variant != Variant::default() && g.mu != 0.0 {
+        return Err("the variants are written for mu = 0".into());
+    }
+    if variant.end_rows == EndRows::Natural {
+        // row 2 at the ends: the inner normal row with a mirror node (R_{-1} = R_1, T_{-1/2} = T_{1/2}):
+        //   F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e, T1_m, T2_m of the end cell
+        for (e, nb, j) in [(0usize, 1usize, 0usize), (n, n - 1, n - 1)] {
+            let md = discrete::midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, true)?;
+            let re = y[e][R];
+            let row = ix(e, 2);
+            clear(row, m, k);
+            let cc = 2.0 / (dx * dx);
+            let curv = y[nb][R] - y[e][R];
+            k[(row, ix(nb, R))] -= cc * md.t1;
+            k[(row, ix(e, R))] += cc * md.t1;
+            // gradients over (R_j, S_j, R_{j+1}, S_{j+1})
+            let cols = [ix(j, R), ix(j, S), ix(j + 1, R), ix(j + 1, S)];
+            for q in 0..4 {
+                k[(row, cols[q])] += -cc * curv * md.g1[q] + md.g2[q] / re;
+            }
+            k[(row, ix(e, R))] -= md.t2 / (re * re);
+            k[(row, ix(e, P))] = -1.0;
+            rhs[row] = -(-cc * md.t1 * curv + md.t2 / re - y[e][P]);
+        }
+    }
+    if variant.hold_s {
+        for i in 1..n {
+            let row = ix(i, 3);
+            clear(row, m, k);
+            k[(row, ix(i, S))] = 1.0;
+            rhs[row] = -(y[i][S] - s_given[i]);
+        }
+    }
+    if variant.lumped_outlet_mass {
+        // M row (n,1): d/dt of (3 A_n + A_{n-1})/4 -> A_n (the flux part and the steady residual are unchanged)
+        let row = ix(n, 1);
+        m[(row, ix(n - 1, R))] = 0.0;
+        m[(row, ix(n, R))] = 2.0 * y[n][R];
+    }
+    if variant.nodal_inlet_momentum {
+        // D_t u_0 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/dx = 0 (first order, collocated at x = 0)
+        let row = ix(0, 0);
+        clear(row, m, k);
+        let (u0, u1) = (y[0][U], y[1][U]);
+        m[(row, ix(0, U))] = 1.0;
+        k[(row, ix(0, U))] = -u0 / dx;
+        k[(row, ix(1, U))] = u1 / dx;
+        k[(row, ix(0, P))] = -1.0 / dx;
+        k[(row, ix(1, P))] = 1.0 / dx;
+        rhs[row] = -((u1 * u1 - u0 * u0) / (2.0 * dx) + (y[1][P] - y[0][P]) / dx);
+    }
+    if variant.conservative_momentum {
+        // inner rows: (u_{i+1}^2 - u_{i-1}^2)/(4 dx) instead of u_i (u_{i+1} - u_{i-1})/(2 dx)
+        for i in 1..n {
+            let row = ix(i, 0);
+            let (um, up) = (y[i - 1][U], y[i + 1][U]);
+            k[(row, ix(i, U))] = 0.0;
+            k[(row, ix(i - 1, U))] = -um / (2.0 * dx);
+            k[(row, ix(i + 1, U))] = up / (2.0 * dx);
+            rhs[row] = -((up * up - um * um) / (4.0 * dx) + (y[i + 1][P] - y[i - 1][P]) / (2.0 * dx));
+        }
+    }
+    if variant.weak_outlet {
+        let (r0, r1) = (ix(n, 0), ix(n, 1));
+        clear(r0, m, k);
+        clear(r1, m, k);
+        let (un, um) = (y[n][U], y[n - 1][U]);
+        m[(r0, ix(n, U))] = 1.0;
+        k[(r0, ix(n, U))] = un / dx;
+        k[(r0, ix(n - 1, U))] = -um / dx;
+        k[(r0, ix(n, P))] = 1.0 / dx;
+        k[(r0, ix(n - 1, P))] = -1.0 / dx;
+        rhs[r0] = -((un * un - um * um) / (2.0 * dx) + (y[n][P] - y[n - 1][P]) / dx);
+        // divided by dx/2: D_t A_n + (2 Q_d/pi - G_{n-1} - G_n)/dx
+        m[(r1, ix(n, R))] = 2.0 * y[n][R];
+        let mut gsum = 0.0;
+        for i in [n - 1, n] {
+            let (ri, ui) = (y[i][R], y[i][U]);
+            k[(r1, ix(i, U))] = -ri * ri / dx;
+            k[(r1, ix(i, R))] = -2.0 * ri * ui / dx;
+            gsum += ri * ri * ui;
+        }
+        rhs[r1] = -((2.0 * q_d / PI - gsum) / dx);
+    }
+    Ok(())
 }
 
 /// One eigenvalue with its frequency and growth rate in SI.
