@@ -358,6 +358,9 @@ fn apply_variant(
             }
             k[(row, ix(e, R))] -= md.t2 / (re * re);
             k[(row, ix(e, P))] = -1.0;
+            // Kelvin-Voigt: T2_m += eta_w (R_t,j + R_t,j+1)/2, linearised R_t = r_t
+            m[(row, ix(j, R))] = 0.5 * g.eta_w / re;
+            m[(row, ix(j + 1, R))] = 0.5 * g.eta_w / re;
             rhs[row] = -(-cc * md.t1 * curv + md.t2 / re - y[e][P]);
         }
     }
