@@ -8,8 +8,12 @@
 //!   --lstar 1              L*/L
 //!   --eta-w 0              Kelvin-Voigt wall viscosity (s)
 //!   --p 95                 steady inlet pressure (mmHg)
-//!   --variant laplace      end rows: laplace | natural; also holds (no axial motion), lumpmass
-//!                          (lumped outlet half-cell mass), nodalin (nodal inlet momentum); comma list
+//!   --variant current      comma list, applied in order: current (= sbp, the closures of the fix) |
+//!                          legacy (the scheme before issue 14) | sbp; then modifications: laplace |
+//!                          natural (end rows), holds (no axial motion), lumpmass (lumped outlet
+//!                          half-cell mass), nodalin (nodal inlet momentum), lumpin (lumped inlet
+//!                          flux), weakout (weak outlet), ptotal | phalf | pstatic (pressure seen by
+//!                          L2), consmom (conservative momentum), lagrange (material-point stiffness)
 //!   --lowest 6             how many of the lowest frequencies to print
 //!   --sigma 0.5            shift (solver units)
 //!   --tol 1e-6             growth rates above this (1/s) are listed as unstable
@@ -38,8 +42,10 @@ fn main() {
     let sigma: f64 = get("--sigma", "0.5").parse().unwrap();
     let tol: f64 = get("--tol", "1e-6").parse().unwrap();
     let mut variant = Variant::default();
-    for v in get("--variant", "laplace").split(',') {
+    for v in get("--variant", "current").split(',') {
         match v {
+            "current" => variant = Variant::default(),
+            "legacy" => variant = Variant::legacy(),
             "laplace" => variant.end_rows = EndRows::Laplace,
             "natural" => variant.end_rows = EndRows::Natural,
             "holds" => variant.hold_s = true,
@@ -69,6 +75,13 @@ fn main() {
                 let mut a = Artery::new(prm).unwrap();
                 a.equilibrate(p_mmhg * 133.322387415, q * 1e-6).unwrap();
                 let (c, _) = a.params().laplace_wave_speed(a.p()[0]).unwrap();
+                if args.iter().any(|a| a == "--check") {
+                    println!(
+                        "closure rows vs assemble: legacy {:.1e}, sbp {:.1e}",
+                        stability::closure_mismatch(&a, Variant::legacy()).unwrap(),
+                        stability::closure_mismatch(&a, Variant::sbp()).unwrap()
+                    );
+                }
                 let t0 = std::time::Instant::now();
                 let pen = stability::pencil(&a, closure, variant).unwrap();
                 let e = stability::eigenvalues(&pen, sigma);

@@ -66,48 +66,82 @@ pub enum Closure {
 /// The end rows 2 (normal equilibrium) at nodes 0 and n.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum EndRows {
-    /// Laplace's law R p = T2 as assembled (the curvature term dropped: R'' = 0 at the end)
-    #[default]
+    /// Laplace's law R p = T2(1/S'_end, R) (the curvature term dropped: R'' = 0 at the end), the
+    /// scheme before issue 14
     Laplace,
-    /// the normal equation with a mirror node, R_{-1} = R_1 (R_{n+1} = R_{n-1}): the membrane's
-    /// natural condition R' = 0, with the curvature term -2 T1 (R_1 - R_0)/dx^2
+    /// the normal equation with a mirror node, R_{-1} = R_1 (R_{n+1} = R_{n-1}), T of the end cell:
+    /// the membrane's natural condition R' = 0, F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e
+    #[default]
     Natural,
 }
 
-/// Cheap variants of the linearised scheme (row replacements in M and K), for diagnosis only.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// The closures of the scheme analysed. The pencil always rewrites these rows itself (so it does not
+/// depend on which closure `discrete::assemble` implements); the inner rows, the inlet row 1
+/// (total pressure), the outlet row 0 (pi R_n^2 u_n = Q_d) and the S rows are assembled.
+/// `Variant::legacy()` is the scheme before issue 14, `Variant::sbp()` (= default) the summation-by-parts
+/// closures of the fix. The other fields are diagnostic variants.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Variant {
     pub end_rows: EndRows,
     /// hold S at its steady value (no axial wall motion): tangential rows replaced by S_i' = 0
     pub hold_s: bool,
-    /// the outlet mass row with the lumped half-cell mass D_t A_n instead of D_t (3 A_n + A_{n-1})/4
+    /// the outlet mass row with the lumped half-cell mass D_t A_n (true) or D_t (3 A_n + A_{n-1})/4
     pub lumped_outlet_mass: bool,
-    /// the inlet momentum row with D_t u_0 (collocated at x = 0, one-sided difference) instead of the box
+    /// the inlet momentum row with D_t u_0, collocated at x = 0 (true), or the box D_t (u_0 + u_1)/2
+    /// (both with the flux difference (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/dx)
     pub nodal_inlet_momentum: bool,
-    /// (lumped ends only) Q_u = pi [G_{1/2} + (dx/2) D_t A_0], the inlet half cell with lumped mass,
-    /// instead of pi [G_{1/2} + (dx/2) D_t (3 A_0 + A_1)/4]
+    /// (lumped ends only) Q_u = pi [G_{1/2} + (dx/2) D_t A_0] (true), the inlet half cell with lumped
+    /// mass, or pi [G_{1/2} + (dx/2) D_t (3 A_0 + A_1)/4]
     pub lumped_inlet_flux: bool,
     /// the outlet with the flow imposed weakly, as the flux of the half cell: row 0 the nodal momentum
-    /// D_t u_n + u_n (u_n - u_{n-1})/dx + (p_n - p_{n-1})/dx = 0, row 1 the lumped half-cell mass
+    /// D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx = 0, row 1 the lumped half-cell mass
     /// (dx/2) D_t A_n + Q_d/pi - (G_{n-1} + G_n)/2 = 0 (replaces `lumped_outlet_mass`)
     pub weak_outlet: bool,
+    /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n, 1 the total pressure
+    /// B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
+    /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
+    /// u_n^2/2, i.e. p_n - (dx/2) [D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx]
+    pub outlet_pressure: u8,
     /// the inner momentum rows with the conservative flux (u^2/2)_x, (u_{i+1}^2 - u_{i-1}^2)/(4 dx)
     pub conservative_momentum: bool,
     /// the stiffness attached to the material point, c(X) with X = S L/L* (a hyperelastic wall), instead
     /// of the Eulerian c(x) of (7.1); K by central differences
     pub lagrangian_stiffness: bool,
-    /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n (as coupled), 1 the total
-    /// pressure B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
-    /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
-    /// u_n^2/2, i.e. p_n - (dx/2) [D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx]
-    pub outlet_pressure: u8,
 }
 
 impl Variant {
-    /// All the summation-by-parts closures: mirror-node end rows, nodal inlet momentum, lumped outlet
-    /// half-cell mass and lumped inlet half-cell flux.
+    /// The scheme before issue 14: Laplace end rows, box inlet momentum, linear-profile half cells,
+    /// static p_d = p_n.
+    pub fn legacy() -> Self {
+        Variant {
+            end_rows: EndRows::Laplace,
+            hold_s: false,
+            lumped_outlet_mass: false,
+            nodal_inlet_momentum: false,
+            lumped_inlet_flux: false,
+            weak_outlet: false,
+            outlet_pressure: 0,
+            conservative_momentum: false,
+            lagrangian_stiffness: false,
+        }
+    }
+    /// The summation-by-parts closures (the fix of issue 14): mirror-node end rows, nodal inlet
+    /// momentum, lumped half cells at both ends, p_d the static pressure of the outlet half cell.
     pub fn sbp() -> Self {
-        Variant { end_rows: EndRows::Natural, hold_s: false, lumped_outlet_mass: true, nodal_inlet_momentum: true, lumped_inlet_flux: true, weak_outlet: false, outlet_pressure: 0, conservative_momentum: false, lagrangian_stiffness: false }
+        Variant {
+            end_rows: EndRows::Natural,
+            lumped_outlet_mass: true,
+            nodal_inlet_momentum: true,
+            lumped_inlet_flux: true,
+            outlet_pressure: 3,
+            ..Variant::legacy()
+        }
+    }
+}
+
+impl Default for Variant {
+    fn default() -> Self {
+        Variant::sbp()
     }
 }
 
@@ -336,8 +370,24 @@ fn apply_variant(
             m[(row, c)] = 0.0;
         }
     };
-    if variant != Variant::default() && g.mu != 0.0 {
-        return Err("the variants are written for mu = 0".into());
+    if g.mu != 0.0 {
+        return Err("the end closures of the analysis are written for mu = 0".into());
+    }
+    if variant.end_rows == EndRows::Laplace {
+        // row 2 at the ends: R p - T2(lambda1 = 1/S'_end, lambda2 = R) = 0, c at the end (no viscous term)
+        for (e, sa, sb, ce) in [(0usize, 0usize, 1usize, g.c_end[0]), (n, n - 1, n, g.c_end[1])] {
+            let row = ix(e, 2);
+            clear(row, m, k);
+            let (p, r) = (y[e][P], y[e][R]);
+            let sx = (y[sb][S] - y[sa][S]) / dx;
+            let t = super::physics::tensions(1.0 / sx, r, ce, &g.mat);
+            let d = 1.0 / (sx * sx * dx);
+            k[(row, ix(e, P))] = r;
+            k[(row, ix(e, R))] = p - t.t2_l2;
+            k[(row, ix(sa, S))] += -t.t2_l1 * d;
+            k[(row, ix(sb, S))] += t.t2_l1 * d;
+            rhs[row] = -(r * p - t.t2);
+        }
     }
     if variant.end_rows == EndRows::Natural {
         // row 2 at the ends: the inner normal row with a mirror node (R_{-1} = R_1, T_{-1/2} = T_{1/2}):
@@ -372,18 +422,31 @@ fn apply_variant(
             rhs[row] = -(y[i][S] - s_given[i]);
         }
     }
-    if variant.lumped_outlet_mass {
-        // M row (n,1): d/dt of (3 A_n + A_{n-1})/4 -> A_n (the flux part and the steady residual are unchanged)
+    {
+        // outlet mass row (n,1), divided by dx/2: D_t Abar + (G_n - G_{n-1})/(dx/2), Abar = A_n (lumped)
+        // or (3 A_n + A_{n-1})/4 (linear profile); the flux part and the steady residual are assembled
         let row = ix(n, 1);
-        m[(row, ix(n - 1, R))] = 0.0;
-        m[(row, ix(n, R))] = 2.0 * y[n][R];
+        let (rn, rm) = (y[n][R], y[n - 1][R]);
+        if variant.lumped_outlet_mass {
+            m[(row, ix(n - 1, R))] = 0.0;
+            m[(row, ix(n, R))] = 2.0 * rn;
+        } else {
+            m[(row, ix(n - 1, R))] = 0.5 * rm;
+            m[(row, ix(n, R))] = 1.5 * rn;
+        }
     }
-    if variant.nodal_inlet_momentum {
-        // D_t u_0 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/dx = 0 (first order, collocated at x = 0)
+    {
+        // inlet momentum row (0,0): D_t u_0 (nodal) or D_t (u_0 + u_1)/2 (box), plus
+        // (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/dx
         let row = ix(0, 0);
         clear(row, m, k);
         let (u0, u1) = (y[0][U], y[1][U]);
-        m[(row, ix(0, U))] = 1.0;
+        if variant.nodal_inlet_momentum {
+            m[(row, ix(0, U))] = 1.0;
+        } else {
+            m[(row, ix(0, U))] = 0.5;
+            m[(row, ix(1, U))] = 0.5;
+        }
         k[(row, ix(0, U))] = -u0 / dx;
         k[(row, ix(1, U))] = u1 / dx;
         k[(row, ix(0, P))] = -1.0 / dx;
@@ -638,4 +701,35 @@ pub fn energy_budget(p: &Pencil, lambda: Complex<f64>, z: &DVector<Complex<f64>>
         flux_in: flux_in * s,
         flux_out: flux_out * s,
     }
+}
+
+/// The largest difference between the segment's M, K as assembled by `discrete::assemble` and after
+/// the closure rows of `variant` are rewritten by the analysis (at the artery's current state, no
+/// refinement): round-off when `variant` describes the closures `assemble` implements.
+pub fn closure_mismatch(a: &Artery, variant: Variant) -> Result<f64, String> {
+    let w = a.build_work();
+    let g = &w.grid;
+    let n = g.n;
+    let sc = a.scales;
+    let mut y = vec![Vector4::zeros(); n + 1];
+    a.to_solver(&a.u, &a.p, &a.r, &a.s, &mut y);
+    let (p_u, q_d) = (a.p_u_applied / sc.pressure, a.q_d_applied / sc.flow);
+    let mut sys = BlockTridiag::new(n + 1);
+    let mut mids = Vec::new();
+    let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
+        let hist_u: Vec<f64> = y.iter().map(|v| -v[U]).collect();
+        let hist_a: Vec<f64> = y.iter().map(|v| -v[R] * v[R]).collect();
+        let mode = Mode::Dynamic { h, a0: 1.0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
+        discrete::assemble(g, mode, &y, &mut sys, &mut mids, true)?;
+        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
+        Ok((dense(&sys, n), rhs))
+    };
+    let (j1, rhs) = jac(1.0)?;
+    let (j2, _) = jac(0.5)?;
+    let m0 = &j2 - &j1;
+    let k0 = &j1 * 2.0 - &j2;
+    let (mut m1, mut k1, mut rhs1) = (m0.clone(), k0.clone(), rhs.clone());
+    let s_given: Vec<f64> = y.iter().map(|v| v[S]).collect();
+    apply_variant(g, &y, &s_given, q_d, variant, &mut m1, &mut k1, &mut rhs1)?;
+    Ok((&m1 - &m0).amax().max((&k1 - &k0).amax()).max((&rhs1 - &rhs).amax()))
 }
