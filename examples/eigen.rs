@@ -97,6 +97,20 @@ fn main() {
                     c / 0.32,
                     c / 0.16
                 );
+                if args.iter().any(|a| a == "--dispersion") {
+                    // standing quarter waves (p' = 0 at the inlet, Q' = 0 at the outlet) of the long-wave
+                    // theory with the curvature term: w^2 = c^2 k^2 + (T1 R0/(2 rho)) k^4, k = (2j - 1) pi/(2L)
+                    let pr = a.params();
+                    let (c, t1) = pr.laplace_wave_speed(a.p()[0]).unwrap();
+                    let r0 = pr.laplace_radius(a.p()[0]).unwrap();
+                    print!("dispersion relation (Hz):");
+                    for j in 1..=6 {
+                        let kk = (2 * j - 1) as f64 * std::f64::consts::PI / (2.0 * pr.length);
+                        let w = (c * c * kk * kk + t1 * r0 / (2.0 * pr.rho) * kk.powi(4)).sqrt();
+                        print!(" {:.3}", w / (2.0 * std::f64::consts::PI));
+                    }
+                    println!();
+                }
                 print!("lowest (Hz, 1/s):");
                 for x in e.iter().filter(|x| x.freq_hz > 1e-6).take(lowest) {
                     print!(" {:.3} ({:+.2e})", x.freq_hz, x.growth_per_s);
