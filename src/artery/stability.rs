@@ -63,16 +63,25 @@ pub enum Closure {
     Lumped(Lumped),
 }
 
-/// The end rows 2 (normal equilibrium) at nodes 0 and n.
+/// The end rows 2 (normal equilibrium) at nodes 0 and n, and with them the end cells' T2 in the inner
+/// rows 1 and n-1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum EndRows {
-    /// Laplace's law R p = T2(1/S'_end, R) (the curvature term dropped: R'' = 0 at the end), the
-    /// scheme before issue 14
+    /// Laplace's law R p = T2(1/S'_end, R) (the curvature term dropped: R'' = 0 at the end); inner rows
+    /// with the mid-point T2 of every cell: the scheme before issue 14
     Laplace,
-    /// the normal equation with a mirror node, R_{-1} = R_1 (R_{n+1} = R_{n-1}), T of the end cell:
-    /// the membrane's natural condition R' = 0, F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e
+    /// the normal equation with a mirror node, R_{-1} = R_1 (R_{n+1} = R_{n-1}): the membrane's natural
+    /// condition R' = 0, F = -2 T1_m (R_nb - R_e)/dx^2 + T2_e/R_e - p_e, with the end cell's T2 at the
+    /// node radius in the end row and in the inner rows 1 and n-1 (trapezoid rule for the end cells'
+    /// circumferential energy): the fix, as assembled
     #[default]
     Natural,
+    /// the mirror-node row with the mid-point T2 of the end cell, mid-point T2 in rows 1 and n-1
+    /// (symmetric too, but the checkerboard R has no stiffness where T1 = 0)
+    NaturalMid,
+    /// the mirror-node row with the end cell's T2 at the node, mid-point T2 in rows 1 and n-1 (not
+    /// symmetric; diagnostic)
+    NaturalNode,
 }
 
 /// The closures of the scheme analysed. The pencil always rewrites these rows itself (so it does not
@@ -100,7 +109,10 @@ pub struct Variant {
     /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n, 1 the total pressure
     /// B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
     /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
-    /// u_n^2/2, i.e. p_n - (dx/2) [D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx]
+    /// u_n^2/2, i.e. p_n - (dx/2) [D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx], 4 that
+    /// without the acceleration, p_n - (dx/2) [(u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx],
+    /// 5 p_n + u_n^2/2 - q^2/2 with q = Q_d/(pi R_n^2) (the static pressure of the imposed outflow; with
+    /// `weak_outlet`)
     pub outlet_pressure: u8,
     /// the inner momentum rows with the conservative flux (u^2/2)_x, (u_{i+1}^2 - u_{i-1}^2)/(4 dx)
     pub conservative_momentum: bool,
@@ -110,8 +122,8 @@ pub struct Variant {
 }
 
 impl Variant {
-    /// The scheme before issue 14: Laplace end rows, box inlet momentum, linear-profile half cells,
-    /// static p_d = p_n.
+    /// The scheme before issue 14: Laplace end rows (mid-point T2 in every inner row), box inlet
+    /// momentum, linear-profile half cells, static p_d = p_n.
     pub fn legacy() -> Self {
         Variant {
             end_rows: EndRows::Laplace,
@@ -125,15 +137,16 @@ impl Variant {
             lagrangian_stiffness: false,
         }
     }
-    /// The summation-by-parts closures (the fix of issue 14): mirror-node end rows, nodal inlet
-    /// momentum, lumped half cells at both ends, p_d the static pressure of the outlet half cell.
+    /// The summation-by-parts closures (the fix of issue 14): mirror-node end rows with the end cells'
+    /// T2 at the nodes, nodal inlet momentum, lumped half cells at both ends; p_d = p_n unchanged
+    /// (outlet_pressure 3 or 4 would close the outlet junction's energy balance, docs/stability.md).
     pub fn sbp() -> Self {
         Variant {
             end_rows: EndRows::Natural,
             lumped_outlet_mass: true,
             nodal_inlet_momentum: true,
             lumped_inlet_flux: true,
-            outlet_pressure: 3,
+            outlet_pressure: 0,
             ..Variant::legacy()
         }
     }
@@ -321,6 +334,15 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         m[(x4, x4)] = l2;
         match variant.outlet_pressure {
             0 => k[(x4, ix(n, P))] = -1.0,
+            5 => {
+                // p_n + u_n^2/2 - q^2/2, q = Q_d/(pi R_n^2): the static pressure with the dynamic head of
+                // the imposed outflow (for a weak outlet)
+                let (un, rn) = (y[n][U], y[n][R]);
+                k[(x4, ix(n, P))] = -1.0;
+                k[(x4, ix(n, U))] = -un;
+                k[(x4, x4)] += un / (PI * rn * rn);
+                k[(x4, ix(n, R))] = -2.0 * un * un / rn;
+            }
             1 => {
                 k[(x4, ix(n, P))] = -1.0;
                 k[(x4, ix(n, U))] = -y[n][U];
@@ -331,6 +353,10 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
                     k[(x4, ix(i, U))] = -0.5 * y[i][U];
                 }
                 m[(x4, ix(n, U))] = 0.5 * dx;
+                if variant.outlet_pressure == 4 {
+                    m[(x4, ix(n, U))] = 0.0;
+                    k[(x4, ix(n, U))] += y[n][U];
+                }
                 if variant.outlet_pressure == 3 {
                     // minus the dynamic head u_n^2/2 of the outflow: the static pressure
                     k[(x4, ix(n, U))] += y[n][U];
@@ -347,6 +373,65 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         }
     }
     Ok(Pencil { n, m, k, time_scale: sc.time, y, dx, residual: res, residual_given: res0 })
+}
+
+/// T2 of the end cell j at the radius of its node a (`at_b` false) or b, with lambda1 of the cell, and
+/// its gradient over (R_j, S_j, R_{j+1}, S_{j+1}) (elastic part; steady state).
+fn node_t2(y: &[Vector4<f64>], j: usize, at_b: bool, dx: f64, g: &discrete::Grid) -> (f64, [f64; 4]) {
+    let (ya, yb) = (&y[j], &y[j + 1]);
+    let rx = (yb[R] - ya[R]) / dx;
+    let sx = (yb[S] - ya[S]) / dx;
+    let q = (1.0 + rx * rx).sqrt();
+    let l1 = q / sx;
+    let rn = if at_b { yb[R] } else { ya[R] };
+    let t = super::physics::tensions(l1, rn, g.c_mid[j], &g.mat);
+    let dl1 = [-rx / (q * sx * dx), l1 / (sx * dx), rx / (q * sx * dx), -l1 / (sx * dx)];
+    let dl2 = if at_b { [0.0, 0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0, 0.0] };
+    let mut gr = [0.0; 4];
+    for k in 0..4 {
+        gr[k] = t.t2_l1 * dl1[k] + t.t2_l2 * dl2[k];
+    }
+    (t.t2, gr)
+}
+
+/// Turn the assembled inner rows 1 and n-1 (end cell's T2 at the node, see `discrete::end_cell_at_node`)
+/// back into the mid-point T2 of the scheme before issue 14: subtract the linearisation of
+/// dF2 = (T2_node - T2_mid)/(2 R_i sqrt(w)), dF3 = -R'_i (T2_node - T2_mid)/2 (and the viscous parts).
+fn revert_end_cells(g: &discrete::Grid, y: &[Vector4<f64>], m: &mut DMatrix<f64>, k: &mut DMatrix<f64>, rhs: &mut DVector<f64>) {
+    let n = g.n;
+    let dx = g.dx;
+    for (i, j, at_b) in [(1usize, 0usize, true), (n - 1, n - 1, false)] {
+        let md = discrete::midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, true).expect("mid-point");
+        let (tn, gn) = node_t2(y, j, at_b, dx, g);
+        let d = tn - md.t2;
+        let gd: Vec<f64> = (0..4).map(|q| gn[q] - md.g2[q]).collect();
+        let cols = [ix(j, R), ix(j, S), ix(j + 1, R), ix(j + 1, S)];
+        let ri = y[i][R];
+        let rx = (y[i + 1][R] - y[i - 1][R]) / (2.0 * dx);
+        let w = 1.0 + rx * rx;
+        let sw = w.sqrt();
+        let (r2, r3) = (ix(i, 2), ix(i, 3));
+        // dF2 = d/(2 R_i sqrt(w)), dF3 = -rx d/2
+        for q in 0..4 {
+            k[(r2, cols[q])] -= 0.5 * gd[q] / (ri * sw);
+            k[(r3, cols[q])] -= -0.5 * rx * gd[q];
+        }
+        k[(r2, ix(i, R))] -= -0.5 * d / (ri * ri * sw);
+        let drx = 1.0 / (2.0 * dx);
+        for (nb, sgn) in [(i + 1, 1.0), (i - 1, -1.0)] {
+            k[(r2, ix(nb, R))] -= -0.5 * d / ri * rx / (w * sw) * sgn * drx;
+            k[(r3, ix(nb, R))] -= -0.5 * d * sgn * drx;
+        }
+        rhs[r2] += 0.5 * d / (ri * sw);
+        rhs[r3] += -0.5 * rx * d;
+        // viscous: eta (r_t,node - (r_t,a + r_t,b)/2)
+        let (na, nb) = (j, j + 1);
+        let node = if at_b { nb } else { na };
+        for (c, wgt) in [(node, 1.0), (na, -0.5), (nb, -0.5)] {
+            m[(r2, ix(c, R))] -= 0.5 * wgt * g.eta_w / (ri * sw);
+            m[(r3, ix(c, R))] -= -0.5 * rx * wgt * g.eta_w;
+        }
+    }
 }
 
 /// Replace the rows of a variant in the segment's M, K and residual rhs = -F (steady state y).
@@ -389,11 +474,22 @@ fn apply_variant(
             rhs[row] = -(r * p - t.t2);
         }
     }
-    if variant.end_rows == EndRows::Natural {
+    if variant.end_rows != EndRows::Natural {
+        // the inner rows 1 and n-1 with the mid-point T2 of the end cell (as before issue 14)
+        revert_end_cells(g, y, m, k, rhs);
+    }
+    if variant.end_rows != EndRows::Laplace {
         // row 2 at the ends: the inner normal row with a mirror node (R_{-1} = R_1, T_{-1/2} = T_{1/2}):
-        //   F = -2 T1_m (R_nb - R_e)/dx^2 + T2_m/R_e - p_e, T1_m, T2_m of the end cell
+        //   F = -2 T1_m (R_nb - R_e)/dx^2 + T2/R_e - p_e, T1_m of the end cell, T2 of the end cell at
+        //   the mid-point (NaturalMid) or at the node (Natural, NaturalNode)
         for (e, nb, j) in [(0usize, 1usize, 0usize), (n, n - 1, n - 1)] {
             let md = discrete::midpoint(&y[j], &y[j + 1], dx, g.c_mid[j], &g.mat, true)?;
+            let (t2, g2, visc) = if variant.end_rows == EndRows::NaturalMid {
+                (md.t2, md.g2, [(j, 0.5), (j + 1, 0.5)])
+            } else {
+                let (t2, g2) = node_t2(y, j, e == j + 1, dx, g);
+                (t2, g2, [(e, 1.0), (nb, 0.0)])
+            };
             let re = y[e][R];
             let row = ix(e, 2);
             clear(row, m, k);
@@ -404,14 +500,15 @@ fn apply_variant(
             // gradients over (R_j, S_j, R_{j+1}, S_{j+1})
             let cols = [ix(j, R), ix(j, S), ix(j + 1, R), ix(j + 1, S)];
             for q in 0..4 {
-                k[(row, cols[q])] += -cc * curv * md.g1[q] + md.g2[q] / re;
+                k[(row, cols[q])] += -cc * curv * md.g1[q] + g2[q] / re;
             }
-            k[(row, ix(e, R))] -= md.t2 / (re * re);
+            k[(row, ix(e, R))] -= t2 / (re * re);
             k[(row, ix(e, P))] = -1.0;
-            // Kelvin-Voigt: T2_m += eta_w (R_t,j + R_t,j+1)/2, linearised R_t = r_t
-            m[(row, ix(j, R))] = 0.5 * g.eta_w / re;
-            m[(row, ix(j + 1, R))] = 0.5 * g.eta_w / re;
-            rhs[row] = -(-cc * md.t1 * curv + md.t2 / re - y[e][P]);
+            // Kelvin-Voigt: T2 += eta_w R_t (at the node, or the mid-point average), linearised R_t = r_t
+            for (i, wgt) in visc {
+                m[(row, ix(i, R))] += wgt * g.eta_w / re;
+            }
+            rhs[row] = -(-cc * md.t1 * curv + t2 / re - y[e][P]);
         }
     }
     if variant.hold_s {
