@@ -5,9 +5,11 @@
 //! Unknowns at node i: y_i = (u_i, p_i, R_i, S_i) (components 0..3).
 //! Rows at an inner node i: 0 momentum (2.1)-(2.2), 1 mass (conservative control-volume form of
 //! (2.4)), 2 normal equilibrium (2.7b), 3 tangential equilibrium (2.7a).
-//! Ends: node 0: 0 box momentum on [0, dx], 1 p_0 + max(u_0, 0)^2 rho/2 = p_u (total pressure of an
-//! inflow), 2 Laplace (5.4), 3 S_0 = 0;
-//! node n: 0 pi R_n^2 u_n = Q_d, 1 half-cell mass balance, 2 Laplace (5.4), 3 S_n = L*.
+//! Ends (summation-by-parts closures of the centred inner rows, docs/stability.md): node 0: 0 momentum
+//! at the node with one-sided differences, 1 p_0 + max(u_0, 0)^2 rho/2 = p_u (total pressure of an
+//! inflow), 2 normal equilibrium with a mirror node (R' = 0; Laplace (5.4) for a uniform state),
+//! 3 S_0 = 0; node n: 0 pi R_n^2 u_n = Q_d, 1 half-cell mass balance (lumped), 2 as at node 0,
+//! 3 S_n = L*.
 //! In the steady mode (static equilibrium, used by `equilibrate`) the mass and momentum rows are
 //! replaced by the exact steady relations pi R_i^2 u_i = Q_d (row 0) and the integrated momentum
 //! balance (Bernoulli with trapezoidal Poiseuille friction) between nodes i-1 and i (row 1).
@@ -97,25 +99,62 @@ pub fn midpoint(ya: &Vector4<f64>, yb: &Vector4<f64>, dx: f64, c: f64, mat: &Mat
     Ok(Mid { t1: t.t1, t2: t.t2, g1, g2 })
 }
 
-/// Laplace's law (5.4) at a free end: F = R p - T2(lambda1_end, R), with the end's own axial stretch
-/// lambda1_end = 1/S' (R' = 0 there), S' = (S_b - S_a)/dx from the end cell. Returns F and
-/// dF/d(p, R_end, S_a, S_b).
-fn laplace_end(p: f64, r: f64, sa: f64, sb: f64, dx: f64, c: f64, mat: &Material) -> Result<(f64, [f64; 4]), String> {
-    let sx = (sb - sa) / dx;
-    if !(r > 0.0) {
-        return Err(format!("wall collapse at an end: R = {r:e} R* <= 0"));
+/// The end cell's tensions with the circumferential stretch of one of its nodes, lambda2 = R_node/R*
+/// (the trapezoid rule for the end cell's circumferential energy, where the inner cells use the
+/// mid-point rule): T1 and its gradient of the mid-point `m`, T2(lambda1 of the cell, R_node) with its
+/// gradient over (R_a, S_a, R_b, S_b), plus the Kelvin-Voigt part eta_w R_t,node (`rate` = (R_t,
+/// dR_t/dR) at the node). The mid-point rule alone leaves the checkerboard R_i = (-1)^i without
+/// circumferential stiffness, pinned only by the curvature term (none at T1 = 0, the unstressed state).
+#[allow(clippy::too_many_arguments)]
+fn end_cell_at_node(
+    m: &Mid,
+    ya: &Vector4<f64>,
+    yb: &Vector4<f64>,
+    dx: f64,
+    c: f64,
+    mat: &Material,
+    at_b: bool,
+    eta: f64,
+    rate: (f64, f64),
+    grad: bool,
+) -> Mid {
+    let rx = (yb[R] - ya[R]) / dx;
+    let sx = (yb[S] - ya[S]) / dx;
+    let (l1, _) = stretches(0.5 * (ya[R] + yb[R]), rx, sx);
+    let rn = if at_b { yb[R] } else { ya[R] };
+    let t = tensions(l1, rn, c, mat);
+    let mut out = Mid { t1: m.t1, t2: t.t2 + eta * rate.0, g1: m.g1, g2: [0.0; 4] };
+    if grad {
+        let q = (1.0 + rx * rx).sqrt();
+        let dl1_drb = rx / (q * sx * dx);
+        let dl1_dsb = -l1 / (sx * dx);
+        let dl1 = [-dl1_drb, -dl1_dsb, dl1_drb, dl1_dsb];
+        let dl2 = if at_b { [0.0, 0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0, 0.0] };
+        for k in 0..4 {
+            out.g2[k] = t.t2_l1 * dl1[k] + t.t2_l2 * dl2[k];
+        }
+        out.g2[if at_b { 2 } else { 0 }] += eta * rate.1;
     }
-    if !(sx > 0.0) {
-        return Err(format!("axial fold at an end: S' = {sx:e} <= 0"));
+    out
+}
+
+/// The normal equilibrium (2.7b) at a free end with a mirror node (R_{-1} = R_1 at x = 0,
+/// R_{n+1} = R_{n-1} at x = L, the end cell's tensions on both sides): the membrane's natural end
+/// condition R' = 0, F = -2 T1_m (R_nb - R_e)/dx^2 + T2_e/R_e - p_e with T1_m of the end cell and
+/// T2_e of the end cell at the node radius (viscous part included, [`end_cell_at_node`]). For a uniform state it is Laplace's law (5.4) R p = T2. It replaces the
+/// Laplace row R p = T2(1/S', R) (which drops the curvature term, i.e. imposes R'' = 0 and leaves R'
+/// free, so that the axial tension works on the end, power T1 R R' R_t, and the linearised wall is
+/// not symmetric: docs/stability.md). Returns F, dF/d(p_e, R_e, R_nb) and dF/d(R_a, S_a, R_b, S_b) of
+/// the end cell.
+fn mirror_end(p: f64, re: f64, rnb: f64, m: &Mid, dx: f64) -> Result<(f64, [f64; 3], [f64; 4]), String> {
+    if !(re > 0.0) {
+        return Err(format!("wall collapse at an end: R = {re:e} R* <= 0"));
     }
-    let l1 = 1.0 / sx;
-    let t = tensions(l1, r, c, mat);
-    if !(t.t2.is_finite() && t.t2_l2.is_finite()) {
-        return Err(format!("tension overflow at an end, lambda2 = {r:e}"));
-    }
-    // d l1 / d sa = 1/(sx^2 dx), d l1 / d sb = -1/(sx^2 dx)
-    let d = 1.0 / (sx * sx * dx);
-    Ok((r * p - t.t2, [r, p - t.t2_l2, -t.t2_l1 * d, t.t2_l1 * d]))
+    let cc = 2.0 / (dx * dx);
+    let curv = rnb - re;
+    let f = -cc * m.t1 * curv + m.t2 / re - p;
+    let g: [f64; 4] = std::array::from_fn(|k| -cc * curv * m.g1[k] + m.g2[k] / re);
+    Ok((f, [-1.0, cc * m.t1 - m.t2 / (re * re), -cc * m.t1], g))
 }
 
 /// Dynamic head of the inlet condition (solver units, rho = 1): h(u) = max(u, 0)^2/2 and h'(u).
@@ -160,6 +199,23 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             }
         }
     }
+    // the end cells with T2 at their nodes: [cell 0 at node 0, cell 0 at node 1, cell n-1 at node n-1,
+    // cell n-1 at node n] (used by the end rows and the inner rows 1 and n-1)
+    let node_rate = |i: usize| -> (f64, f64) {
+        match mode {
+            Mode::Dynamic { h, a0, hist_a, .. } if eta > 0.0 => {
+                let r = y[i][R];
+                ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
+            }
+            _ => (0.0, 0.0),
+        }
+    };
+    let ends = [
+        end_cell_at_node(&mids[0], &y[0], &y[1], dx, g.c_mid[0], &g.mat, false, eta, node_rate(0), jac),
+        end_cell_at_node(&mids[0], &y[0], &y[1], dx, g.c_mid[0], &g.mat, true, eta, node_rate(1), jac),
+        end_cell_at_node(&mids[n - 1], &y[n - 1], &y[n], dx, g.c_mid[n - 1], &g.mat, false, eta, node_rate(n - 1), jac),
+        end_cell_at_node(&mids[n - 1], &y[n - 1], &y[n], dx, g.c_mid[n - 1], &g.mat, true, eta, node_rate(n), jac),
+    ];
     if jac {
         sys.clear();
     }
@@ -171,7 +227,8 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     // ---------- inner nodes ----------
     for i in 1..n {
         let (ym, yi, yp) = (&y[i - 1], &y[i], &y[i + 1]);
-        let (ml, mr) = (&mids[i - 1], &mids[i]);
+        let ml = if i == 1 { &ends[1] } else { &mids[i - 1] };
+        let mr = if i == n - 1 { &ends[2] } else { &mids[i] };
         let ri = yi[R];
         if !(ri > 0.0) {
             return Err(format!("wall collapse: R = {ri:e} R* <= 0 at node {i}"));
@@ -284,7 +341,7 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     // ---------- inlet, node 0 ----------
     {
         let (y0, y1) = (&y[0], &y[1]);
-        let (lap, dlap) = laplace_end(y0[P], y0[R], y0[S], y1[S], dx, g.c_end[0], &g.mat)?;
+        let (lap, dlap, dmid) = mirror_end(y0[P], y0[R], y1[R], &ends[0], dx)?;
         let mut f = Vector4::zeros();
         let p_u = match mode {
             Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
@@ -297,15 +354,14 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         f[3] = y0[S];
         match mode {
             Mode::Dynamic { h, a0, hist_u, .. } => {
-                // momentum (2.1), (2.2) on the box [0, dx] (second order at x = dx/2, nodes 0 and 1 only):
-                //   (u_0 + u_1)_t/2 + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_m/(rho R_m^2) = 0,
-                //   u_m = (u_0 + u_1)/2, R_m = (R_0 + R_1)/2
-                let um = 0.5 * (y0[U] + y1[U]);
-                let rm = 0.5 * (y0[R] + y1[R]);
-                f[0] = (a0 * (y0[U] + y1[U]) + hist_u[0] + hist_u[1]) / (2.0 * h)
+                // momentum (2.1), (2.2) at node 0 with the one-sided flux difference (the summation-by-
+                // parts closure of the centred inner rows, docs/stability.md):
+                //   u_0,t + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_0/(rho R_0^2) = 0
+                let r0 = y0[R];
+                f[0] = (a0 * y0[U] + hist_u[0]) / h
                     + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx)
                     + (y1[P] - y0[P]) / dx
-                    + 8.0 * g.mu * um / (rm * rm);
+                    + 8.0 * g.mu * y0[U] / (r0 * r0);
             }
             Mode::Steady { q_d, .. } => {
                 f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
@@ -316,20 +372,20 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             let di = &mut sys.diag[0];
             di[(1, P)] = 1.0;
             di[(1, U)] = dhead;
+            // mirror-node end row: the end cell is mid 0, a = node 0, b = node 1
             di[(2, P)] = dlap[0];
-            di[(2, R)] = dlap[1];
-            di[(2, S)] = dlap[2];
-            sys.upper[0][(2, S)] = dlap[3];
+            di[(2, R)] = dlap[1] + dmid[0];
+            di[(2, S)] = dmid[1];
+            sys.upper[0][(2, R)] = dlap[2] + dmid[2];
+            sys.upper[0][(2, S)] = dmid[3];
             di[(3, S)] = 1.0;
             match mode {
                 Mode::Dynamic { h, a0, .. } => {
                     let mu = g.mu;
-                    let um = 0.5 * (y0[U] + y1[U]);
-                    let rm = 0.5 * (y0[R] + y1[R]);
-                    di[(0, U)] = a0 / (2.0 * h) - y0[U] / dx + 4.0 * mu / (rm * rm);
-                    sys.upper[0][(0, U)] = a0 / (2.0 * h) + y1[U] / dx + 4.0 * mu / (rm * rm);
-                    di[(0, R)] = -8.0 * mu * um / (rm * rm * rm);
-                    sys.upper[0][(0, R)] = -8.0 * mu * um / (rm * rm * rm);
+                    let r0 = y0[R];
+                    di[(0, U)] = a0 / h - y0[U] / dx + 8.0 * mu / (r0 * r0);
+                    sys.upper[0][(0, U)] = y1[U] / dx;
+                    di[(0, R)] = -16.0 * mu * y0[U] / (r0 * r0 * r0);
                     di[(0, P)] = -1.0 / dx;
                     sys.upper[0][(0, P)] = 1.0 / dx;
                 }
@@ -344,7 +400,7 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     // ---------- outlet, node n ----------
     {
         let (ym, yn) = (&y[n - 1], &y[n]);
-        let (lap, dlap) = laplace_end(yn[P], yn[R], ym[S], yn[S], dx, g.c_end[1], &g.mat)?;
+        let (lap, dlap, dmid) = mirror_end(yn[P], yn[R], ym[R], &ends[3], dx)?;
         let q_d = match mode {
             Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
         };
@@ -355,9 +411,8 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
         match mode {
             Mode::Dynamic { h, a0, hist_a, .. } => {
                 // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
-                // with the half-cell average A_bar = (3 A_n + A_{n-1})/4 (linear profile over the half cell)
-                let abar = 0.25 * (a0 * (3.0 * yn[R] * yn[R] + ym[R] * ym[R]) + 3.0 * hist_a[n] + hist_a[n - 1]);
-                f[1] = abar / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
+                // with the lumped half-cell mass A_n (the summation-by-parts closure, docs/stability.md)
+                f[1] = (a0 * yn[R] * yn[R] + hist_a[n]) / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
             }
             Mode::Steady { .. } => {
                 f[1] = yn[P] + 0.5 * yn[U] * yn[U] - ym[P] - 0.5 * ym[U] * ym[U]
@@ -369,16 +424,18 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
             let di = &mut sys.diag[n];
             di[(0, U)] = yn[R] * yn[R];
             di[(0, R)] = 2.0 * yn[R] * yn[U];
+            // mirror-node end row: the end cell is mid n-1, a = node n-1, b = node n
             di[(2, P)] = dlap[0];
-            di[(2, R)] = dlap[1];
-            sys.lower[n][(2, S)] = dlap[2];
-            di[(2, S)] = dlap[3];
+            di[(2, R)] = dlap[1] + dmid[2];
+            di[(2, S)] = dmid[3];
+            sys.lower[n][(2, R)] = dlap[2] + dmid[0];
+            sys.lower[n][(2, S)] = dmid[1];
             di[(3, S)] = 1.0;
             match mode {
                 Mode::Dynamic { h, a0, .. } => {
-                    di[(1, R)] = 1.5 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
+                    di[(1, R)] = 2.0 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
                     di[(1, U)] = yn[R] * yn[R] / dx;
-                    sys.lower[n][(1, R)] = 0.5 * a0 * ym[R] / h - 2.0 * ym[R] * ym[U] / dx;
+                    sys.lower[n][(1, R)] = -2.0 * ym[R] * ym[U] / dx;
                     sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
                 }
                 Mode::Steady { .. } => {
@@ -399,9 +456,10 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
 /// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
 /// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
 /// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]). Summing the control-volume balances of
-/// the inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) d/dt (3 A_0 + A_1)/4, with
+/// the inner nodes (and the outlet half cell), it equals G_{1/2} + (dx/2) d/dt A_0, with
 /// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
 /// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
+/// (With the lumped end half cells: G_in = G_{1/2} + (dx/2) d/dt A_0.)
 pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
     let n = g.n;
     let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
@@ -413,19 +471,10 @@ pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>])
 }
 
 /// Quadrature weights (in units of dx) of the discrete volume V = pi dx sum_i w_i R_i^2: 1 on the
-/// inner control volumes, and the half cells at the ends with the average (3 A_end + A_next)/4 of a
-/// linear profile: w_0 = w_n = 3/8, w_1 = w_{n-1} = 1 + 1/8. Sum = n.
+/// inner control volumes, 1/2 on the end half cells with lumped mass (the trapezoid rule, the norm of
+/// the summation-by-parts closures, docs/stability.md). Sum = n.
 pub fn volume_weights(n: usize) -> impl Iterator<Item = (usize, f64)> {
-    (0..=n).map(move |i| {
-        let w = if i == 0 || i == n {
-            0.375
-        } else if i == 1 || i == n - 1 {
-            1.125
-        } else {
-            1.0
-        };
-        (i, w)
-    })
+    (0..=n).map(move |i| (i, if i == 0 || i == n { 0.5 } else { 1.0 }))
 }
 
 #[cfg(test)]

@@ -551,9 +551,9 @@ impl Artery {
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
             g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
             let r0 = work.y[0][2];
+            // lumped inlet half cell: G_{1/2} + (dx/2) D_t A_0
             let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])
-                + 0.5 * work.grid.dx * 0.25 * (a0 * (3.0 * r0 * r0 + work.y[1][2] * work.y[1][2]) + 3.0 * work.hist_a[0] + work.hist_a[1])
-                    / hs;
+                + 0.5 * work.grid.dx * (a0 * r0 * r0 + work.hist_a[0]) / hs;
             if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
                 return Err(format!(
                     "inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"
