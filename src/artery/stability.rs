@@ -24,9 +24,9 @@ use crate::circulation::CirculationParams;
 use nalgebra::{Complex, DMatrix, DVector, Vector4};
 use std::f64::consts::PI;
 
-/// The lumped side as the segment sees it, linearised (SI): the upstream branch C1 (x1) - L1, R2 (x2)
-/// - C2 (x3 = p_u) with the aortic valve closed, and the downstream branch L2, R3 (x4 = Q_d) to the
-/// venous pressure x5, held fixed:
+/// The lumped side as the segment sees it, linearised (SI): the upstream branch C1 (x1), L1 and R2
+/// (x2), C2 (x3 = p_u) with the aortic valve closed, and the downstream branch L2, R3 (x4 = Q_d) to
+/// the venous pressure x5, held fixed:
 ///
 /// C1 x1' = -x2, L1 x2' = x1 - R2 x2 - x3, C2 x3' = x2 - Q_u, L2 x4' = p_d - R3 x4 - x5.
 ///
