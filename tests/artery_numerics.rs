@@ -221,17 +221,20 @@ fn wall_collapse_is_a_clean_solver_error() {
     assert!((a.time() - (t + 0.01)).abs() < 1e-15);
     assert!(matches!(a.equilibrate(-2e4, 0.0), Err(ArteryError::Solver { .. })));
 
-    // with the input ramp the inlet pressure falls linearly over the step, from 2 kPa to -20 kPa in
-    // 0.2 s: the wall collapses on the way (near -6.9 kPa, t ~ 0.08 s), after many good steps
+    // with the input ramp the outlet flow rises linearly over the step, from 0 to 1 l/s in 0.2 s: the
+    // outlet is sucked empty (the flow chokes there) on the way, near t = 0.05 s, after many good
+    // steps. (A ramp of the inlet pressure to -20 kPa no longer does: with the mirror-node end rows,
+    // R' = 0, the curvature carries a necked inlet, R_0 -> 0.8 mm, where Laplace's law had no root.
+    // The axisymmetric membrane is outside its validity there; docs/stability.md.)
     let mut c = Artery::new(ArteryParams { input_ramp: 1.0, ..params }).unwrap();
     c.equilibrate(2e3, 0.0).unwrap();
-    match c.advance(0.2, -2e4, 0.0) {
+    match c.advance(0.2, 2e3, 1e-3) {
         Err(ArteryError::Solver { time, message }) => {
             eprintln!("collapse on the ramp: t = {time}: {message}");
-            assert!(time > 0.05 && time < 0.15, "{time}");
+            assert!(time > 0.03 && time < 0.1, "{time}");
             assert_eq!(c.time(), time);
             assert!(c.r().iter().all(|r| *r > 0.0 && r.is_finite()));
-            assert!(c.stats().steps > 500);
+            assert!(c.stats().steps > 300);
         }
         other => panic!("expected a solver error, got {other:?}"),
     }

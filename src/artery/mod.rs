@@ -17,6 +17,7 @@ pub mod newton;
 pub mod numerics;
 mod params;
 pub mod physics;
+pub mod stability;
 
 pub use params::ArteryParams;
 
@@ -361,9 +362,9 @@ impl Artery {
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
             g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
             let r0 = work.y[0][2];
+            // lumped inlet half cell: G_{1/2} + (dx/2) D_t A_0
             let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])
-                + 0.5 * work.grid.dx * 0.25 * (a0 * (3.0 * r0 * r0 + work.y[1][2] * work.y[1][2]) + 3.0 * work.hist_a[0] + work.hist_a[1])
-                    / hs;
+                + 0.5 * work.grid.dx * (a0 * r0 * r0 + work.hist_a[0]) / hs;
             if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
                 return Err(format!(
                     "inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"
@@ -446,9 +447,9 @@ impl Artery {
     pub fn s_mid(&self) -> f64 {
         self.mid(&self.s)
     }
-    /// Discrete segment volume V = pi dx sum_i w_i R_i^2 (m^3), w = (3/8, 9/8, 1, ..., 1, 9/8, 3/8): the
-    /// sum over the control volumes of the mass balance (inner cells [x_{i-1/2}, x_{i+1/2}], end half
-    /// cells with the average of a linear profile), the quantity it conserves.
+    /// Discrete segment volume V = pi dx sum_i w_i R_i^2 (m^3), w = (1/2, 1, ..., 1, 1/2) (the trapezoid rule):
+    /// the sum over the control volumes of the mass balance (inner cells [x_{i-1/2}, x_{i+1/2}], end
+    /// half cells with lumped mass), the quantity it conserves.
     pub fn volume(&self) -> f64 {
         let n = self.params.n_cells;
         let dx = self.params.length / n as f64;
