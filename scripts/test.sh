@@ -7,6 +7,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash scripts/setup.sh
+bash scripts/setup-fmusim.sh
 echo "== lint: cargo fmt --check, cargo clippy -D warnings, ruff =="
 cargo fmt --all --check
 cargo clippy --release --quiet --workspace --all-targets -- -D warnings
