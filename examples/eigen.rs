@@ -12,7 +12,8 @@
 //!                          legacy (the scheme before issue 14) | sbp; then modifications: laplace |
 //!                          natural (end rows), holds (no axial motion), lumpmass (lumped outlet
 //!                          half-cell mass), nodalin (nodal inlet momentum), lumpin (lumped inlet
-//!                          flux), weakout (weak outlet), ptotal | phalf | pstatic (pressure seen by
+//!                          flux), weakout | strongout (weak or strong outlet), sat=G (its penalty, in
+//!                          units of c/R^2), ptotal | phalf | pstatic (pressure seen by
 //!                          L2), consmom (conservative momentum), lagrange (material-point stiffness)
 //!   --lowest 6             how many of the lowest frequencies to print
 //!   --sigma 0.5            shift (solver units)
@@ -54,6 +55,8 @@ fn main() {
             "lumpin" => variant.lumped_inlet_flux = true,
             "sbp" => variant = Variant::sbp(),
             "weakout" => variant.weak_outlet = true,
+            "strongout" => variant.weak_outlet = false,
+            v if v.starts_with("sat=") => variant.sat_gamma = v[4..].parse().unwrap(),
             "ptotal" => variant.outlet_pressure = 1,
             "phalf" => variant.outlet_pressure = 2,
             "pstatic" => variant.outlet_pressure = 3,

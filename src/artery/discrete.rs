@@ -8,8 +8,9 @@
 //! Ends (summation-by-parts closures of the centred inner rows, docs/stability.md): node 0: 0 momentum
 //! at the node with one-sided differences, 1 p_0 + max(u_0, 0)^2 rho/2 = p_u (total pressure of an
 //! inflow), 2 normal equilibrium with a mirror node (R' = 0; Laplace (5.4) for a uniform state),
-//! 3 S_0 = 0; node n: 0 pi R_n^2 u_n = Q_d, 1 half-cell mass balance (lumped), 2 as at node 0,
-//! 3 S_n = L*.
+//! 3 S_0 = 0; node n (the flow imposed weakly, docs/stability.md section 7): 0 momentum at the node
+//! with one-sided differences and the penalty 2 gamma (R_n^2 u_n - Q_d/pi)/dx, 1 half-cell mass
+//! balance (lumped) with the outflux Q_d, 2 as at node 0, 3 S_n = L*.
 //! In the steady mode (static equilibrium, used by `equilibrate`) the mass and momentum rows are
 //! replaced by the exact steady relations pi R_i^2 u_i = Q_d (row 0) and the integrated momentum
 //! balance (Bernoulli with trapezoidal Poiseuille friction) between nodes i-1 and i (row 1).
@@ -42,7 +43,21 @@ pub struct Grid {
     /// is added to T2 at the mid-points). 0: elastic wall.
     #[serde(default)]
     pub eta_w: f64,
+    /// reference characteristic impedance c/R^2 (solver units, c the long-wave speed and R the radius
+    /// of the uniform Laplace state at [`ZC_REFERENCE_PRESSURE`]), the scale of the outlet penalty
+    #[serde(default)]
+    pub zc: f64,
 }
+
+/// The pressure (Pa) of the uniform state whose characteristic impedance scales the outlet penalty.
+pub const ZC_REFERENCE_PRESSURE: f64 = 95.0 * crate::units::MMHG;
+
+/// The outlet penalty gamma in units of [`Grid::zc`]: the outlet momentum row carries
+/// 2 gamma (G_n - Q_d/pi)/dx (docs/stability.md section 7). With p_d = p_n the coupled linear system
+/// is dissipative for a partner whose series resistance is at least gamma/4 (R3 of Circulation0D is
+/// about 12 Z_c); gamma >= 4 Z_c keeps the explicit loop with an absorbing resistive partner
+/// (Q_d = p_d/Z_c from the last p_d) stable for c dt/dx up to at least 0.43, where 2 Z_c fails.
+pub const OUTLET_SAT: f64 = 4.0;
 
 /// Which equations are assembled.
 #[derive(Clone, Copy, Debug)]
@@ -453,9 +468,14 @@ fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &m
     Ok(())
 }
 
-/// The four rows of the outlet, node n: the prescribed flow, the lumped half-cell mass balance (dynamic)
-/// or the steady momentum row (steady), the normal equilibrium with a mirror node ([`mirror_end`]),
-/// S_n = L*.
+/// The four rows of the outlet, node n. Dynamic: the flow imposed weakly (a simultaneous-
+/// approximation term, docs/stability.md section 7), row 0 the momentum at the node with one-sided
+/// differences and the penalty gamma = OUTLET_SAT zc,
+///   u_n,t + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/(rho dx) + 8 mu u_n/(rho R_n^2)
+///     + 2 gamma (R_n^2 u_n - Q_d/pi)/dx = 0,
+/// row 1 the lumped half-cell mass balance with the outflux Q_d, (dx/2) D_t A_n = G_{n-1/2} - Q_d/pi.
+/// Steady: pi R_n^2 u_n = Q_d and the steady momentum row. Both: row 2 the normal equilibrium with a
+/// mirror node ([`mirror_end`]), row 3 S_n = L*.
 fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
     let n = g.n;
     let dx = g.dx;
@@ -464,18 +484,24 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
     let q_d = match mode {
         Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
     };
+    let gam = OUTLET_SAT * g.zc;
     let mut f = Vector4::zeros();
-    f[0] = yn[R] * yn[R] * yn[U] - q_d / PI;
+    let (rn, un, rm, um) = (yn[R], yn[U], ym[R], ym[U]);
     f[2] = lap;
     f[3] = yn[S] - g.l_star;
     let mut steady_grad = None;
     match mode {
-        Mode::Dynamic { h, a0, hist_a, .. } => {
-            // half cell [L - dx/2, L], divided by dx/2: (R_n^2)_t + (R_n^2 u_n - G_{n-1/2})/(dx/2) = 0
-            // with the lumped half-cell mass A_n (the summation-by-parts closure, docs/stability.md)
-            f[1] = (a0 * yn[R] * yn[R] + hist_a[n]) / h + (yn[R] * yn[R] * yn[U] - ym[R] * ym[R] * ym[U]) / dx;
+        Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
+            f[0] = (a0 * un + hist_u[n]) / h
+                + (un * un - um * um) / (2.0 * dx)
+                + (yn[P] - ym[P]) / dx
+                + 8.0 * g.mu * un / (rn * rn)
+                + 2.0 * gam * (rn * rn * un - q_d / PI) / dx;
+            // half cell [L - dx/2, L], divided by dx/2: D_t A_n + (2 Q_d/pi - G_{n-1} - G_n)/dx = 0
+            f[1] = (a0 * rn * rn + hist_a[n]) / h + (2.0 * q_d / PI - rm * rm * um - rn * rn * un) / dx;
         }
         Mode::Steady { .. } => {
+            f[0] = rn * rn * un - q_d / PI;
             let (fm, da, db) = steady_momentum(g.mu, dx, ym, yn);
             f[1] = fm;
             steady_grad = Some((da, db));
@@ -486,8 +512,6 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
         return Ok(());
     }
     let di = &mut sys.diag[n];
-    di[(0, U)] = yn[R] * yn[R];
-    di[(0, R)] = 2.0 * yn[R] * yn[U];
     // mirror-node end row: the end cell is mid n-1, a = node n-1, b = node n
     di[(2, P)] = dlap[0];
     di[(2, R)] = dlap[1] + dmid[2];
@@ -495,11 +519,23 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
     sys.lower[n][(2, R)] = dlap[2] + dmid[0];
     sys.lower[n][(2, S)] = dmid[1];
     di[(3, S)] = 1.0;
-    if let Mode::Dynamic { h, a0, .. } = mode {
-        di[(1, R)] = 2.0 * a0 * yn[R] / h + 2.0 * yn[R] * yn[U] / dx;
-        di[(1, U)] = yn[R] * yn[R] / dx;
-        sys.lower[n][(1, R)] = -2.0 * ym[R] * ym[U] / dx;
-        sys.lower[n][(1, U)] = -ym[R] * ym[R] / dx;
+    match mode {
+        Mode::Dynamic { h, a0, .. } => {
+            let mu = g.mu;
+            di[(0, U)] = a0 / h + un / dx + 8.0 * mu / (rn * rn) + 2.0 * gam * rn * rn / dx;
+            di[(0, R)] = -16.0 * mu * un / (rn * rn * rn) + 4.0 * gam * rn * un / dx;
+            di[(0, P)] = 1.0 / dx;
+            sys.lower[n][(0, U)] = -um / dx;
+            sys.lower[n][(0, P)] = -1.0 / dx;
+            di[(1, R)] = 2.0 * a0 * rn / h - 2.0 * rn * un / dx;
+            di[(1, U)] = -rn * rn / dx;
+            sys.lower[n][(1, R)] = -2.0 * rm * um / dx;
+            sys.lower[n][(1, U)] = -rm * rm / dx;
+        }
+        Mode::Steady { .. } => {
+            di[(0, U)] = rn * rn;
+            di[(0, R)] = 2.0 * rn * un;
+        }
     }
     if let Some((da, db)) = steady_grad {
         put_steady_momentum(di, db);
@@ -509,19 +545,20 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
 }
 
 /// The inlet flux of the discrete mass balance of a dynamic step, in solver units (without the
-/// factor pi): G_in = dV/dt / pi + R_n^2 u_n, with the BDF derivative of the discrete volume
-/// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]). Summing the control-volume balances of
-/// the inner nodes (and the lumped outlet half cell), it equals G_{1/2} + (dx/2) d/dt A_0, with
-/// G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2, to the Newton tolerance: the flux that enters the inlet half
-/// cell [0, dx/2]. Defining Q_u = pi G_in makes dV/dt = Q_u - Q_d hold to round-off.
-pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>]) -> f64 {
+/// factor pi): G_in = dV/dt / pi + Q_d/pi, with the BDF derivative of the discrete volume
+/// V = pi dx sum_i w_i A_i, A = R^2 (see [`volume_weights`]) and the outflux Q_d of the outlet half
+/// cell (`q_d`, solver units). Summing the control-volume balances of the inner nodes (and the lumped
+/// outlet half cell), it equals G_{1/2} + (dx/2) d/dt A_0, with G_{1/2} = (R_0^2 u_0 + R_1^2 u_1)/2,
+/// to the Newton tolerance: the flux that enters the inlet half cell [0, dx/2]. Defining Q_u = pi G_in
+/// makes dV/dt = Q_u - Q_d hold to round-off.
+pub fn inlet_flux(g: &Grid, h: f64, a0: f64, hist_a: &[f64], y: &[Vector4<f64>], q_d: f64) -> f64 {
     let n = g.n;
     let a = |i: usize| (a0 * y[i][R] * y[i][R] + hist_a[i]) / h;
     let mut dvdt = 0.0;
     for (i, w) in volume_weights(n) {
         dvdt += w * a(i);
     }
-    g.dx * dvdt + y[n][R] * y[n][R] * y[n][U]
+    g.dx * dvdt + q_d / PI
 }
 
 /// Quadrature weights (in units of dx) of the discrete volume V = pi dx sum_i w_i R_i^2: 1 on the
@@ -547,6 +584,7 @@ mod tests {
             mat: Material { c1: 0.38, c2: 0.26, c3: 0.046 },
             // wall viscosity on, so the Jacobian test covers its terms (dynamic mode)
             eta_w: 0.3,
+            zc: 0.7,
         }
     }
 

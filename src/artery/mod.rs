@@ -188,6 +188,7 @@ impl Artery {
             l_star: pr.l_star / sc.length,
             mat: pr.material(),
             eta_w: pr.eta_w / sc.time,
+            zc: pr.reference_impedance(),
         };
         Work {
             grid,
@@ -356,11 +357,8 @@ impl Artery {
             work.newton.solve(&work.grid, mode, &mut work.y, &NewtonOptions { max_evals: NEWTON_MAX_IT, tol: NEWTON_TOL, reuse: true });
         let mut g_in = 0.0;
         if its.is_ok() {
-            // the outlet condition pi R_n^2 u_n = Q_d exactly (Newton leaves it to the tolerance)
-            let rn = work.y[n][2];
-            work.y[n][0] = q_d / sc.flow / (PI * rn * rn);
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
-            g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y);
+            g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y, q_d / sc.flow);
             let r0 = work.y[0][2];
             // lumped inlet half cell: G_{1/2} + (dx/2) D_t A_0
             let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])

@@ -178,6 +178,20 @@ impl ArteryParams {
         physics::laplace_stretch(p / sc.pressure, self.length / self.l_star, 1.0, &self.material()).map(|l2| l2 * self.r_star)
     }
 
+    /// The reference characteristic impedance c/R^2 of the outlet penalty (solver units: rho = 1,
+    /// A = R^2): c and R of the uniform Laplace state at `discrete::ZC_REFERENCE_PRESSURE` (at the
+    /// unstressed state, pressure 0, if the wall has no Laplace root there).
+    pub fn reference_impedance(&self) -> f64 {
+        let sc = self.scales();
+        let p = super::discrete::ZC_REFERENCE_PRESSURE;
+        let (p, (c, _)) = match self.laplace_wave_speed(p) {
+            Some(v) => (p, v),
+            None => (0.0, self.laplace_wave_speed(0.0).unwrap_or((sc.velocity, 0.0))),
+        };
+        let r = self.laplace_radius(p).unwrap_or(self.r_star);
+        (c / sc.velocity) / (r / sc.length).powi(2)
+    }
+
     /// Long-wave linear speed (m/s) about the uniform Laplace state at pressure `p` (Pa), unstented
     /// wall, zero mean flow (docs/artery-linearisation.md). Also returns the axial tension T1 (N/m)
     /// of that state. None if the wall collapses.

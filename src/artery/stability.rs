@@ -106,6 +106,11 @@ pub struct Variant {
     /// D_t u_n + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/dx = 0, row 1 the lumped half-cell mass
     /// (dx/2) D_t A_n + Q_d/pi - (G_{n-1} + G_n)/2 = 0 (replaces `lumped_outlet_mass`)
     pub weak_outlet: bool,
+    /// (with `weak_outlet`) the penalty gamma of the simultaneous-approximation term in the outlet
+    /// momentum row, D_t u_n + (B_n - B_{n-1})/dx + 2 gamma (G_n - Q_d/pi)/dx = 0, in units of the
+    /// reference characteristic impedance c/R^2 of the grid (`Grid::zc`); 0: none (a stationary
+    /// odd-even flux mode then has eigenvalue 0)
+    pub sat_gamma: f64,
     /// (lumped ends only) the pressure the L2 branch sees: 0 the static p_n, 1 the total pressure
     /// B_n = p_n + u_n^2/2 (rho = 1), 2 the total pressure of the outlet half cell,
     /// (B_{n-1} + B_n)/2 - (dx/2) D_t u_n, 3 the static pressure of the outlet half cell, that minus
@@ -132,6 +137,7 @@ impl Variant {
             nodal_inlet_momentum: false,
             lumped_inlet_flux: false,
             weak_outlet: false,
+            sat_gamma: 0.0,
             outlet_pressure: 0,
             conservative_momentum: false,
             lagrangian_stiffness: false,
@@ -146,6 +152,8 @@ impl Variant {
             lumped_outlet_mass: true,
             nodal_inlet_momentum: true,
             lumped_inlet_flux: true,
+            weak_outlet: true,
+            sat_gamma: discrete::OUTLET_SAT,
             outlet_pressure: 0,
             ..Variant::legacy()
         }
@@ -368,6 +376,7 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         k[(ix(0, 1), x3)] = -1.0;
         if variant.weak_outlet {
             k[(ix(n, 1), x4)] = 2.0 / (PI * dx);
+            k[(ix(n, 0), x4)] = -2.0 * variant.sat_gamma * g.zc / (PI * dx);
         } else {
             k[(ix(n, 0), x4)] = -1.0 / PI;
         }
@@ -582,6 +591,29 @@ fn apply_variant(
             gsum += ri * ri * ui;
         }
         rhs[r1] = -((2.0 * q_d / PI - gsum) / dx);
+        // the penalty 2 gamma (G_n - Q_d/pi)/dx in the momentum row
+        let gam = variant.sat_gamma * g.zc;
+        let rn = y[n][R];
+        k[(r0, ix(n, U))] += 2.0 * gam * rn * rn / dx;
+        k[(r0, ix(n, R))] += 4.0 * gam * rn * un / dx;
+        rhs[r0] -= 2.0 * gam * (rn * rn * un - q_d / PI) / dx;
+    } else {
+        // the strong outlet: pi R_n^2 u_n = Q_d and the half-cell mass row (its mass as set above)
+        let (r0, r1) = (ix(n, 0), ix(n, 1));
+        let (mn, mm) = (m[(r1, ix(n, R))], m[(r1, ix(n - 1, R))]);
+        clear(r0, m, k);
+        clear(r1, m, k);
+        m[(r1, ix(n, R))] = mn;
+        m[(r1, ix(n - 1, R))] = mm;
+        let (rn, un, rm, um) = (y[n][R], y[n][U], y[n - 1][R], y[n - 1][U]);
+        k[(r0, ix(n, U))] = rn * rn;
+        k[(r0, ix(n, R))] = 2.0 * rn * un;
+        rhs[r0] = -(rn * rn * un - q_d / PI);
+        k[(r1, ix(n, U))] = rn * rn / dx;
+        k[(r1, ix(n, R))] = 2.0 * rn * un / dx;
+        k[(r1, ix(n - 1, U))] = -rm * rm / dx;
+        k[(r1, ix(n - 1, R))] = -2.0 * rm * um / dx;
+        rhs[r1] = -((rn * rn * un - rm * rm * um) / dx);
     }
     Ok(())
 }
