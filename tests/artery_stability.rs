@@ -152,10 +152,12 @@ fn after_the_fix_the_spectrum_is_neutral_or_damped() {
                 let e = spectrum(n, q, 1e-3, cl, Variant::sbp());
                 assert!(max_re(&e) < -1e-2, "eta_w = 1e-3, n = {n}, Q = {q}: {:e}", max_re(&e));
             }
-            // lumped ends (p_d = p_n): the standing waves are damped; what still grows (the outlet junction
-            // with the spurious odd-even branch and grid-scale modes) grows at < 2e-2 1/s without flow and
-            // < 0.5 1/s with 100 ml/s, against 3.8 1/s before
-            let e = spectrum(n, q, 0.0, lumped(), Variant::sbp());
+            // lumped ends with the strong outlet (pi R_n^2 u_n = Q_d, p_d = p_n: the first fix): the
+            // standing waves are damped; what still grows (the outlet junction with the spurious odd-even
+            // branch and grid-scale modes) grows at < 2e-2 1/s without flow and < 0.5 1/s with 100 ml/s,
+            // against 3.8 1/s before
+            let strong = Variant { weak_outlet: false, ..Variant::sbp() };
+            let e = spectrum(n, q, 0.0, lumped(), strong);
             for f in [15.7, 45.3, 75.1] {
                 assert!(near(&e, f).growth_per_s < -0.05, "n = {n}, Q = {q}: {:?}", near(&e, f));
             }
@@ -163,7 +165,7 @@ fn after_the_fix_the_spectrum_is_neutral_or_damped() {
                 assert!(x.growth_per_s < if q > 0.0 { 0.5 } else { 2e-2 }, "n = {n}, Q = {q}: {x:?}");
             }
             // with the outlet pressure of the half cell (outlet_pressure 3) the junction is exact too
-            let exact = Variant { outlet_pressure: 3, ..Variant::sbp() };
+            let exact = Variant { outlet_pressure: 3, ..strong };
             let e = spectrum(n, q, 0.0, lumped(), exact);
             assert!(max_re(&e) < 1e-5, "exact outlet, n = {n}, Q = {q}: {:e}", max_re(&e));
         }
@@ -176,4 +178,35 @@ fn after_the_fix_the_spectrum_is_neutral_or_damped() {
         let (ratio, _, lo, _) = stability::symmetry(&stability::wall_operator(&p).g, &stability::trapezoid_weights(50));
         assert!(ratio < 1e-12 && lo > 0.0, "p = {p_mmhg} mmHg: {ratio:e}, {lo:e}");
     }
+}
+
+/// The outlet junction (docs/stability.md section 7): with the flow imposed weakly (the penalty
+/// 2 gamma (G_n - Q_d/pi)/dx in a nodal outlet momentum row, gamma = 4 Z_c, p_d = p_n, as assembled)
+/// the linearised coupled spectrum with the lumped ends has no eigenvalue with a positive real part,
+/// with and without mean flow, where the strong outlet left the odd-even branch and grid-scale modes
+/// growing; the spurious branch is damped fast.
+#[test]
+fn after_the_junction_fix_the_coupled_spectrum_is_stable() {
+    let strong = Variant { weak_outlet: false, ..Variant::sbp() };
+    for n in [50, 100] {
+        for q in [0.0, 50.0, 100.0] {
+            let e = spectrum(n, q, 0.0, lumped(), Variant::sbp());
+            let un = stability::unstable(&e, 1e-6);
+            assert!(un.is_empty(), "n = {n}, Q = {q}: {} unstable, e.g. {:?}", un.len(), un[0]);
+            assert!(max_re(&e) < -1e-6, "n = {n}, Q = {q}: max Re {:e}", max_re(&e));
+            // the physical standing waves as damped as with the strong outlet
+            for f in [45.3, 75.1, 106.0] {
+                assert!(near(&e, f).growth_per_s < -0.2, "n = {n}, Q = {q}: {:?}", near(&e, f));
+            }
+            if q > 0.0 {
+                let s = spectrum(n, q, 0.0, lumped(), strong);
+                assert!(!stability::unstable(&s, 1e-6).is_empty(), "n = {n}, Q = {q}: the strong outlet was unstable");
+            }
+        }
+    }
+    // n = 100, Q = 100 ml/s: the least damped mode in 100-800 Hz is a physical standing wave, no slower
+    // than -2e-2 1/s (the strong outlet: the odd-even branch at 192 Hz, +5e-3 1/s)
+    let e = spectrum(100, 100.0, 0.0, lumped(), Variant::sbp());
+    let worst = e.iter().filter(|x| x.freq_hz > 100.0 && x.freq_hz < 800.0).map(|x| x.growth_per_s).fold(f64::MIN, f64::max);
+    assert!(worst < -2e-2, "least damped in 100-800 Hz: {worst:e}");
 }
