@@ -106,13 +106,17 @@ fn windkessel_in_place_of_the_circulation_drives_artery1d() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
+    // n = 50: the Windkessel's characteristic resistance R_c = 0.05 mmHg s/ml is below the segment's
+    // characteristic impedance (R_c/Z_c ~ 0.74), and an explicit pressure-flow loop with a partner
+    // resistance below Z_c diverges once the grid resolves the step (n = 100 at dt = 1e-4 s: at 0.1 s
+    // with the strong outlet, at 3 ms with the weak one; docs/stability.md section 7)
     let o = cosim(&[
         &format!("circulation={}", fmu("Windkessel")),
         &format!("artery={}", fmu("Artery1D")),
         "--stop",
         "0.05",
         "--set",
-        "artery.n_cells=100",
+        "artery.n_cells=50",
         "--out",
         out.to_str().unwrap(),
     ]);

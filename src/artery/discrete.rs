@@ -53,11 +53,13 @@ pub struct Grid {
 pub const ZC_REFERENCE_PRESSURE: f64 = 95.0 * crate::units::MMHG;
 
 /// The outlet penalty gamma in units of [`Grid::zc`]: the outlet momentum row carries
-/// 2 gamma (G_n - Q_d/pi)/dx (docs/stability.md section 7). With p_d = p_n the coupled linear system
-/// is dissipative for a partner whose series resistance is at least gamma/4 (R3 of Circulation0D is
-/// about 12 Z_c); gamma >= 4 Z_c keeps the explicit loop with an absorbing resistive partner
-/// (Q_d = p_d/Z_c from the last p_d) stable for c dt/dx up to at least 0.43, where 2 Z_c fails.
-pub const OUTLET_SAT: f64 = 4.0;
+/// 2 gamma (G_n - Q_d/pi)/dx (docs/stability.md section 7). With p_d = p_n (no feedthrough of Q_d)
+/// the linearised coupled system is dissipative for a partner whose series resistance is at least
+/// gamma/4 = 4 Z_c (R3 of Circulation0D is about 14 Z_c); the spurious odd-even branch is damped
+/// at ~300 1/s (n = 200). Smaller gamma makes the explicit loop with a resistive partner fail sooner
+/// (gamma <= 2 Z_c fails the absorbing pulse tests; gamma = 4 Z_c the Windkessel partner at n = 100,
+/// dt = 2.5e-5 s, which the strong outlet and 16 Z_c pass); gamma -> infinity is the strong outlet.
+pub const OUTLET_SAT: f64 = 16.0;
 
 /// Which equations are assembled.
 #[derive(Clone, Copy, Debug)]
