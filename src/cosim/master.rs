@@ -386,7 +386,8 @@ impl Master {
 
     /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
     /// the connected start values are propagated in the stepping order (each FMU's inputs from the
-    /// outputs of the FMUs initialised before it, read in initialisation mode) -> exit -> the initial
+    /// outputs of the FMUs initialised before it, read in initialisation mode), then once more with
+    /// every FMU's outputs -> exit -> the initial
     /// exchange (every connected input set from its source's output).
     pub fn initialize(&mut self) -> Result<()> {
         let (start, stop) = (self.opts.start, self.opts.stop);
@@ -412,7 +413,12 @@ impl Master {
         }
         let order = self.system.order.clone();
         let mut done: Vec<usize> = Vec::new();
-        for &k in &order {
+        // two passes: the first in the stepping order (each FMU gets the outputs of those before
+        // it), the second gives every FMU the initialisation-mode outputs of all the others, so that
+        // an FMU stepped before its source (e.g. `--order artery,circulation`) is initialised at its
+        // source's value, not at its own start value (the segment equilibrated at p_u = 95 mmHg
+        // against x3 = 79 mmHg rang at Q_u 423/-236 ml/s in beat 0: docs/stability.md section 7)
+        for k in order.iter().cycle().take(2 * order.len()).copied() {
             // inputs whose source is already initialised, by type
             let (mut real, mut int, mut boolean) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
             for c in self.system.connections.iter().filter(|c| c.to == k && done.contains(&c.from)) {
@@ -430,7 +436,9 @@ impl Master {
             inst.set_integer(&int.0, &int.1)?;
             inst.set_boolean(&boolean.0, &boolean.1)?;
             self.get_outputs(k)?;
-            done.push(k);
+            if !done.contains(&k) {
+                done.push(k);
+            }
         }
         for &k in &order {
             self.instances[k].exit_initialization_mode()?;
