@@ -149,6 +149,32 @@ fn the_first_row_shows_the_values_after_the_initial_exchange() {
     assert!((column(&h, &rows, "circulation.p_d")[0] - start).abs() > 1.0);
 }
 
+#[test]
+fn an_fmu_stepped_before_its_source_is_initialised_at_the_source_value() {
+    // --order artery,circulation: the segment comes first, so the first initialisation pass gives it
+    // only its start value p_u = 95 mmHg; the second pass gives it x3(0) = 79 mmHg before it leaves
+    // initialisation mode, so its static state is the one at x3 (docs/stability.md section 7)
+    if !has_fmu("Artery1D") {
+        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let row0 = |order: &[&str], tag: &str| {
+        let out = dir.path().join(format!("{tag}.csv"));
+        let mut args = vec!["--stop", "0.001", "--set", "artery.n_cells=50", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(order);
+        let o = cosim(&args);
+        assert!(o.ok, "{}", o.stderr);
+        let (h, rows) = read_csv(&out);
+        (column(&h, &rows, "artery.p_u")[0], column(&h, &rows, "artery.p_d")[0], column(&h, &rows, "artery.Q_u")[0])
+    };
+    let (pu, pd, qu) = row0(&["--order", "artery,circulation"], "a");
+    let default = row0(&[], "d");
+    assert_eq!((pu, pd, qu), default, "t = 0 row with the segment first differs from the default order");
+    // equilibrated at x3(0) = 10528.32 Pa less the dynamic head (a few Pa), not at 95 mmHg = 12665.6 Pa
+    assert!((pd - 10528.32).abs() < 50.0, "p_d(0) = {pd}");
+}
+
 fn run_exchange(dir: &std::path::Path, tag: &str, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>, String) {
     let out = dir.join(format!("{tag}.csv"));
     let mut args = circ_wk_args();
