@@ -143,9 +143,11 @@ impl Variant {
             lagrangian_stiffness: false,
         }
     }
-    /// The summation-by-parts closures (the fix of issue 14): mirror-node end rows with the end cells'
-    /// T2 at the nodes, nodal inlet momentum, lumped half cells at both ends; p_d = p_n unchanged
-    /// (outlet_pressure 3 or 4 would close the outlet junction's energy balance, docs/stability.md).
+    /// The summation-by-parts closures (the fix of issue 14), as `discrete::assemble` implements
+    /// them: mirror-node end rows with the end cells' T2 at the nodes, nodal inlet momentum, lumped
+    /// half cells at both ends, the outlet flow imposed weakly with the penalty `OUTLET_SAT` Z_c
+    /// (docs/stability.md section 7), p_d = p_n. `weak_outlet: false` gives the strong outlet of the
+    /// first fix (pi R_n^2 u_n = Q_d).
     pub fn sbp() -> Self {
         Variant {
             end_rows: EndRows::Natural,
