@@ -386,8 +386,8 @@ impl Master {
 
     /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
     /// the connected start values are propagated in the stepping order (each FMU's inputs from the
-    /// outputs of the FMUs initialised before it, read in initialisation mode), then once more with
-    /// every FMU's outputs -> exit -> the initial
+    /// outputs of the FMUs initialised before it, read in initialisation mode), then once more for
+    /// the inputs whose source came later in the order -> exit -> the initial
     /// exchange (every connected input set from its source's output).
     pub fn initialize(&mut self) -> Result<()> {
         let (start, stop) = (self.opts.start, self.opts.stop);
@@ -414,30 +414,41 @@ impl Master {
         let order = self.system.order.clone();
         let mut done: Vec<usize> = Vec::new();
         // two passes: the first in the stepping order (each FMU gets the outputs of those before
-        // it), the second gives every FMU the initialisation-mode outputs of all the others, so that
-        // an FMU stepped before its source (e.g. `--order artery,circulation`) is initialised at its
-        // source's value, not at its own start value (the segment equilibrated at p_u = 95 mmHg
-        // against x3 = 79 mmHg rang at Q_u 423/-236 ml/s in beat 0: docs/stability.md section 7)
-        for k in order.iter().cycle().take(2 * order.len()).copied() {
-            // inputs whose source is already initialised, by type
-            let (mut real, mut int, mut boolean) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
-            for c in self.system.connections.iter().filter(|c| c.to == k && done.contains(&c.from)) {
-                if let Some(s) = self.slot_of(c) {
-                    let x = self.values[s];
-                    match c.ty {
-                        VarType::Integer => (int.0.push(c.to_vr), int.1.push(x as i32)),
-                        VarType::Boolean => (boolean.0.push(c.to_vr), boolean.1.push((x != 0.0) as i32)),
-                        _ => (real.0.push(c.to_vr), real.1.push(x)),
-                    };
+        // it); the second gives each FMU stepped before one of its sources that source's
+        // initialisation-mode output (the inputs it had only start values for), so that e.g. with
+        // `--order artery,circulation` the segment is equilibrated at x3(0), not at its own start
+        // value (p_u = 95 mmHg against x3 = 79 mmHg rang at Q_u 423/-236 ml/s in beat 0:
+        // docs/stability.md section 7). Inputs already set in the first pass are not set again.
+        let mut earlier: Vec<Vec<usize>> = vec![Vec::new(); self.instances.len()];
+        for pass in 0..2 {
+            for &k in &order {
+                let wanted = |c: &super::system::Connection| {
+                    c.to == k && if pass == 0 { done.contains(&c.from) } else { !earlier[k].contains(&c.from) }
+                };
+                if pass == 1 && !self.system.connections.iter().any(wanted) {
+                    continue;
                 }
-            }
-            let inst = &mut self.instances[k];
-            inst.set_real(&real.0, &real.1)?;
-            inst.set_integer(&int.0, &int.1)?;
-            inst.set_boolean(&boolean.0, &boolean.1)?;
-            self.get_outputs(k)?;
-            if !done.contains(&k) {
-                done.push(k);
+                // inputs whose source is already initialised, by type
+                let (mut real, mut int, mut boolean) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+                for c in self.system.connections.iter().filter(|c| wanted(c)) {
+                    if let Some(s) = self.slot_of(c) {
+                        let x = self.values[s];
+                        match c.ty {
+                            VarType::Integer => (int.0.push(c.to_vr), int.1.push(x as i32)),
+                            VarType::Boolean => (boolean.0.push(c.to_vr), boolean.1.push((x != 0.0) as i32)),
+                            _ => (real.0.push(c.to_vr), real.1.push(x)),
+                        };
+                    }
+                }
+                let inst = &mut self.instances[k];
+                inst.set_real(&real.0, &real.1)?;
+                inst.set_integer(&int.0, &int.1)?;
+                inst.set_boolean(&boolean.0, &boolean.1)?;
+                self.get_outputs(k)?;
+                if pass == 0 {
+                    earlier[k] = done.clone();
+                    done.push(k);
+                }
             }
         }
         for &k in &order {
