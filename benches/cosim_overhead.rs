@@ -68,10 +68,15 @@ fn cases() -> Vec<Case> {
     });
     if d.join("Artery1D.fmu").exists() {
         for (label, zero_d) in [("Circulation0D + Artery1D", "Circulation0D.fmu"), ("Windkessel + Artery1D", "Windkessel.fmu")] {
-            let s = SystemSpec {
+            let mut s = SystemSpec {
                 fmus: vec![("circulation".into(), d.join(zero_d)), ("artery".into(), d.join("Artery1D.fmu"))],
                 ..SystemSpec::default()
             };
+            if zero_d == "Windkessel.fmu" {
+                // explicit coupling through the Windkessel's small R_c diverges on finer grids
+                // (docs/stability.md section 7): the grid where it runs
+                s.sets.push(("artery.n_cells=50".into(), "bench".into()));
+            }
             out.push(Case { label, spec: s, stop: env_f64("COSIM_BENCH_STOP").unwrap_or(0.8), repeat: repeat.unwrap_or(1) });
         }
     } else {
