@@ -195,8 +195,9 @@ fn a_bad_parameter_is_refused_at_initialisation_and_a_null_instance_is_an_error(
     }
 }
 
-#[test]
-fn serialised_state_round_trips_and_rejects_another_guid() {
+/// An instance stepped to t = 0.4 s, its FMU state and that state serialised (checked: size query,
+/// serialisation into a buffer of exactly that size).
+fn serialised_after_a_step() -> (fmi2Component, fmi2FMUstate, Vec<fmi2Byte>) {
     let c = instantiate();
     start(c, &[]);
     unsafe {
@@ -207,6 +208,15 @@ fn serialised_state_round_trips_and_rejects_another_guid() {
         assert_eq!(e::serialized_fmu_state_size::<Decay>(c, s, &mut size), fmi2Status_fmi2OK);
         let mut buf = vec![0 as fmi2Byte; size];
         assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size), fmi2Status_fmi2OK);
+        (c, s, buf)
+    }
+}
+
+#[test]
+fn serialised_state_round_trips_and_rejects_another_guid() {
+    let (c, mut s, mut buf) = serialised_after_a_step();
+    let size = buf.len();
+    unsafe {
         assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size - 1), fmi2Status_fmi2Error);
         let bytes: Vec<u8> = buf.iter().map(|b| *b as u8).collect();
         assert_eq!(&bytes[..8], e::STATE_MAGIC);
@@ -225,16 +235,9 @@ fn serialised_state_round_trips_and_rejects_another_guid() {
 
 #[test]
 fn a_serialised_state_with_one_byte_flipped_is_refused_by_its_checksum() {
-    let c = instantiate();
-    start(c, &[]);
+    let (c, mut s, buf) = serialised_after_a_step();
+    let size = buf.len();
     unsafe {
-        assert_eq!(e::do_step::<Decay>(c, 0.0, 0.4), fmi2Status_fmi2OK);
-        let mut s: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(e::get_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
-        let mut size = 0usize;
-        assert_eq!(e::serialized_fmu_state_size::<Decay>(c, s, &mut size), fmi2Status_fmi2OK);
-        let mut buf = vec![0 as fmi2Byte; size];
-        assert_eq!(e::serialize_fmu_state::<Decay>(c, s, buf.as_mut_ptr(), size), fmi2Status_fmi2OK);
         let good: Vec<u8> = buf.iter().map(|b| *b as u8).collect();
         assert!(e::deserialize_core::<Decay>("{decay}", &good).is_ok());
         // the GUID, the start, middle and end of the payload, the checksum itself (the magic and

@@ -155,16 +155,20 @@ fn end_cell_at_node(
     out
 }
 
+/// The wall's radial rate at a node, R_t = D_t A/(2R) from the BDF derivative D_t A = (a0 R^2 + hist)/h
+/// of A = R^2, and its derivative dR_t/dR (the Kelvin-Voigt term of [`mid_tensions`] and [`end_cells`]).
+#[inline]
+fn radius_rate(r: f64, h: f64, a0: f64, hist_a: f64) -> (f64, f64) {
+    ((a0 * r * r + hist_a) / (2.0 * h * r), a0 / (2.0 * h) - hist_a / (2.0 * h * r * r))
+}
+
 /// The end cells with T2 at their nodes ([`end_cell_at_node`]): [cell 0 at node 0, cell 0 at node 1,
 /// cell n-1 at node n-1, cell n-1 at node n], used by the end rows and the inner rows 1 and n-1.
 fn end_cells(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &[Mid], jac: bool) -> [Mid; 4] {
     let (n, dx, eta) = (g.n, g.dx, g.eta_w);
     let node_rate = |i: usize| -> (f64, f64) {
         match mode {
-            Mode::Dynamic { h, a0, hist_a, .. } if eta > 0.0 => {
-                let r = y[i][R];
-                ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
-            }
+            Mode::Dynamic { h, a0, hist_a, .. } if eta > 0.0 => radius_rate(y[i][R], h, a0, hist_a[i]),
             _ => (0.0, 0.0),
         }
     };
@@ -239,10 +243,7 @@ pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid
     if eta > 0.0
         && let Mode::Dynamic { h, a0, hist_a, .. } = mode
     {
-        let rt = |i: usize| {
-            let r = y[i][R];
-            ((a0 * r * r + hist_a[i]) / (2.0 * h * r), a0 / (2.0 * h) - hist_a[i] / (2.0 * h * r * r))
-        };
+        let rt = |i: usize| radius_rate(y[i][R], h, a0, hist_a[i]);
         for (j, m) in mids.iter_mut().enumerate() {
             let (va, da) = rt(j);
             let (vb, db) = rt(j + 1);
