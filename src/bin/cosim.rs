@@ -3,7 +3,9 @@
 //! ```text
 //! cosim run NAME=PATH.fmu [NAME=PATH.fmu ...] [--connect A.x=B.y ...] [--ssd FILE.ssd|FILE.ssp]
 //!           [--set NAME.var=value ...] [--stop T] [--step H]
-//!           [--algorithm gauss-seidel|jacobi|iterative] [--record NAME.var,...] [--out FILE.csv]
+//!           [--algorithm gauss-seidel|jacobi|iterative] [--no-extrapolation]
+//!           [--acceleration none|aitken|iqn-ils] [--max-coupling-error E]
+//!           [--adaptive TOL [--min-step H]] [--record NAME.var,...] [--out FILE.csv]
 //!           [--write-ssp FILE.ssp]
 //! cosim info PATH.fmu
 //! ```
@@ -14,7 +16,9 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use artery_cosim::cosim::{Algorithm, CosimError, Master, RunOptions, System, SystemSpec, logging};
+use artery_cosim::cosim::{
+    Acceleration, Algorithm, CosimError, DEFAULT_MAX_COUPLING_ERROR, Master, RunOptions, System, SystemSpec, logging,
+};
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -57,12 +61,32 @@ struct RunArgs {
     /// Stop time in s (default: 10 beats of 0.8 s).
     #[arg(long, default_value_t = 8.0)]
     stop: f64,
-    /// Communication step in s (default: the paper's 1e-4 s).
+    /// Communication step in s (default: the paper's 1e-4 s); with --adaptive the largest step.
     #[arg(long, default_value_t = 1e-4)]
     step: f64,
     /// Coupling algorithm.
     #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
     algorithm: Algorithm,
+    /// Hold every input at the newest value over a step (zero-order hold) instead of following a
+    /// line: extrapolated from the source's value and slope, or interpolated to its new value.
+    #[arg(long)]
+    no_extrapolation: bool,
+    /// Stop a fixed-step run when a step's coupling-error estimate (relative to the signal's range)
+    /// passes this; `inf`: never.
+    #[arg(long, default_value_t = DEFAULT_MAX_COUPLING_ERROR, value_name = "E")]
+    max_coupling_error: f64,
+    /// Adaptive communication step: each step chosen so that its coupling-error estimate stays
+    /// below TOL, between --min-step and --step; a step above it is rejected (FMU states restored)
+    /// and retried shorter.
+    #[arg(long, value_name = "TOL")]
+    adaptive: Option<f64>,
+    /// With --adaptive: the smallest communication step, s.
+    #[arg(long, default_value_t = 1e-6, value_name = "H")]
+    min_step: f64,
+    /// iterative: how the next guess is chosen (interface quasi-Newton IQN-ILS, Aitken relaxation,
+    /// or the plain fixed point).
+    #[arg(long, value_enum, default_value_t = Acceleration::IqnIls)]
+    acceleration: Acceleration,
     /// Variables to record, NAME.var,... (repeatable). Default: every output and connected input.
     #[arg(long, value_name = "NAME.var,...")]
     record: Vec<String>,
@@ -73,8 +97,9 @@ struct RunArgs {
     /// a cycle broken by the order the FMUs were given in).
     #[arg(long, value_name = "NAME,...", value_delimiter = ',')]
     order: Option<Vec<String>>,
-    /// iterative: relative change of the exchanged values at which a step has converged.
-    #[arg(long, default_value_t = 1e-10)]
+    /// iterative: residual of the exchanged values (relative to each signal's range) at which a
+    /// step has converged.
+    #[arg(long, default_value_t = 1e-8)]
     tolerance: f64,
     /// iterative: the most sweeps of one step.
     #[arg(long, default_value_t = 20)]
@@ -139,6 +164,11 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
         sweep: a.sweep,
         tolerance: a.tolerance,
         max_iterations: a.max_iterations,
+        acceleration: a.acceleration,
+        extrapolate: !a.no_extrapolation,
+        max_coupling_error: a.max_coupling_error,
+        adaptive: a.adaptive,
+        min_step: a.min_step,
         record: if a.record.is_empty() { None } else { Some(a.record.clone()) },
         logging_on: a.verbose,
         progress: std::io::stderr().is_terminal() && !a.quiet,

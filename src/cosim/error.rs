@@ -36,6 +36,9 @@ pub enum CosimError {
     /// mismatch, bad option value.
     #[error("{0}")]
     Config(String),
+    /// A step's coupling-error estimate passed the bound (`--max-coupling-error`).
+    #[error("{0}")]
+    Coupling(String),
 }
 
 fn found_hint(found: &[String]) -> String {

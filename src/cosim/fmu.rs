@@ -395,6 +395,46 @@ impl Instance {
         self.check("fmi2SetBoolean", s)
     }
 
+    /// fmi2SetRealInputDerivatives with order 1 for every `vrs[i]`: the input follows
+    /// u + `slopes[i]` (t - t_c) over the next step. Only for FMUs with `canInterpolateInputs`.
+    pub fn set_real_input_slopes(&mut self, vrs: &[u32], slopes: &[f64], orders: &mut Vec<i32>) -> Result<()> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let Ok(f) = self.fmu.binding.fmi2SetRealInputDerivatives.as_ref() else {
+            return Err(CosimError::Config(format!(
+                "{}: the FMU declares canInterpolateInputs but does not export fmi2SetRealInputDerivatives",
+                self.name
+            )));
+        };
+        let f = *f;
+        orders.clear();
+        orders.resize(vrs.len(), 1);
+        let n = vrs.len().min(slopes.len());
+        let s = self.call(|_, c| unsafe { f(c, vrs.as_ptr(), n, orders.as_ptr(), slopes.as_ptr()) });
+        self.check("fmi2SetRealInputDerivatives", s)
+    }
+
+    /// fmi2GetRealOutputDerivatives with order 1: dy/dt of `vrs` at the FMU's current time. Only
+    /// for FMUs with `maxOutputDerivativeOrder` >= 1.
+    pub fn get_real_output_slopes(&mut self, vrs: &[u32], out: &mut [f64], orders: &mut Vec<i32>) -> Result<()> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let Ok(f) = self.fmu.binding.fmi2GetRealOutputDerivatives.as_ref() else {
+            return Err(CosimError::Config(format!(
+                "{}: the FMU declares maxOutputDerivativeOrder >= 1 but does not export fmi2GetRealOutputDerivatives",
+                self.name
+            )));
+        };
+        let f = *f;
+        orders.clear();
+        orders.resize(vrs.len(), 1);
+        let n = vrs.len().min(out.len());
+        let s = self.call(|_, c| unsafe { f(c, vrs.as_ptr(), n, orders.as_ptr(), out.as_mut_ptr()) });
+        self.check("fmi2GetRealOutputDerivatives", s)
+    }
+
     /// fmi2DoStep from `t` by `h`. On Discard or worse the error carries the step's start time,
     /// the FMU's last successful time when it answers it, and the FMU's own message.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {

@@ -1,11 +1,16 @@
 //! Running a [`System`]: instantiation and initialisation in dependency order, the coupling
-//! algorithms (Gauss-Seidel, Jacobi, iterative with saved FMU states), CSV output as it goes, and
-//! the run summary.
+//! algorithms (Gauss-Seidel, Jacobi, iterative with saved FMU states and an accelerator), with
+//! extrapolated and interpolated inputs, a coupling-error estimate on every step (which stops a
+//! fixed-step run whose estimate passes a bound, and chooses the step of an adaptive run), CSV
+//! output as it goes, and the run summary. What each option buys, measured: docs/cosim.md.
 
 use std::fmt;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
+use nalgebra::DVector;
+
+use super::coupling::{Acceleration, Accelerator, Range, backward_slope};
 use super::error::{CosimError, Result};
 use super::fmu::Instance;
 use super::md::{Causality, VarType};
@@ -44,6 +49,19 @@ pub struct RunOptions {
     /// Relative change of the exchanged values below which `iterative` stops.
     pub tolerance: f64,
     pub max_iterations: usize,
+    /// How `iterative` chooses the next iterate.
+    pub acceleration: Acceleration,
+    /// Inputs follow a line over the step (extrapolated from the source's value and slope at the
+    /// step start, or interpolated to the source's new value when it has already stepped); false:
+    /// the zero-order hold (each input held at the newest value over the step).
+    pub extrapolate: bool,
+    /// A fixed-step run stops when a step's coupling-error estimate (relative to the signal's
+    /// range, see [`Summary::coupling`]) passes this; infinity: never.
+    pub max_coupling_error: f64,
+    /// Adaptive communication step with this tolerance on the coupling-error estimate: `step` is
+    /// then the largest step and `min_step` the smallest.
+    pub adaptive: Option<f64>,
+    pub min_step: f64,
     /// Variables to record (`NAME.var`); `None`: every output and every connected input.
     pub record: Option<Vec<String>>,
     /// Passed to fmi2Instantiate as loggingOn.
@@ -60,13 +78,45 @@ impl Default for RunOptions {
             step: 1e-4,
             algorithm: Algorithm::GaussSeidel,
             sweep: Algorithm::GaussSeidel,
-            tolerance: 1e-10,
+            tolerance: 1e-8,
             max_iterations: 20,
+            acceleration: Acceleration::IqnIls,
+            extrapolate: true,
+            max_coupling_error: DEFAULT_MAX_COUPLING_ERROR,
+            adaptive: None,
+            min_step: 1e-6,
             record: None,
             logging_on: false,
             progress: false,
         }
     }
+}
+
+/// The default of [`RunOptions::max_coupling_error`] (docs/cosim.md: how it was chosen).
+pub const DEFAULT_MAX_COUPLING_ERROR: f64 = 2e-2;
+/// Communication steps before the coupling error of a signal without a declared `nominal` is
+/// estimated (its range so far is its scale).
+const WARM_UP_STEPS: usize = 20;
+/// Steps of IQN-ILS whose columns are reused.
+const IQN_REUSE: usize = 4;
+
+/// The largest coupling-error estimate of a run: where and when.
+#[derive(Clone, Debug, Default)]
+pub struct CouplingStats {
+    pub worst: f64,
+    pub time: f64,
+    pub connection: String,
+}
+
+/// Statistics of an adaptive run.
+#[derive(Clone, Debug, Default)]
+pub struct AdaptiveStats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub min_step: f64,
+    pub max_step: f64,
+    pub tolerance: f64,
+    pub at_min_step_above_tolerance: usize,
 }
 
 /// Iteration statistics of `iterative`.
@@ -88,6 +138,12 @@ pub struct Summary {
     pub wall: Duration,
     pub busy: Vec<(String, Duration)>,
     pub iterations: Option<IterationStats>,
+    /// The largest coupling-error estimate of any step: for each connected Real output, the
+    /// difference between the input its consumers were given over the step and what the source
+    /// then produced (for an interpolated input a quarter of the extrapolation defect, the error
+    /// of a line through a parabola), over the signal's range so far ([`Range::scale`]).
+    pub coupling: CouplingStats,
+    pub adaptive: Option<AdaptiveStats>,
 }
 
 impl Summary {
@@ -110,6 +166,23 @@ impl fmt::Display for Summary {
             self.real_time_factor(),
             self.busy.iter().map(|(n, d)| format!("{n} {:.3} s", d.as_secs_f64())).collect::<Vec<_>>().join(", "),
             self.wall.saturating_sub(busy).as_secs_f64()
+        )?;
+        if let Some(a) = &self.adaptive {
+            write!(
+                f,
+                "; adaptive (tolerance {:e}): {} steps accepted, {} rejected, step {:.3e} ... {:.3e} s",
+                a.tolerance, a.accepted, a.rejected, a.min_step, a.max_step
+            )?;
+            if a.at_min_step_above_tolerance > 0 {
+                write!(f, ", {} steps at the smallest step above the tolerance", a.at_min_step_above_tolerance)?;
+            }
+        }
+        write!(
+            f,
+            "; largest coupling-error estimate {:.2e} ({} at t = {} s)",
+            self.coupling.worst,
+            if self.coupling.connection.is_empty() { "-" } else { &self.coupling.connection },
+            self.coupling.time
         )?;
         if let Some(it) = &self.iterations {
             write!(
@@ -156,8 +229,15 @@ struct Port {
     out_int: Typed<i32>,
     out_bool: Typed<i32>,
     in_real: Typed<f64>,
+    /// The slopes sent with `in_real` (fmi2SetRealInputDerivatives).
+    in_slope: Vec<f64>,
+    /// The slopes read for `out_real` (fmi2GetRealOutputDerivatives).
+    out_slope: Vec<f64>,
     in_int: Typed<i32>,
     in_bool: Typed<i32>,
+    /// `canInterpolateInputs` and `maxOutputDerivativeOrder` >= 1 of the FMU.
+    interpolates: bool,
+    differentiates: bool,
     rec_real: (Vec<u32>, Vec<usize>, Vec<f64>),
     rec_int: (Vec<u32>, Vec<usize>, Vec<i32>),
     rec_bool: (Vec<u32>, Vec<usize>, Vec<i32>),
@@ -170,8 +250,29 @@ pub struct Master {
     ports: Vec<Port>,
     /// The value of every connected output, by slot.
     pub values: Vec<f64>,
-    last: Vec<f64>,
-    nominal: Vec<f64>,
+    /// Per slot: its name (`FMU.output`), its type, and whether an FMU stepped before its source in
+    /// a Gauss-Seidel sweep consumes it (so it is extrapolated, not interpolated).
+    slot_names: Vec<String>,
+    slot_real: Vec<bool>,
+    slot_stale: Vec<bool>,
+    /// The declared `nominal` of the slot's output (or, failing that, of an input it feeds).
+    slot_nominal: Vec<Option<f64>>,
+    /// Communication steps taken (the check of a signal without a declared nominal starts after
+    /// [`WARM_UP_STEPS`]: its range sets the scale).
+    steps_taken: usize,
+    /// The values at the start of the step being taken, their slopes there, and the values one
+    /// communication point earlier with the step between (for the master's own slopes).
+    start: Vec<f64>,
+    slope: Vec<f64>,
+    back: Option<(Vec<f64>, f64)>,
+    /// The end-of-step value the consumers of each slot that had not stepped yet were given.
+    used_end: Vec<f64>,
+    /// Has the slot's source stepped in the current sweep?
+    fresh: Vec<bool>,
+    range: Vec<Range>,
+    accel: Accelerator,
+    orders: Vec<i32>,
+    coupling: CouplingStats,
     /// CSV column names (without `time`).
     pub columns: Vec<String>,
     row: Vec<f64>,
@@ -308,6 +409,59 @@ impl Master {
             instances.push(Instance::new(f.clone(), &system.names[i], opts.logging_on)?);
         }
         let nslots = slots.len();
+        for (p, f) in ports.iter_mut().zip(&system.fmus) {
+            p.interpolates = f.md.can_interpolate_inputs;
+            p.differentiates = f.md.max_output_derivative_order >= 1;
+            p.in_slope = vec![0.0; p.in_real.vrs.len()];
+            p.out_slope = vec![0.0; p.out_real.vrs.len()];
+        }
+        if let Some(tol) = opts.adaptive {
+            if !(tol > 0.0) || !tol.is_finite() {
+                return Err(CosimError::Config(format!("--adaptive: the tolerance must be a positive number, is {tol}")));
+            }
+            if !(opts.min_step > 0.0) || opts.min_step > opts.step {
+                return Err(CosimError::Config(format!(
+                    "--min-step must be > 0 and at most --step ({} s), is {}",
+                    opts.step, opts.min_step
+                )));
+            }
+            for (i, f) in system.fmus.iter().enumerate() {
+                if !f.md.can_get_and_set_fmu_state {
+                    return Err(CosimError::Config(format!(
+                        "--adaptive rejects steps by restoring saved FMU states, but {} ({}) declares canGetAndSetFMUstate=\"false\"",
+                        system.names[i], f.md.model_identifier
+                    )));
+                }
+            }
+        }
+        if !(opts.max_coupling_error > 0.0) {
+            return Err(CosimError::Config(format!("--max-coupling-error must be > 0 (inf: no check), is {}", opts.max_coupling_error)));
+        }
+        // slot names, and which slots a Gauss-Seidel sweep extrapolates (consumer before source)
+        let pos = |k: usize| system.order.iter().position(|&o| o == k).unwrap_or(usize::MAX);
+        let mut slot_names = Vec::with_capacity(nslots);
+        let mut slot_stale = vec![false; nslots];
+        for (s, &(from, vr, ty)) in slots.iter().enumerate() {
+            let c = system.connections.iter().find(|c| (c.from, c.from_vr, c.ty) == (from, vr, ty));
+            slot_names.push(c.map(|c| format!("{}.{}", system.names[c.from], c.from_var)).unwrap_or_default());
+            slot_stale[s] = system.connections.iter().any(|c| (c.from, c.from_vr, c.ty) == (from, vr, ty) && pos(c.to) <= pos(from));
+        }
+        let nominal_of = |i: usize, vr: u32| {
+            system.fmus[i].md.variables.iter().find(|v| v.ty == VarType::Real && v.value_reference == vr).and_then(|v| v.nominal)
+        };
+        let slot_nominal = slots
+            .iter()
+            .map(|&(from, vr, ty)| {
+                nominal_of(from, vr).or_else(|| {
+                    system
+                        .connections
+                        .iter()
+                        .filter(|c| (c.from, c.from_vr, c.ty) == (from, vr, ty))
+                        .find_map(|c| nominal_of(c.to, c.to_vr))
+                })
+            })
+            .collect();
+        let slot_real = slots.iter().map(|&(_, _, ty)| !matches!(ty, VarType::Integer | VarType::Boolean)).collect();
         Ok(Master {
             row: vec![0.0; columns.len()],
             si_cols,
@@ -315,8 +469,20 @@ impl Master {
             instances,
             ports,
             values: vec![0.0; nslots],
-            last: vec![0.0; nslots],
-            nominal: vec![0.0; nslots],
+            slot_names,
+            slot_real,
+            slot_stale,
+            slot_nominal,
+            steps_taken: 0,
+            start: vec![0.0; nslots],
+            slope: vec![0.0; nslots],
+            back: None,
+            used_end: vec![0.0; nslots],
+            fresh: vec![false; nslots],
+            range: vec![Range::new(0.0); nslots],
+            accel: Accelerator::new(opts.acceleration, IQN_REUSE),
+            orders: Vec::new(),
+            coupling: CouplingStats::default(),
             columns,
             time: opts.start,
             opts,
@@ -324,6 +490,61 @@ impl Master {
         })
     }
 
+    /// Sets every input of FMU `k` for the step of `h` from the slot table: an input whose source
+    /// has stepped in this sweep (`fresh`) goes to the source's new value at the step end; one whose
+    /// source has not gets `iterate` (the iterative algorithm's guess of the end value) or the
+    /// prediction (the value at the step start plus slope times `h`, or the held value). With
+    /// `extrapolate` an FMU that interpolates inputs gets the value at the step start and the slope
+    /// to that end value (fmi2SetRealInputDerivatives); one that does not gets the mean of the two
+    /// (the value of the line at mid-step: the same integral over the step). Without
+    /// `extrapolate` every input gets the end value, held (the zero-order hold).
+    fn set_inputs_for_step(&mut self, k: usize, h: f64, iterate: Option<&[f64]>) -> Result<()> {
+        let zoh = !self.opts.extrapolate;
+        let p = &mut self.ports[k];
+        let inst = &mut self.instances[k];
+        let interp = p.interpolates && !zoh;
+        for ((b, sl), &s) in p.in_real.buf.iter_mut().zip(p.in_slope.iter_mut()).zip(&p.in_real.slots) {
+            let end = if self.fresh[s] {
+                self.values[s]
+            } else {
+                let e = match iterate {
+                    Some(x) => x[s],
+                    None if zoh => self.start[s],
+                    None => self.start[s] + self.slope[s] * h,
+                };
+                self.used_end[s] = e;
+                e
+            };
+            if zoh {
+                *b = end;
+            } else if interp {
+                *b = self.start[s];
+                *sl = (end - self.start[s]) / h;
+            } else {
+                *b = 0.5 * (self.start[s] + end);
+            }
+        }
+        inst.set_real(&p.in_real.vrs, &p.in_real.buf)?;
+        if interp {
+            inst.set_real_input_slopes(&p.in_real.vrs, &p.in_slope, &mut self.orders)?;
+        }
+        let discrete = |s: usize| if self.fresh[s] { self.values[s] } else { iterate.map_or(self.start[s], |x| x[s]) };
+        if !p.in_int.vrs.is_empty() {
+            for (b, &s) in p.in_int.buf.iter_mut().zip(&p.in_int.slots) {
+                *b = discrete(s) as i32;
+            }
+            inst.set_integer(&p.in_int.vrs, &p.in_int.buf)?;
+        }
+        if !p.in_bool.vrs.is_empty() {
+            for (b, &s) in p.in_bool.buf.iter_mut().zip(&p.in_bool.slots) {
+                *b = (discrete(s) != 0.0) as i32;
+            }
+            inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
+        }
+        Ok(())
+    }
+
+    /// Sets every input of FMU `k` to the slot values `src`, held (initialisation).
     fn set_inputs(&mut self, k: usize, src: &[f64]) -> Result<()> {
         let p = &mut self.ports[k];
         let inst = &mut self.instances[k];
@@ -342,6 +563,31 @@ impl Master {
                 *b = (src[s] != 0.0) as i32;
             }
             inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
+        }
+        Ok(())
+    }
+
+    /// The slopes of the connected Real outputs at the current time: the FMU's own
+    /// (fmi2GetRealOutputDerivatives) where it gives them, else the backward difference over the
+    /// last communication points (`h`: the step just taken; 0 at the start).
+    fn update_slopes(&mut self, h: f64) -> Result<()> {
+        for k in 0..self.instances.len() {
+            let p = &mut self.ports[k];
+            if p.differentiates {
+                self.instances[k].get_real_output_slopes(&p.out_real.vrs, &mut p.out_slope, &mut self.orders)?;
+                for (&d, &s) in p.out_slope.iter().zip(&p.out_real.slots) {
+                    self.slope[s] = d;
+                }
+            } else {
+                for &s in &p.out_real.slots {
+                    self.slope[s] = if h > 0.0 {
+                        let back = self.back.as_ref().map(|(b, hb)| (b[s], *hb));
+                        backward_slope(self.values[s], Some((self.start[s], h)), back)
+                    } else {
+                        0.0
+                    };
+                }
+            }
         }
         Ok(())
     }
@@ -464,28 +710,30 @@ impl Master {
         let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
         self.values = values;
         r?;
-        for (n, v) in self.nominal.iter_mut().zip(&self.values) {
-            *n = v.abs();
+        for (r, &v) in self.range.iter_mut().zip(&self.values) {
+            *r = Range::new(v);
         }
+        self.start.copy_from_slice(&self.values);
+        self.back = None;
+        self.update_slopes(0.0)?;
         self.time = start;
         Ok(())
     }
 
-    fn sweep(&mut self, kind: Algorithm, t: f64, h: f64) -> Result<()> {
+    /// One sweep over the FMUs from `t` by `h`: Gauss-Seidel (each FMU with the newest values of
+    /// those stepped before it) or Jacobi (every FMU with the values at `t`); see
+    /// [`Master::set_inputs_for_step`] for what each input gets.
+    fn sweep(&mut self, kind: Algorithm, t: f64, h: f64, iterate: Option<&[f64]>) -> Result<()> {
         let order = std::mem::take(&mut self.system.order);
+        self.fresh.iter_mut().for_each(|f| *f = false);
         let r = (|| {
             if kind == Algorithm::Jacobi {
-                let snapshot = std::mem::take(&mut self.values);
                 for &k in &order {
                     let t0 = Instant::now();
-                    let r = self.set_inputs(k, &snapshot);
+                    let r = self.set_inputs_for_step(k, h, iterate);
                     self.instances[k].busy += t0.elapsed();
-                    if r.is_err() {
-                        self.values = snapshot;
-                        return r;
-                    }
+                    r?;
                 }
-                self.values = snapshot;
                 for &k in &order {
                     let t0 = Instant::now();
                     self.instances[k].do_step(t, h)?;
@@ -499,13 +747,16 @@ impl Master {
             } else {
                 for &k in &order {
                     let t0 = Instant::now();
-                    let values = std::mem::take(&mut self.values);
-                    let r = self.set_inputs(k, &values);
-                    self.values = values;
-                    r?;
+                    self.set_inputs_for_step(k, h, iterate)?;
                     self.instances[k].do_step(t, h)?;
                     self.get_outputs(k)?;
                     self.instances[k].busy += t0.elapsed();
+                    for &s in &self.ports[k].out_real.slots {
+                        self.fresh[s] = true;
+                    }
+                    for &s in self.ports[k].out_int.slots.iter().chain(&self.ports[k].out_bool.slots) {
+                        self.fresh[s] = true;
+                    }
                 }
             }
             Ok(())
@@ -514,59 +765,231 @@ impl Master {
         r
     }
 
-    fn iterate(&mut self, t: f64, h: f64) -> Result<()> {
+    /// The slots a sweep of `kind` gives a guess of (the consumer steps before the source):
+    /// every slot for Jacobi.
+    fn guessed(&self, kind: Algorithm, s: usize) -> bool {
+        kind == Algorithm::Jacobi || self.slot_stale[s]
+    }
+
+    /// The iterative algorithm: sweeps from saved FMU states until the end-of-step values the
+    /// sweep was given and those it produced agree within `tolerance` (relative to each signal's
+    /// range), the next guess chosen by the accelerator. Returns the final residual.
+    fn iterate(&mut self, t: f64, h: f64) -> Result<f64> {
         for inst in self.instances.iter_mut() {
             inst.save_state()?;
         }
-        let sweep = self.opts.sweep;
-        self.sweep(sweep, t, h)?;
-        let mut sweeps = 1;
-        let mut change = f64::INFINITY;
-        while sweeps < self.opts.max_iterations {
-            self.last.copy_from_slice(&self.values);
-            for inst in self.instances.iter_mut() {
-                inst.restore_state()?;
+        let kind = self.opts.sweep;
+        let n = self.values.len();
+        let idx: Vec<usize> = (0..n).filter(|&s| self.slot_real[s] && self.guessed(kind, s)).collect();
+        let scale: Vec<f64> =
+            idx.iter().map(|&s| self.range[s].scale_with(self.slot_nominal[s])).map(|c| if c > 0.0 { c } else { 1.0 }).collect();
+        // the first guess: the prediction (extrapolated, or held)
+        let mut guess: Vec<f64> = (0..n)
+            .map(|s| if self.opts.extrapolate && self.slot_real[s] { self.start[s] + self.slope[s] * h } else { self.start[s] })
+            .collect();
+        self.accel.new_step();
+        let mut sweeps = 0;
+        let residual = loop {
+            if sweeps > 0 {
+                for inst in self.instances.iter_mut() {
+                    inst.restore_state()?;
+                }
             }
-            self.sweep(sweep, t, h)?;
+            self.sweep(kind, t, h, Some(&guess))?;
             sweeps += 1;
-            change = 0.0;
-            for ((v, l), n) in self.values.iter().zip(&self.last).zip(&self.nominal) {
-                let scale = v.abs().max(l.abs()).max(*n);
-                let d = (v - l).abs();
-                change = change.max(if scale > 0.0 { d / scale } else { d });
+            let mut res = 0.0f64;
+            for (&s, &c) in idx.iter().zip(&scale) {
+                res = res.max((self.values[s] - guess[s]).abs() / c);
             }
-            if change <= self.opts.tolerance {
-                break;
+            if res <= self.opts.tolerance || sweeps >= self.opts.max_iterations || !res.is_finite() {
+                break res;
             }
-        }
-        if self.values.is_empty() {
-            change = 0.0;
-        }
-        for (n, v) in self.nominal.iter_mut().zip(&self.values) {
-            *n = n.max(v.abs());
-        }
+            let x = DVector::from_iterator(idx.len(), idx.iter().zip(&scale).map(|(&s, &c)| guess[s] / c));
+            let hx = DVector::from_iterator(idx.len(), idx.iter().zip(&scale).map(|(&s, &c)| self.values[s] / c));
+            let next = self.accel.next(&x, &hx);
+            for ((&s, &c), v) in idx.iter().zip(&scale).zip(next.iter()) {
+                guess[s] = v * c;
+            }
+            // discrete slots: the plain fixed point
+            for ((g, &v), &real) in guess.iter_mut().zip(&self.values).zip(&self.slot_real) {
+                if !real {
+                    *g = v;
+                }
+            }
+        };
         let it = &mut self.iterations;
         it.sweeps += sweeps;
         it.max = it.max.max(sweeps);
-        if change > self.opts.tolerance {
+        if !(residual <= self.opts.tolerance) {
             if it.not_converged == 0 {
-                log::warn!(target: "cosim", "iterative: the step from t = {t} s did not converge in {sweeps} iterations (relative change {change:.3e} > {:.1e}); going on", self.opts.tolerance);
+                log::warn!(target: "cosim", "iterative: the step from t = {t} s did not converge in {sweeps} sweeps (residual {residual:.3e} of the signals' range > {:.1e}); going on", self.opts.tolerance);
             }
             it.not_converged += 1;
         }
-        it.worst_change = it.worst_change.max(if change.is_finite() { change } else { 0.0 });
+        it.worst_change = it.worst_change.max(if residual.is_finite() { residual } else { f64::INFINITY });
+        Ok(residual)
+    }
+
+    /// One communication step from the current time by `h`, without moving the master's clock:
+    /// the sweep(s), then the slopes at the new point and the step's coupling-error estimate,
+    /// returned as (estimate, slot). [`Master::advance`] commits the step.
+    pub fn try_step(&mut self, h: f64) -> Result<(f64, usize)> {
+        let t = self.time;
+        self.start.copy_from_slice(&self.values);
+        let old_slope = self.slope.clone();
+        let (kind, residual) = match self.opts.algorithm {
+            Algorithm::GaussSeidel => (Some(Algorithm::GaussSeidel), 0.0),
+            Algorithm::Jacobi => (Some(Algorithm::Jacobi), 0.0),
+            Algorithm::Iterative => (None, self.iterate(t, h)?),
+        };
+        if let Some(k) = kind {
+            self.sweep(k, t, h, None)?;
+        }
+        for (r, &v) in self.range.iter_mut().zip(&self.values) {
+            r.add(v);
+        }
+        // the estimate, by slot: a guessed (extrapolated or held) end value against what came; an
+        // interpolated one (or the converged iterate) by a quarter of the extrapolation defect
+        let zoh = !self.opts.extrapolate;
+        let (mut est, mut worst) = (0.0f64, usize::MAX);
+        for (s, &old) in old_slope.iter().enumerate() {
+            if !self.slot_real[s] {
+                continue;
+            }
+            let v = self.values[s];
+            let defect = if zoh {
+                (v - self.start[s]).abs()
+            } else if kind.is_some_and(|k| self.guessed(k, s)) {
+                (v - self.used_end[s]).abs()
+            } else {
+                0.25 * (v - (self.start[s] + old * h)).abs()
+            };
+            // a signal without a declared nominal gets its scale from its range: not in the first steps
+            if self.slot_nominal[s].is_none() && self.steps_taken < WARM_UP_STEPS {
+                continue;
+            }
+            let c = self.range[s].scale_with(self.slot_nominal[s]);
+            let e = if c > 0.0 { defect / c } else { 0.0 };
+            let e = if e.is_nan() { f64::INFINITY } else { e };
+            if e > est || worst == usize::MAX {
+                est = est.max(e);
+                worst = s;
+            }
+        }
+        let est = est.max(if residual.is_finite() { residual } else { f64::INFINITY });
+        self.update_slopes(h)?;
+        Ok((est, worst))
+    }
+
+    /// Commits a step taken by [`Master::try_step`]: the values at its start become the history
+    /// of the master's own slopes, and the clock moves to `t_end`.
+    fn commit(&mut self, h: f64, t_end: f64, est: f64, worst: usize) {
+        match &mut self.back {
+            Some((b, hb)) => {
+                b.copy_from_slice(&self.start);
+                *hb = h;
+            }
+            None => self.back = Some((self.start.clone(), h)),
+        }
+        self.steps_taken += 1;
+        if est > self.coupling.worst || self.coupling.connection.is_empty() && worst != usize::MAX {
+            self.coupling.worst = self.coupling.worst.max(est);
+            self.coupling.time = self.time;
+            self.coupling.connection = self.slot_names.get(worst).cloned().unwrap_or_default();
+        }
+        self.time = t_end;
+    }
+
+    /// The error of a step whose estimate passed `--max-coupling-error`.
+    fn coupling_error(&self, h: f64, est: f64, worst: usize) -> CosimError {
+        let name = self.slot_names.get(worst).cloned().unwrap_or_default();
+        let consumers: Vec<String> = self
+            .system
+            .connections
+            .iter()
+            .filter(|c| format!("{}.{}", self.system.names[c.from], c.from_var) == name)
+            .map(|c| format!("{}.{}", self.system.names[c.to], c.to_var))
+            .collect();
+        let order = if self.opts.extrapolate { 2.0 } else { 1.0 };
+        let bound = self.opts.max_coupling_error;
+        let suggest = if est.is_finite() && est > 0.0 { 0.5 * h * (bound / est).powf(1.0 / order) } else { h / 10.0 };
+        CosimError::Coupling(format!(
+            "the coupling error estimate of the connection {name} -> {} in the step from t = {} s by {h} s is {est:.3e} of the signal's range, above --max-coupling-error {bound:e}: the inputs its consumers were given over the step differ from what {name} then produced. A step of about {suggest:.1e} s (`--step`), `--algorithm iterative` or `--adaptive TOL` would do; `--max-coupling-error inf` turns this check off. The results up to t = {} s are written.",
+            consumers.join(", "),
+            self.time,
+            self.time
+        ))
+    }
+
+    /// One communication step from the current time by `h` (fixed-step runs): stops with
+    /// [`CosimError::Coupling`] when the estimate passes `max_coupling_error`.
+    pub fn step(&mut self, h: f64) -> Result<()> {
+        let (est, worst) = self.try_step(h)?;
+        if est > self.opts.max_coupling_error {
+            return Err(self.coupling_error(h, est, worst));
+        }
+        let t_end = self.time + h;
+        self.commit(h, t_end, est, worst);
         Ok(())
     }
 
-    /// One communication step from the current time by `h`.
-    pub fn step(&mut self, h: f64) -> Result<()> {
-        let t = self.time;
-        match self.opts.algorithm {
-            Algorithm::GaussSeidel => self.sweep(Algorithm::GaussSeidel, t, h)?,
-            Algorithm::Jacobi => self.sweep(Algorithm::Jacobi, t, h)?,
-            Algorithm::Iterative => self.iterate(t, h)?,
+    /// Saves every FMU's state and the master's exchange tables (adaptive steps; one save point at
+    /// a time: the FMUs keep one saved state each).
+    pub fn save(&mut self) -> Result<Saved> {
+        for inst in self.instances.iter_mut() {
+            inst.save_state()?;
         }
+        Ok(Saved { values: self.values.clone(), slope: self.slope.clone(), range: self.range.clone() })
+    }
+
+    /// Restores what [`Master::save`] saved: the FMUs bit for bit, and the master's tables.
+    pub fn restore(&mut self, s: &Saved) -> Result<()> {
+        for inst in self.instances.iter_mut() {
+            inst.restore_state()?;
+        }
+        self.values.copy_from_slice(&s.values);
+        self.slope.copy_from_slice(&s.slope);
+        self.range.clone_from(&s.range);
         Ok(())
+    }
+
+    /// A step of an adaptive run from the current time, at most `h` and at most to `stop`:
+    /// retried shorter (FMU states restored) while the estimate is above the tolerance and the
+    /// step above `min_step`. Returns the step taken and the next step to try.
+    fn adaptive_step(&mut self, h: f64, stop: f64, stats: &mut AdaptiveStats) -> Result<(f64, f64)> {
+        let tol = stats.tolerance;
+        let order = if self.opts.extrapolate { 2.0 } else { 1.0 };
+        let (hmin, hmax) = (self.opts.min_step, self.opts.step);
+        let mut h = h.clamp(hmin, hmax);
+        loop {
+            let remaining = stop - self.time;
+            // land on stop: a step within a relative 1e-9 of the rest (or shorter than the smallest) takes it all
+            let last = h >= remaining * (1.0 - 1e-9) || remaining - h < hmin;
+            let h_try = if last { remaining } else { h };
+            let saved = self.save()?;
+            let (est, worst) = self.try_step(h_try)?;
+            let factor = |e: f64| if e > 0.0 { 0.9 * (tol / e).powf(1.0 / order) } else { 2.0 };
+            if est > tol && h_try > hmin * (1.0 + 1e-9) {
+                self.restore(&saved)?;
+                stats.rejected += 1;
+                let f = factor(est).clamp(0.1, 0.9);
+                h = (h_try * f).max(hmin);
+                continue;
+            }
+            if est > tol {
+                if est > self.opts.max_coupling_error {
+                    return Err(self.coupling_error(h_try, est, worst));
+                }
+                stats.at_min_step_above_tolerance += 1;
+            }
+            let t_end = if last { stop } else { self.time + h_try };
+            self.commit(h_try, t_end, est, worst);
+            stats.accepted += 1;
+            stats.min_step = if stats.accepted == 1 { h_try } else { stats.min_step.min(h_try) };
+            stats.max_step = stats.max_step.max(h_try);
+            let next = (h_try * factor(est).clamp(0.2, 2.0)).clamp(hmin, hmax);
+            return Ok((h_try, next));
+        }
     }
 
     fn read_row(&mut self) -> Result<()> {
@@ -611,6 +1034,7 @@ impl Master {
     pub fn run(&mut self, out: &mut dyn Write, out_name: &str) -> Result<Summary> {
         let t_wall = Instant::now();
         let io = |e: std::io::Error| CosimError::Io { path: out_name.into(), message: format!("cannot write the results: {e}") };
+        let mut adaptive = self.opts.adaptive.map(|tolerance| AdaptiveStats { tolerance, ..AdaptiveStats::default() });
         let result = (|| {
             let (n, last_h) = steps_of(&self.opts)?;
             write!(out, "time").map_err(io)?;
@@ -621,8 +1045,9 @@ impl Master {
             self.initialize()?;
             self.read_row()?;
             self.write_row(out).map_err(io)?;
+            let span = self.opts.stop - self.opts.start;
             let bar = if self.opts.progress {
-                let b = indicatif::ProgressBar::new(n as u64);
+                let b = indicatif::ProgressBar::new(1000);
                 b.set_style(
                     indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s, eta {eta}")
                         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -631,27 +1056,50 @@ impl Master {
             } else {
                 None
             };
-            let every = (n / 200).max(1);
-            for i in 0..n {
-                let h = if i + 1 == n { last_h } else { self.opts.step };
-                self.step(h)?;
-                self.time = if i + 1 == n { self.opts.stop } else { self.opts.start + (i + 1) as f64 * self.opts.step };
-                self.read_row()?;
-                self.write_row(out).map_err(io)?;
-                if let Some(b) = &bar
-                    && ((i + 1) % every == 0 || i + 1 == n)
-                {
-                    b.set_position((i + 1) as u64);
-                    b.set_message(format!("{:.3}", self.time));
+            let mut shown = 0u64;
+            let mut steps = 0usize;
+            let mut show = |m: &Master, done: bool| {
+                if let Some(b) = &bar {
+                    let k = if done { 1000 } else { ((m.time - m.opts.start) / span * 1000.0) as u64 };
+                    if k > shown {
+                        shown = k;
+                        b.set_position(k);
+                        b.set_message(format!("{:.3}", m.time));
+                    }
+                }
+            };
+            if let Some(stats) = adaptive.as_mut() {
+                // start small: the first step has no history for the slopes
+                let mut h = (self.opts.step / 16.0).max(self.opts.min_step);
+                while self.time < self.opts.stop {
+                    let (_, next) = self.adaptive_step(h, self.opts.stop, stats)?;
+                    h = next;
+                    steps += 1;
+                    self.read_row()?;
+                    self.write_row(out).map_err(io)?;
+                    show(self, false);
+                }
+            } else {
+                for i in 0..n {
+                    let h = if i + 1 == n { last_h } else { self.opts.step };
+                    self.step(h)?;
+                    self.time = if i + 1 == n { self.opts.stop } else { self.opts.start + (i + 1) as f64 * self.opts.step };
+                    steps += 1;
+                    self.read_row()?;
+                    self.write_row(out).map_err(io)?;
+                    if i % 64 == 0 {
+                        show(self, false);
+                    }
                 }
             }
+            show(self, true);
             if let Some(b) = bar {
                 b.finish_and_clear();
             }
             for inst in self.instances.iter_mut() {
                 inst.terminate()?;
             }
-            Ok(n)
+            Ok(steps)
         })();
         let flushed = out.flush();
         let n = result?;
@@ -665,6 +1113,15 @@ impl Master {
             wall: t_wall.elapsed(),
             busy: self.instances.iter().map(|i| (i.name.clone(), i.busy)).collect(),
             iterations: (self.opts.algorithm == Algorithm::Iterative).then(|| self.iterations.clone()),
+            coupling: self.coupling.clone(),
+            adaptive,
         })
     }
+}
+
+/// What [`Master::save`] keeps besides the FMU states.
+pub struct Saved {
+    values: Vec<f64>,
+    slope: Vec<f64>,
+    range: Vec<Range>,
 }

@@ -75,6 +75,8 @@ pub struct ScalarVariable {
     pub start: Option<String>,
     /// The unit, from the type element or its declared type.
     pub unit: Option<String>,
+    /// The `nominal` attribute of a Real, when the FMU declares it.
+    pub nominal: Option<f64>,
     pub line: usize,
 }
 
@@ -101,6 +103,10 @@ pub struct ModelDescription {
     pub model_identifier: String,
     pub can_get_and_set_fmu_state: bool,
     pub can_handle_variable_step: bool,
+    /// `canInterpolateInputs`: the FMU takes first-order input derivatives (fmi2SetRealInputDerivatives).
+    pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder`: the highest order fmi2GetRealOutputDerivatives answers (0: none).
+    pub max_output_derivative_order: u32,
     pub units: HashMap<String, BaseUnit>,
     pub variables: Vec<ScalarVariable>,
     pub default_experiment: DefaultExperiment,
@@ -140,6 +146,14 @@ impl ModelDescription {
         };
         let can_get_and_set_fmu_state = flag(cs, "canGetAndSetFMUstate")?;
         let can_handle_variable_step = flag(cs, "canHandleVariableCommunicationStepSize")?;
+        let can_interpolate_inputs = flag(cs, "canInterpolateInputs")?;
+        let max_output_derivative_order = match cs.attr("maxOutputDerivativeOrder") {
+            None => 0,
+            Some(v) => v
+                .trim()
+                .parse::<u32>()
+                .map_err(|_| cs.err(file, format!("attribute maxOutputDerivativeOrder=\"{v}\" is not an unsigned integer")))?,
+        };
 
         let mut units = HashMap::new();
         if let Some(ud) = root.child("UnitDefinitions") {
@@ -206,6 +220,7 @@ impl ModelDescription {
                 sv.err(file, format!("variable {name} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)"))
             })?;
             let unit = te.attr("unit").map(str::to_string).or_else(|| te.attr("declaredType").and_then(|d| type_units.get(d).cloned()));
+            let nominal = if ty == VarType::Real { parse_f64(te, "nominal", file)?.filter(|v| v.is_finite() && *v > 0.0) } else { None };
             variables.push(ScalarVariable {
                 name,
                 value_reference,
@@ -214,6 +229,7 @@ impl ModelDescription {
                 ty,
                 start: te.attr("start").map(str::to_string),
                 unit,
+                nominal,
                 line: sv.line,
             });
         }
@@ -224,6 +240,8 @@ impl ModelDescription {
             model_identifier,
             can_get_and_set_fmu_state,
             can_handle_variable_step,
+            can_interpolate_inputs,
+            max_output_derivative_order,
             units,
             variables,
             default_experiment,

@@ -9,11 +9,13 @@
 //! - [`system`]: FMUs, connections (by name, explicit, or from an .ssd), values to set, stepping
 //!   order, with every name and unit checked;
 //! - [`master`]: initialisation and the coupling algorithms, CSV output and the run summary;
+//!   [`coupling`]: slopes of exchanged signals, error scales, the iterative algorithm's accelerators;
 //! - [`logging`]: the `log` backend that prints the FMUs' messages with their instance names.
 //!
 //! Built with the cargo feature `master` (default on); the FMU cdylibs build the library without it,
 //! so they do not link the master's crates (clap, indicatif, zip, libloading, tempfile, log).
 
+pub mod coupling;
 pub mod error;
 pub mod fmu;
 pub mod logging;
@@ -24,6 +26,7 @@ pub mod ssd;
 pub mod system;
 pub mod xmltree;
 
+pub use coupling::Acceleration;
 pub use error::{CosimError, Result};
-pub use master::{Algorithm, Master, RunOptions, Summary};
+pub use master::{Algorithm, DEFAULT_MAX_COUPLING_ERROR, Master, RunOptions, Summary};
 pub use system::{System, SystemSpec};
