@@ -13,6 +13,10 @@
 //!   with constant coefficients and is integrated exactly:
 //!   `P_c(t+h) = P_inf + (P_c(t) - P_inf) exp(-h/tau)`,
 //!   `P_inf = (p_d/R_c + p_out/R_p)/(1/R_c + 1/R_p)`, `tau = C R_c R_p/(R_c + R_p)`.
+//!   With an input derivative, p_d is linear over the step, `p_d(t+s) = p_d + p_d' s`, and the ODE is
+//!   still integrated exactly ([`WindkesselState::advance_linear`]): `P_inf(s) = P_inf + k s` with
+//!   `k = p_d'/(R_c g)`, `g = 1/R_c + 1/R_p`, has the particular solution `P_inf + k (s - tau)`, so
+//!   `P_c(t+h) = P_inf + k (h - tau (1 - E)) + (P_c(t) - P_inf) E`, `E = exp(-h/tau)`.
 
 use serde::{Deserialize, Serialize};
 
@@ -76,6 +80,18 @@ impl WindkesselParams {
         Ok(())
     }
 
+    /// d/dt of [`WindkesselParams::inlet_pressure`] at time `t`:
+    /// (p_sys - p_dia) (pi/t_s) sin(2 pi t'/t_s) in systole, 0 in diastole (continuous).
+    pub fn inlet_pressure_rate(&self, t: f64) -> f64 {
+        let tp = t.rem_euclid(self.t_c);
+        if tp < self.t_s {
+            let w = std::f64::consts::PI / self.t_s;
+            (self.p_sys - self.p_dia) * w * (2.0 * w * tp).sin()
+        } else {
+            0.0
+        }
+    }
+
     /// The prescribed inlet pressure at time `t`.
     pub fn inlet_pressure(&self, t: f64) -> f64 {
         let tp = t.rem_euclid(self.t_c);
@@ -107,6 +123,35 @@ impl WindkesselState {
     }
     pub fn q_p(&self) -> f64 {
         (self.p_c - self.params.p_out) / self.params.r_p
+    }
+
+    /// dP_c/dt (Pa/s) at the current time, from the ODE with the p_d of the last step:
+    /// ((p_d - P_c)/R_c - (P_c - p_out)/R_p)/C.
+    pub fn p_c_rate(&self) -> f64 {
+        let p = &self.params;
+        ((self.p_d_last - self.p_c) / p.r_c - (self.p_c - p.p_out) / p.r_p) / p.c
+    }
+
+    /// Advances from `self.t` by `h` with the inputs linear in time, q_u(t+s) = q_u + dq_u s and
+    /// p_d(t+s) = p_d + dp_d s, integrated exactly (module documentation); `p_d_last` becomes
+    /// p_d + dp_d h. With both slopes 0 this is [`WindkesselState::advance`], bit for bit.
+    pub fn advance_linear(&mut self, h: f64, q_u: f64, dq_u: f64, p_d: f64, dp_d: f64) {
+        if dq_u == 0.0 && dp_d == 0.0 {
+            return self.advance(h, q_u, p_d);
+        }
+        let p = &self.params;
+        let g = 1.0 / p.r_c + 1.0 / p.r_p;
+        let p_inf = (p_d / p.r_c + p.p_out / p.r_p) / g;
+        let tau = p.c / g;
+        let k = dp_d / (p.r_c * g);
+        let x = h / tau;
+        let e = (-x).exp();
+        // h - tau (1 - E), with 1 - E = -expm1(-h/tau) (no cancellation in 1 - E for a short step)
+        let lag = h + tau * (-x).exp_m1();
+        self.p_c = p_inf + k * lag + (self.p_c - p_inf) * e;
+        self.v_in += q_u * h + 0.5 * dq_u * h * h;
+        self.p_d_last = p_d + dp_d * h;
+        self.t += h;
     }
 
     /// Advances from `self.t` by `h` with the outlet pressure `p_d` and the inlet flow `q_u` held.
@@ -154,5 +199,56 @@ mod tests {
         a.advance(100.0, 0.0, p_d);
         let q_c = (p_d - a.p_c) / p.r_c;
         assert!((q_c - a.q_p()).abs() < 1e-12 * q_c.abs().max(1e-9));
+    }
+
+    /// The closed form for p_d linear in time against classical RK4 with 20000 steps over 0.5 s (a
+    /// step of 2.5e-5 s = tau/2900: its error ~ (dt/tau)^4 ~ 1e-14 relative), for a rising and a
+    /// falling slope, a short and a long step; and both slopes 0 give `advance` bit for bit.
+    #[test]
+    fn linear_input_closed_form_matches_a_fine_explicit_integration() {
+        let p = WindkesselParams::default();
+        let start = WindkesselState { params: p.clone(), t: 0.0, p_c: 90.0 * MMHG, v_in: 0.0, p_d_last: p.p_c0 };
+        let p_d = 100.0 * MMHG;
+        for (h, dp_d, dq_u) in [(0.5, 60.0 * MMHG, 2.0 * ML), (0.5, -80.0 * MMHG, -1.0 * ML), (1e-3, 5000.0 * MMHG, 0.0)] {
+            let mut a = start.clone();
+            a.advance_linear(h, 3.0 * ML, dq_u, p_d, dp_d);
+            let n = 20_000;
+            let dt = h / n as f64;
+            let f = |s: f64, pc: f64| ((p_d + dp_d * s - pc) / p.r_c - (pc - p.p_out) / p.r_p) / p.c;
+            let mut pc = start.p_c;
+            for i in 0..n {
+                let s = i as f64 * dt;
+                let k1 = f(s, pc);
+                let k2 = f(s + 0.5 * dt, pc + 0.5 * dt * k1);
+                let k3 = f(s + 0.5 * dt, pc + 0.5 * dt * k2);
+                let k4 = f(s + dt, pc + dt * k3);
+                pc += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            }
+            let rel = (a.p_c - pc).abs() / pc;
+            eprintln!("h = {h}, dp_d = {dp_d}: closed form {} vs RK4 {pc}, relative {rel:e}", a.p_c);
+            assert!(rel < 1e-11, "h = {h}: {} vs {pc} ({rel:e})", a.p_c);
+            assert_eq!(a.p_d_last, p_d + dp_d * h);
+            let v = 3.0 * ML * h + 0.5 * dq_u * h * h;
+            assert!((a.v_in - v).abs() <= 1e-15 * v.abs().max(1e-12));
+            // the held path is the same step with the slope set: a different result
+            let mut held = start.clone();
+            held.advance(h, 3.0 * ML, p_d);
+            assert!((held.p_c - a.p_c).abs() > 1e3 * rel * pc, "the slope changed nothing at h = {h}");
+        }
+        let (mut a, mut b) = (start.clone(), start.clone());
+        a.advance(0.01, 1e-6, p_d);
+        b.advance_linear(0.01, 1e-6, 0.0, p_d, 0.0);
+        assert_eq!((a.p_c.to_bits(), a.v_in.to_bits(), a.p_d_last.to_bits()), (b.p_c.to_bits(), b.v_in.to_bits(), b.p_d_last.to_bits()));
+    }
+
+    #[test]
+    fn inlet_pressure_rate_is_the_derivative_of_the_inlet_pressure() {
+        let p = WindkesselParams::default();
+        for t in [0.01, 0.1, 0.15, 0.29, 0.5, 0.8 + 0.07] {
+            let e = 1e-6;
+            let fd = (p.inlet_pressure(t + e) - p.inlet_pressure(t - e)) / (2.0 * e);
+            let d = p.inlet_pressure_rate(t);
+            assert!((fd - d).abs() < 1e-6 * (p.p_sys - p.p_dia) / p.t_s, "t = {t}: {d} vs {fd}");
+        }
     }
 }

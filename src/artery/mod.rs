@@ -114,6 +114,9 @@ pub struct Artery {
     prev_h: Option<f64>,
     /// inlet flow Q_u (m^3/s) of the last accepted step: the inlet flux of the discrete mass balance
     q_u: f64,
+    /// Q_u of the two accepted steps before (the states `prev`, `prev2`): the backward derivative
+    /// of the output Q_u ([`Artery::q_u_rate`])
+    q_u_hist: [f64; 2],
     /// inputs applied in the last accepted step (start of the input ramp of the next `advance`)
     p_u_applied: f64,
     q_d_applied: f64,
@@ -159,6 +162,7 @@ impl Artery {
             prev_h: None,
             last_h: None,
             q_u: 0.0,
+            q_u_hist: [0.0; 2],
             p_u_applied: 0.0,
             q_d_applied: 0.0,
             inflow: 0.0,
@@ -235,12 +239,26 @@ impl Artery {
     /// retried with half the step, down to dt_max/64; if that fails, returns `Err(Solver)` with the state
     /// at the last accepted internal step (see [`Artery::time`]), which is consistent and resumable.
     pub fn advance(&mut self, h: f64, p_u: f64, q_d: f64) -> Result<(), ArteryError> {
+        self.advance_extrapolated(h, p_u, q_d, [None, None])
+    }
+
+    /// [`Artery::advance`] with input derivatives: an input with a slope `Some(d)` (the first
+    /// element for `p_u`, Pa/s, the second for `q_d`, m^3/s^2) follows u(t0 + s) = u + d s over the
+    /// step (t0 the current time): each internal step applies it at its own end, the last one
+    /// u + d h exactly. An input with `None` is ramped or held as in [`Artery::advance`], which is
+    /// this function with `[None, None]`.
+    pub fn advance_extrapolated(&mut self, h: f64, p_u: f64, q_d: f64, slopes: [Option<f64>; 2]) -> Result<(), ArteryError> {
         check_input("h", h)?;
         if !(h > 0.0) {
             return Err(ArteryError::Input { name: "h".into(), message: format!("step size must be > 0, is {h}") });
         }
         check_input("p_u", p_u)?;
         check_input("Q_d", q_d)?;
+        for (name, d) in [("dp_u/dt", slopes[0]), ("dQ_d/dt", slopes[1])] {
+            if let Some(d) = d {
+                check_input(name, d)?;
+            }
+        }
         let t0 = self.time;
         let dt_max = self.params.dt_max;
         let dt_min = dt_max * MIN_STEP_FRACTION;
@@ -264,7 +282,17 @@ impl Artery {
             let dt = remaining / m;
             // input ramp (see ArteryParams::input_ramp): weight 1 = the new inputs
             let w = if m == 1.0 || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
-            let (p_app, q_app) = if w == 1.0 { (p_u, q_d) } else { (p_from + w * (p_u - p_from), q_from + w * (q_d - q_from)) };
+            let ramp = |from: f64, to: f64| if w == 1.0 { to } else { from + w * (to - from) };
+            // with a slope: the input's line at the end of this internal step (exactly h at the last)
+            let s_end = if m == 1.0 { h } else { done + dt };
+            let p_app = match slopes[0] {
+                Some(d) => p_u + d * s_end,
+                None => ramp(p_from, p_u),
+            };
+            let q_app = match slopes[1] {
+                Some(d) => q_d + d * s_end,
+                None => ramp(q_from, q_d),
+            };
             match self.step(&mut work, dt, p_app, q_app) {
                 Ok(()) => {
                     self.p_u_applied = p_app;
@@ -394,6 +422,7 @@ impl Artery {
         self.prev2 = self.prev.replace(h);
         self.prev_h = self.last_h;
         self.store_solver(&work.y);
+        self.q_u_hist = [self.q_u, self.q_u_hist[0]];
         self.q_u = PI * g_in * sc.flow;
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
@@ -445,6 +474,69 @@ impl Artery {
     pub fn s_mid(&self) -> f64 {
         self.mid(&self.s)
     }
+    /// Weights (w0, w1, w2) of the backward derivative at the current time from the last three
+    /// internal states, dy/dt = w0 y_n + w1 y_{n-1} + w2 y_{n-2}: the variable-step BDF2 formula
+    /// (the derivative of the quadratic through the three points), first order (w2 = 0) with only
+    /// two states; `None` right after [`Artery::new`] or [`Artery::equilibrate`].
+    fn backward_weights(&self) -> Option<(f64, f64, f64)> {
+        let h1 = self.last_h?;
+        self.prev.as_ref()?;
+        let omega = match (&self.prev2, self.prev_h) {
+            (Some(_), Some(h2)) => Some(h1 / h2),
+            _ => None,
+        };
+        let (a0, a1, a2) = bdf_coefficients(omega);
+        Some((a0 / h1, a1 / h1, a2 / h1))
+    }
+
+    /// The backward derivative ([`Artery::backward_weights`]) of `f` of the node profiles (u, p, R,
+    /// S); 0 right after the static equilibrium.
+    fn rate_of(&self, f: impl Fn(&Self, &[f64], &[f64], &[f64], &[f64]) -> f64) -> f64 {
+        let (Some((w0, w1, w2)), Some(pv)) = (self.backward_weights(), &self.prev) else { return 0.0 };
+        let mut d = w0 * f(self, &self.u, &self.p, &self.r, &self.s) + w1 * f(self, &pv.u, &pv.p, &pv.r, &pv.s);
+        if let Some(p2) = &self.prev2
+            && w2 != 0.0
+        {
+            d += w2 * f(self, &p2.u, &p2.p, &p2.r, &p2.s);
+        }
+        d
+    }
+
+    /// dQ_u/dt (m^3/s^2) at the current time: the backward derivative of the inlet fluxes of the
+    /// last three internal steps (0 right after the static equilibrium).
+    pub fn q_u_rate(&self) -> f64 {
+        match self.backward_weights() {
+            Some((w0, w1, w2)) => w0 * self.q_u + w1 * self.q_u_hist[0] + if w2 != 0.0 { w2 * self.q_u_hist[1] } else { 0.0 },
+            None => 0.0,
+        }
+    }
+    /// dp_d/dt (Pa/s), the backward derivative of the outlet node pressure.
+    pub fn p_d_rate(&self) -> f64 {
+        self.rate_of(|a, _, p, _, _| p[a.params.n_cells])
+    }
+    /// du_mid/dt (m/s^2), of the mid-length value as [`Artery::u_mid`] forms it.
+    pub fn u_mid_rate(&self) -> f64 {
+        self.rate_of(|a, u, _, _, _| a.mid(u))
+    }
+    /// dp_mid/dt (Pa/s).
+    pub fn p_mid_rate(&self) -> f64 {
+        self.rate_of(|a, _, p, _, _| a.mid(p))
+    }
+    /// dR_mid/dt (m/s).
+    pub fn r_mid_rate(&self) -> f64 {
+        self.rate_of(|a, _, _, r, _| a.mid(r))
+    }
+    /// dS_mid/dt (m/s).
+    pub fn s_mid_rate(&self) -> f64 {
+        self.rate_of(|a, _, _, _, s| a.mid(s))
+    }
+    /// dV/dt (m^3/s) = Q_u - Q_d with the Q_d of the last internal step: the discrete mass balance
+    /// (the BDF derivative of the volume is exactly the net boundary flux, to the Newton tolerance);
+    /// 0 right after the static equilibrium.
+    pub fn volume_rate(&self) -> f64 {
+        if self.backward_weights().is_none() { 0.0 } else { self.q_u - self.q_d_applied }
+    }
+
     /// Discrete segment volume V = pi dx sum_i w_i R_i^2 (m^3), w = (1/2, 1, ..., 1, 1/2) (the trapezoid rule):
     /// the sum over the control volumes of the mass balance (inner cells [x_{i-1/2}, x_{i+1/2}], end
     /// half cells with lumped mass), the quantity it conserves.

@@ -150,11 +150,32 @@ impl Circulation {
     /// at the last accepted internal step, whose time is [`Circulation::time`] and the error's
     /// `time`.
     pub fn advance(&mut self, h: f64, coupling: Option<(f64, f64)>) -> Result<(), CirculationError> {
+        let coupling = coupling.map(|(q_u, p_d)| Coupling { t0: self.time, q_u, dq_u: 0.0, p_d, dp_d: 0.0 });
+        self.advance_coupled(h, coupling)
+    }
+
+    /// [`Circulation::advance`] with coupling inputs linear in time over the step: q_u(t) = q_u +
+    /// dq_u (t - t0), p_d(t) = p_d + dp_d (t - t0), t0 the current time, evaluated at every RK
+    /// stage time (the valve location included). With both slopes 0 this is [`Circulation::advance`]
+    /// with the inputs held, bit for bit. The slopes must be finite.
+    pub fn advance_linear(&mut self, h: f64, coupling: Option<LinearCoupling>) -> Result<(), CirculationError> {
+        if let Some(c) = coupling {
+            for (name, v) in [("dQ_u/dt", c.dq_u), ("dp_d/dt", c.dp_d)] {
+                if !v.is_finite() {
+                    return Err(CirculationError::Input { name: name.into(), message: format!("input derivative must be finite, is {v}") });
+                }
+            }
+        }
+        let coupling = coupling.map(|c| Coupling { t0: self.time, q_u: c.q_u, dq_u: c.dq_u, p_d: c.p_d, dp_d: c.dp_d });
+        self.advance_coupled(h, coupling)
+    }
+
+    fn advance_coupled(&mut self, h: f64, coupling: Option<Coupling>) -> Result<(), CirculationError> {
         if !h.is_finite() || h <= 0.0 {
             return Err(CirculationError::Input { name: "h".into(), message: format!("step size must be finite and > 0, is {h}") });
         }
-        if let Some((q_u, p_d)) = coupling {
-            for (name, v) in [("Q_u", q_u), ("p_d", p_d)] {
+        if let Some(c) = coupling {
+            for (name, v) in [("Q_u", c.q_u), ("p_d", c.p_d)] {
                 if !v.is_finite() {
                     return Err(CirculationError::Input { name: name.into(), message: format!("coupling input must be finite, is {v}") });
                 }
@@ -228,7 +249,7 @@ impl Circulation {
     /// One RK4 step from the current time to `t_next` with the valves frozen at their current
     /// states. If a valve drive changes sign, the state is advanced only to just past the earliest
     /// crossing. Returns the time reached and whether it stopped at a crossing.
-    fn try_step(&mut self, phase: Phase, t_next: f64, coupling: Option<(f64, f64)>) -> Result<(f64, bool), CirculationError> {
+    fn try_step(&mut self, phase: Phase, t_next: f64, coupling: Option<Coupling>) -> Result<(f64, bool), CirculationError> {
         let p = &self.params;
         let t0 = self.time;
         let dt = t_next - t0;
@@ -416,6 +437,72 @@ impl Circulation {
     pub fn v_total(&self) -> f64 {
         total_volume(&self.params, &self.x)
     }
+
+    /// Time derivatives of the outputs at the current time with the coupling inputs `coupling` (as
+    /// in [`Circulation::advance`]; their values at this time), exactly: the states from the
+    /// right-hand side with the valves in their current states (those of [`Circulation::valves_open`]),
+    /// the ventricular pressures and valve flows by the chain rule through the activation a(t) and
+    /// the states with the valves frozen (a closed valve's flow stays 0), V_total as the same linear
+    /// combination of dx/dt (x4 - q_u coupled, 0 standalone, to round-off).
+    pub fn rates(&self, coupling: Option<(f64, f64)>) -> Rates {
+        let p = &self.params;
+        let x = &self.x;
+        let ph = physics::phase_of(p, self.time);
+        let tau = self.time - ph.beat_start;
+        let a = activation(p, ph.systole, tau);
+        // a = (1 - cos(2 pi tau/t_s))/2 in systole, 0 in diastole
+        let da = if ph.systole { std::f64::consts::PI / p.t_s * (2.0 * std::f64::consts::PI * tau / p.t_s).sin() } else { 0.0 };
+        let z = valve_drives(p, a, x);
+        let s = valve_states(&z);
+        let (dx, _) = rhs(p, a, &s, coupling, x);
+        // P_v = U0 a + (Ed + Es a)(V - V0)
+        let dpl = (p.u0_l + p.es_l * (x[11] - p.v0_l)) * da + (p.ed_l + p.es_l * a) * dx[11];
+        let dpr = (p.u0_r + p.es_r * (x[5] - p.v0_r)) * da + (p.ed_r + p.es_r * a) * dx[5];
+        let dz = [dpl - dx[0], dx[4] - dpr, dpr - dx[6], dx[10] - dpl];
+        let r = valve_resistances(p);
+        let dq: [f64; 4] = std::array::from_fn(|i| if z[i] > 0.0 { dz[i] / r[i] } else { 0.0 });
+        Rates { dx, dq_valves: dq, dp_lv: dpl - p.r_l * dq[0], dp_rv: dpr - p.r_r * dq[2], dv_total: total_volume(p, &dx) }
+    }
+}
+
+/// Coupling inputs linear in time over one [`Circulation::advance_linear`]: the values at the start
+/// of the step and their slopes (m^3/s^2 and Pa/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearCoupling {
+    pub q_u: f64,
+    pub dq_u: f64,
+    pub p_d: f64,
+    pub dp_d: f64,
+}
+
+/// The coupling inputs of one `advance`: values at `t0` and slopes.
+#[derive(Clone, Copy, Debug)]
+struct Coupling {
+    t0: f64,
+    q_u: f64,
+    dq_u: f64,
+    p_d: f64,
+    dp_d: f64,
+}
+
+impl Coupling {
+    /// (q_u, p_d) at time t; a zero slope gives the value itself (the held path, bit for bit).
+    fn at(&self, t: f64) -> (f64, f64) {
+        let line = |v: f64, d: f64| if d == 0.0 { v } else { v + d * (t - self.t0) };
+        (line(self.q_u, self.dq_u), line(self.p_d, self.dp_d))
+    }
+}
+
+/// Time derivatives of the outputs at the current time ([`Circulation::rates`]), SI per second.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rates {
+    /// dx/dt of the states x1..x12 (the right-hand side)
+    pub dx: State,
+    /// d/dt of the valve flows (aortic, tricuspid, pulmonary, mitral), valves frozen
+    pub dq_valves: [f64; 4],
+    pub dp_lv: f64,
+    pub dp_rv: f64,
+    pub dv_total: f64,
 }
 
 /// Time resolution: differences below this are treated as the same instant.
@@ -431,10 +518,10 @@ fn rk4_step(
     t0: f64,
     dt: f64,
     s: &[bool; 4],
-    coupling: Option<(f64, f64)>,
+    coupling: Option<Coupling>,
     x0: &State,
 ) -> (State, f64) {
-    let f = |t: f64, x: &State| rhs(p, activation(p, phase.systole, t - phase.beat_start), s, coupling, x);
+    let f = |t: f64, x: &State| rhs(p, activation(p, phase.systole, t - phase.beat_start), s, coupling.map(|c| c.at(t)), x);
     let axpy = |x: &State, k: &State, c: f64| -> State { std::array::from_fn(|i| x[i] + c * k[i]) };
     let (k1, e1) = f(t0, x0);
     let (k2, e2) = f(t0 + 0.5 * dt, &axpy(x0, &k1, 0.5 * dt));
