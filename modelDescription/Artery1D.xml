@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the Rust variable tables by the gen-model-description binary. Do not edit. -->
 <fmiModelDescription fmiVersion="2.0" modelName="Artery1D" guid="{8d4f0b6e-1a2c-4e7d-b3f5-a17e41d00001}" description="Quasi-1D segment of the descending aorta with a nonlinear Zhou-Fung membrane wall moving radially and axially" version="0.1.0" author="artery-cosim developers" generationTool="artery-cosim 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Artery1D" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <CoSimulation modelIdentifier="Artery1D" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000.0"/></Unit>
     <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="cm" factor="100.0"/><DisplayUnit name="mm" factor="1000.0"/></Unit>
@@ -16,7 +16,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
-    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
+    <Category name="logStatusWarning" description="Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>
@@ -111,7 +111,7 @@
       <Real start="0.01" unit="m" displayUnit="cm"/>
     </ScalarVariable>
     <!-- 23 -->
-    <ScalarVariable name="input_ramp" valueReference="22" causality="parameter" variability="fixed" description="Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h &lt;= dt_max">
+    <ScalarVariable name="input_ramp" valueReference="22" causality="parameter" variability="fixed" description="Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h &lt;= dt_max. An input given a derivative (fmi2SetRealInputDerivatives) follows u + u&apos; s over the step instead">
       <Real start="1.0" unit="s" displayUnit="ms"/>
     </ScalarVariable>
     <!-- 24 -->

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the Rust variable tables by the gen-model-description binary. Do not edit. -->
 <fmiModelDescription fmiVersion="2.0" modelName="Circulation0D" guid="{2b9e6c3f-5d41-4a8e-9c17-0d5e3a7c1001}" description="Six-compartment closed-loop lumped circulation with two beating ventricles (Avanzolini-type topology), coupled at the descending aorta" version="0.1.0" author="artery-cosim developers" generationTool="artery-cosim 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Circulation0D" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <CoSimulation modelIdentifier="Circulation0D" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000.0"/></Unit>
     <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="mmHg" factor="0.007500615758456563"/><DisplayUnit name="kPa" factor="0.001"/></Unit>
@@ -14,7 +14,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
-    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
+    <Category name="logStatusWarning" description="Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>

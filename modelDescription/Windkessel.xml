@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the Rust variable tables by the gen-model-description binary. Do not edit. -->
 <fmiModelDescription fmiVersion="2.0" modelName="Windkessel" guid="{cf16c1fe-c582-4bff-9f10-adf24e9f37eb}" description="Prescribed periodic inlet pressure and three-element Windkessel outlet: a drop-in replacement for the Circulation0D side" version="0.1.0" author="artery-cosim developers" generationTool="artery-cosim 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Windkessel" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <CoSimulation modelIdentifier="Windkessel" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000.0"/></Unit>
     <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="mmHg" factor="0.007500615758456563"/><DisplayUnit name="kPa" factor="0.001"/></Unit>
@@ -12,7 +12,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
-    <Category name="logStatusWarning" description="Warnings (none of these FMUs returns fmi2Warning today)"/>
+    <Category name="logStatusWarning" description="Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>
@@ -31,7 +31,7 @@
       <Real unit="Pa" displayUnit="mmHg"/>
     </ScalarVariable>
     <!-- 4 -->
-    <ScalarVariable name="Q_d" valueReference="3" causality="output" variability="continuous" description="Flow into the Windkessel (p_d - P_c)/R_c, with the p_d of the last step">
+    <ScalarVariable name="Q_d" valueReference="3" causality="output" variability="continuous" description="Flow into the Windkessel (p_d - P_c)/R_c, with p_d at the end of the last step">
       <Real unit="m3/s" displayUnit="ml/s"/>
     </ScalarVariable>
     <!-- 5 -->

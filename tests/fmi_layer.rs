@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use artery_cosim::fmi_sys::fmi2::*;
 use artery_cosim::fmi2::export as e;
-use artery_cosim::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure, table};
+use artery_cosim::fmi2::{Capabilities, CoSimModel, DefaultExperiment, ModelInfo, StepFailure, table};
 use serde::{Deserialize, Serialize};
 
 /// x' = -k x, with a step that panics past `panic_at` and fails (Discard) past `fail_at`.
@@ -34,6 +34,7 @@ impl CoSimModel for Decay {
             version: "0",
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1, tolerance: None },
             variables: table::variables(&[], &[], OUTPUTS, PARAMS, &[], &[1.0, 1e9, 1e9]),
+            capabilities: Capabilities::NONE,
         }
     }
     fn new() -> Self {

@@ -21,7 +21,7 @@ pub mod units;
 pub mod xml;
 
 pub use model::{
-    Causality, CoSimModel, DefaultExperiment, LOG_EVENTS, LogEvent, ModelInfo, Phase, StepFailure, Value, VarType, Variability, Variable,
+    Capabilities, Causality, CoSimModel, DefaultExperiment, LOG_EVENTS, LogEvent, ModelInfo, Phase, StepFailure, Value, VarType, Variability, Variable,
 };
 
 /// Emits every FMI 2.0 function (`fmi2GetVersion` ... `fmi2GetStringStatus`) for the model type
@@ -260,22 +260,22 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *const fmi2Real,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                o: *const fmi2Integer,
+                v: *const fmi2Real,
             ) -> fmi2Status {
-                unsafe { e::set_real_input_derivatives::<M>(c) }
+                unsafe { e::set_real_input_derivatives::<M>(c, vr, n, o, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *mut fmi2Real,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                o: *const fmi2Integer,
+                v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { e::get_real_output_derivatives::<M>(c) }
+                unsafe { e::get_real_output_derivatives::<M>(c, vr, n, o, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {

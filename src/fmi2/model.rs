@@ -143,6 +143,25 @@ pub struct DefaultExperiment {
     pub tolerance: Option<f64>,
 }
 
+/// The optional co-simulation capabilities a model declares in its `<CoSimulation>` element; the
+/// export layer accepts the matching optional functions only when they are declared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    /// `canInterpolateInputs`: fmi2SetRealInputDerivatives is provided ([`CoSimModel::set_input_derivative`]).
+    pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder`: fmi2GetRealOutputDerivatives answers orders 1 ..= this
+    /// ([`CoSimModel::get_output_derivative`]); 0: not provided.
+    pub max_output_derivative_order: u32,
+}
+
+impl Capabilities {
+    /// No input derivatives, no output derivatives.
+    pub const NONE: Capabilities = Capabilities { can_interpolate_inputs: false, max_output_derivative_order: 0 };
+    /// First-order input derivatives (inputs extrapolated linearly over a step) and first-order
+    /// output derivatives.
+    pub const FIRST_ORDER: Capabilities = Capabilities { can_interpolate_inputs: true, max_output_derivative_order: 1 };
+}
+
 /// Everything the model description says about a model. Built by the model itself from its own
 /// defaults, so the XML, the value references and the start values cannot drift apart.
 #[derive(Clone, Debug)]
@@ -154,6 +173,8 @@ pub struct ModelInfo {
     pub version: &'static str,
     pub default_experiment: DefaultExperiment,
     pub variables: Vec<Variable>,
+    /// `canInterpolateInputs` and `maxOutputDerivativeOrder` of the model description.
+    pub capabilities: Capabilities,
 }
 
 impl ModelInfo {
@@ -210,7 +231,12 @@ impl LogEvent {
 /// - [`CoSimModel::do_step`] advances from `t` by `h`, sub-stepping as it needs;
 /// - after each call of `initialize`, `do_step` and `terminate` the layer takes the model's pending
 ///   messages with [`CoSimModel::take_log`] and logs them (the model keeps the rate reasonable:
-///   events, not one line per internal step).
+///   events, not one line per internal step);
+/// - with [`Capabilities::can_interpolate_inputs`] declared, the layer hands first-order input
+///   derivatives to [`CoSimModel::set_input_derivative`] (a Real input, finite, in a state where the
+///   input may be set; higher orders are ignored with a warning); with
+///   [`Capabilities::max_output_derivative_order`] >= 1 it asks [`CoSimModel::get_output_derivative`]
+///   for Real outputs, in the states where fmi2GetReal answers, after initialising the model.
 pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
     fn info() -> ModelInfo;
     fn new() -> Self;
@@ -236,4 +262,16 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
     }
     /// fmi2Terminate: the model may queue a summary of the run for [`CoSimModel::take_log`].
     fn terminate(&mut self) {}
+    /// fmi2SetRealInputDerivatives of order 1 for the Real input `vr`: over the next fmi2DoStep(t, h)
+    /// the input follows u(t + s) = u + `value` s (u its value at t). Only called when the model
+    /// declares [`Capabilities::can_interpolate_inputs`].
+    fn set_input_derivative(&mut self, vr: u32, _value: f64) -> Result<(), String> {
+        Err(format!("no input derivatives for the Real variable with value reference {vr}"))
+    }
+    /// fmi2GetRealOutputDerivatives of order 1 for the Real output `vr`: its time derivative at the
+    /// model's current time. Only called when the model declares
+    /// [`Capabilities::max_output_derivative_order`] >= 1.
+    fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        Err(format!("no output derivative for the Real variable with value reference {vr}"))
+    }
 }

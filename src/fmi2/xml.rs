@@ -13,7 +13,7 @@ use super::units;
 /// Log categories understood by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logEvents", "Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"),
-    ("logStatusWarning", "Warnings (none of these FMUs returns fmi2Warning today)"),
+    ("logStatusWarning", "Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"),
     ("logStatusDiscard", "Steps that could not be completed"),
     ("logStatusError", "Errors (always logged)"),
 ];
@@ -48,8 +48,10 @@ pub fn model_description(info: &ModelInfo) -> String {
     .unwrap();
     writeln!(
         w,
-        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
-        escape(info.model_identifier)
+        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="{}" maxOutputDerivativeOrder="{}" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
+        escape(info.model_identifier),
+        info.capabilities.can_interpolate_inputs,
+        info.capabilities.max_output_derivative_order,
     )
     .unwrap();
 

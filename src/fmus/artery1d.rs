@@ -6,12 +6,19 @@
 //! end of initialisation mode the segment takes the static equilibrium for the current inputs (the
 //! paper's initialisation), so a master reading `Q_u`, `p_d` in initialisation mode gets the
 //! equilibrium values.
+//!
+//! Input derivatives ([`InputSlopes`]): an input with a derivative follows its line over the step,
+//! each internal step applying it at its own end ([`Artery::advance_extrapolated`]); an input without
+//! one is ramped over `input_ramp` or held as before. Output derivatives: the variable-step BDF2
+//! backward derivative over the last three internal states (first order after the first internal
+//! step, 0 at the static equilibrium); dV_segment/dt = Q_u - Q_d exactly.
 
 use serde::{Deserialize, Serialize};
 
 use crate::artery::{Artery, ArteryError, ArteryParams, SolverStats};
-use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, output, real_param};
-use crate::fmi2::{CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
+use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
+use crate::fmus::{InputSlopes, input_index};
 use crate::units::MMHG;
 
 pub const GUID: &str = "{8d4f0b6e-1a2c-4e7d-b3f5-a17e41d00001}";
@@ -80,7 +87,7 @@ pub const PARAMS: &[ParamSpec<Settings>] = &[
         "input_ramp",
         "s",
         Some("ms"),
-        "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max"
+        "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max. An input given a derivative (fmi2SetRealInputDerivatives) follows u + u' s over the step instead"
     ),
     real_param!(
         Settings,
@@ -139,6 +146,8 @@ pub struct Artery1D {
     pub settings: Settings,
     pub inputs: [f64; 2],
     pub model: Option<Artery>,
+    /// The input derivatives (fmi2SetRealInputDerivatives).
+    pub slopes: InputSlopes,
     /// Messages for the layer's logger (not part of the FMU state).
     #[serde(skip)]
     log: Vec<LogEvent>,
@@ -203,11 +212,19 @@ impl CoSimModel for Artery1D {
             // (the paper's coupling step): docs/fmus.md
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 8.0, step_size: defaults.params.dt_max, tolerance: None },
             variables: TABLES.variables(&[P_U_START, 0.0], &defaults),
+            capabilities: Capabilities::FIRST_ORDER,
         }
     }
 
     fn new() -> Self {
-        Artery1D { settings: Settings::default(), inputs: [P_U_START, 0.0], model: None, log: Vec::new(), trouble_messages: 0 }
+        Artery1D {
+            settings: Settings::default(),
+            inputs: [P_U_START, 0.0],
+            model: None,
+            slopes: InputSlopes::default(),
+            log: Vec::new(),
+            trouble_messages: 0,
+        }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -239,9 +256,34 @@ impl CoSimModel for Artery1D {
         let a = self.model.as_mut().ok_or_else(|| StepFailure::Error("the segment is not initialised".into()))?;
         a.set_time(t);
         let before = a.stats();
-        let r = a.advance(h, p_u, q_d).map_err(solver_failure);
+        let r = if self.slopes.any_pending() { a.advance_extrapolated(h, p_u, q_d, self.slopes.pending) } else { a.advance(h, p_u, q_d) };
+        if r.is_ok() {
+            self.slopes.complete_step(&mut self.inputs, h);
+        }
         self.note_trouble(t, h, before);
-        r
+        r.map_err(solver_failure)
+    }
+
+    fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
+        Ok(())
+    }
+
+    fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
+            return Err(format!("value reference {vr} is not a Real output"));
+        };
+        let a = self.model.as_ref().ok_or("the segment is not initialised")?;
+        Ok(match OUTPUTS[i].name {
+            "Q_u" => a.q_u_rate(),
+            "p_d" => a.p_d_rate(),
+            "u_mid" => a.u_mid_rate(),
+            "p_mid" => a.p_mid_rate(),
+            "R_mid" => a.r_mid_rate(),
+            "S_mid" => a.s_mid_rate(),
+            "V_segment" => a.volume_rate(),
+            other => return Err(format!("no derivative for the output {other}")),
+        })
     }
 
     fn take_log(&mut self) -> Vec<LogEvent> {

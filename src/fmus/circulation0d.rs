@@ -4,13 +4,20 @@
 //! Coupled mode (`coupled` = true, the default): inputs `Q_u` (inlet flow of the 1D segment) and
 //! `p_d` (its outlet pressure) enter (5.1)-(5.2); outputs `p_u` = x3 and `Q_d` = x4 go to the segment.
 //! Standalone (`coupled` = false): the original C2 and L2 equations, inputs ignored.
+//!
+//! Input derivatives ([`InputSlopes`]): coupled, Q_u and p_d are linear in time over the step and
+//! evaluated at every RK4 stage time. Output derivatives are exact at the current time with the
+//! current inputs ([`Circulation::rates`]): the states from the right-hand side, the ventricular
+//! pressures and valve flows by the chain rule with the valves frozen in their current states,
+//! V_total as the same combination of the state derivatives.
 
 use serde::{Deserialize, Serialize};
 
 use crate::circulation::VALVE_NAMES;
-use crate::circulation::{Circulation, CirculationError, CirculationParams};
-use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
-use crate::fmi2::{CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
+use crate::circulation::{Circulation, CirculationError, CirculationParams, LinearCoupling};
+use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
+use crate::fmus::{InputSlopes, input_index};
 
 /// Parameters of the FMU: the model's own plus the coupling switch.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -132,6 +139,8 @@ pub struct Circulation0D {
     pub settings: Settings,
     pub inputs: [f64; 2],
     pub model: Option<Circulation>,
+    /// The input derivatives (fmi2SetRealInputDerivatives).
+    pub slopes: InputSlopes,
     /// Messages for the layer's logger (not part of the FMU state).
     #[serde(skip)]
     log: Vec<LogEvent>,
@@ -158,12 +167,13 @@ impl CoSimModel for Circulation0D {
                 tolerance: None,
             },
             variables: TABLES.variables(&input_starts(&defaults), &defaults),
+            capabilities: Capabilities::FIRST_ORDER,
         }
     }
 
     fn new() -> Self {
         let settings = Settings::default();
-        Circulation0D { inputs: input_starts(&settings), settings, model: None, log: Vec::new() }
+        Circulation0D { inputs: input_starts(&settings), settings, model: None, slopes: InputSlopes::default(), log: Vec::new() }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -197,10 +207,18 @@ impl CoSimModel for Circulation0D {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
         let coupling = self.settings.coupled.then_some((self.inputs[0], self.inputs[1]));
+        let [dq_u, dp_d] = self.slopes.next();
         let m = self.model.as_mut().ok_or_else(|| StepFailure::Error("the model is not initialised".into()))?;
         m.set_time(t);
         let before = m.valves_open();
-        let r = m.advance(h, coupling);
+        let r = if self.slopes.any_pending() {
+            m.advance_linear(h, coupling.map(|(q_u, p_d)| LinearCoupling { q_u, dq_u, p_d, dp_d }))
+        } else {
+            m.advance(h, coupling)
+        };
+        if r.is_ok() {
+            self.slopes.complete_step(&mut self.inputs, h);
+        }
         // valve openings and closings: a few a beat, reported at the communication point after them
         let after = m.valves_open();
         for (i, name) in VALVE_NAMES.iter().enumerate() {
@@ -214,6 +232,35 @@ impl CoSimModel for Circulation0D {
             Err(CirculationError::Solver { time, message }) => Err(StepFailure::Discard { last_good_time: time, message }),
             Err(e) => Err(StepFailure::Error(e.to_string())),
         }
+    }
+
+    fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
+        Ok(())
+    }
+
+    fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
+            return Err(format!("value reference {vr} is not a Real output"));
+        };
+        let m = self.model.as_ref().ok_or("the model is not initialised")?;
+        let r = m.rates(self.settings.coupled.then_some((self.inputs[0], self.inputs[1])));
+        Ok(match OUTPUTS[i].name {
+            "p_u" => r.dx[2],
+            "Q_d" => r.dx[3],
+            "p_ao" => r.dx[0],
+            "p_lv" => r.dp_lv,
+            "V_lv" => r.dx[11],
+            "p_rv" => r.dp_rv,
+            "V_rv" => r.dx[5],
+            "p_sv" => r.dx[4],
+            "p_pa" => r.dx[6],
+            "p_pv" => r.dx[10],
+            "Q_ao" => r.dq_valves[0],
+            "Q_mv" => r.dq_valves[3],
+            "V_total" => r.dv_total,
+            other => return Err(format!("no derivative for the output {other}")),
+        })
     }
 
     fn take_log(&mut self) -> Vec<LogEvent> {

@@ -28,3 +28,55 @@ pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::fmi2::direc
         _ => None,
     }
 }
+
+/// The first-order input derivatives of an FMU with two Real inputs (fmi2SetRealInputDerivatives),
+/// kept by the glue with the inputs (part of the FMU state). Semantics (docs/fmus.md): a derivative
+/// set before fmi2DoStep(t, h) makes that input follow u(t + s) = u + u' s over the step, u being the
+/// input's value then; after the step the input holds u + u' h (what fmi2GetReal returns) and the
+/// derivative is cleared, so a following step without a new one holds the input (Artery1D: ramps
+/// it as without derivatives). fmi2SetReal of the input does not clear a derivative already set.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct InputSlopes {
+    /// Set for the next step, per input (None: no derivative).
+    pub pending: [Option<f64>; 2],
+    /// The slopes of the last completed step (0 for an input without derivative); None before the
+    /// first step.
+    pub last: Option<[f64; 2]>,
+}
+
+impl InputSlopes {
+    /// Is any derivative set for the next step?
+    pub fn any_pending(&self) -> bool {
+        self.pending.iter().any(Option::is_some)
+    }
+
+    /// The slopes the next step uses, 0 for an input without derivative.
+    pub fn next(&self) -> [f64; 2] {
+        self.pending.map(|d| d.unwrap_or(0.0))
+    }
+
+    /// The slope of each input at the FMU's current time, for the output derivatives: that of the
+    /// last completed step (the left derivative, along the trajectory just computed); before the
+    /// first step, the derivative set for it.
+    pub fn current(&self) -> [f64; 2] {
+        self.last.unwrap_or_else(|| self.next())
+    }
+
+    /// After a completed step of length `h`: each input with a derivative moves to u + u' h, the
+    /// slopes are remembered, the derivatives cleared.
+    pub fn complete_step(&mut self, inputs: &mut [f64; 2], h: f64) {
+        for (u, d) in inputs.iter_mut().zip(self.pending) {
+            if let Some(d) = d {
+                *u += d * h;
+            }
+        }
+        self.last = Some(self.next());
+        self.pending = [None, None];
+    }
+}
+
+/// The index of the Real input `vr` of a model whose Real value references start with its inputs.
+pub(crate) fn input_index(vr: u32, n_inputs: usize) -> Result<usize, String> {
+    let i = vr as usize;
+    if i < n_inputs { Ok(i) } else { Err(format!("value reference {vr} is not a Real input")) }
+}

@@ -7,12 +7,18 @@
 //! - The input `Q_u` does not act on the model; it is integrated into the diagnostic output `V_in`
 //!   (the volume the partner reports having received).
 //! - A step whose input `p_d` exceeds `p_d_max` (a plausibility limit) is refused with fmi2Discard,
-//!   state kept at the step's start; bad parameters are refused at initialisation.
+//!   state kept at the step's start; bad parameters are refused at initialisation. With an input
+//!   derivative the limit applies to p_d at both ends of the step.
+//! - Input derivatives (fmi2SetRealInputDerivatives, [`InputSlopes`]): the step integrates p_d linear
+//!   in time exactly and V_in the linear Q_u exactly. Output derivatives are exact: p_u' from the
+//!   prescribed curve, P_c' from the ODE, Q_d' = (p_d' - P_c')/R_c with the p_d slope of the last
+//!   step, Q_p' = P_c'/R_p, V_in' = Q_u.
 
 use serde::{Deserialize, Serialize};
 
-use crate::fmi2::table::{InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
-use crate::fmi2::{CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
+use crate::fmi2::table::{InputSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
+use crate::fmus::{InputSlopes, input_index};
 use crate::units::MMHG;
 use crate::windkessel::{WindkesselParams, WindkesselState};
 
@@ -45,7 +51,7 @@ pub const OUTPUTS: &[OutputSpec<WindkesselState>] = &[
         MMHG_D,
         "Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t'/t_s) in systole, p_dia in diastole"
     ),
-    output!(WindkesselState, |s| s.q_d(), "Q_d", "m3/s", MLS, "Flow into the Windkessel (p_d - P_c)/R_c, with the p_d of the last step"),
+    output!(WindkesselState, |s| s.q_d(), "Q_d", "m3/s", MLS, "Flow into the Windkessel (p_d - P_c)/R_c, with p_d at the end of the last step"),
     output!(WindkesselState, |s| s.p_c, "P_c", "Pa", MMHG_D, "Pressure of the Windkessel compliance C"),
     output!(WindkesselState, |s| s.q_p(), "Q_p", "m3/s", MLS, "Peripheral flow (P_c - p_out)/R_p"),
     output!(WindkesselState, |s| s.v_in, "V_in", "m3", Some("ml"), "Time integral of the input Q_u since the start (diagnostic)"),
@@ -81,6 +87,8 @@ pub struct Windkessel {
     pub params: WindkesselParams,
     pub inputs: [f64; 2],
     pub state: Option<WindkesselState>,
+    /// The input derivatives (fmi2SetRealInputDerivatives).
+    pub slopes: InputSlopes,
 }
 
 fn input_starts(p: &WindkesselParams) -> [f64; 2] {
@@ -99,12 +107,13 @@ impl CoSimModel for Windkessel {
             version: env!("CARGO_PKG_VERSION"),
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0 * defaults.t_c, step_size: 1e-3, tolerance: None },
             variables: TABLES.variables(&input_starts(&defaults), &defaults),
+            capabilities: Capabilities::FIRST_ORDER,
         }
     }
 
     fn new() -> Self {
         let params = WindkesselParams::default();
-        Windkessel { inputs: input_starts(&params), params, state: None }
+        Windkessel { inputs: input_starts(&params), params, state: None, slopes: InputSlopes::default() }
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
@@ -128,8 +137,11 @@ impl CoSimModel for Windkessel {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        let [q_u, p_d] = self.inputs;
+        let [q_u, p_d_start] = self.inputs;
+        let [dq_u, dp_d] = self.slopes.next();
         let s = self.state.as_mut().ok_or_else(|| StepFailure::Error("the model is not initialised".into()))?;
+        // the larger of the two ends (the only end without a derivative)
+        let p_d = p_d_start.max(p_d_start + dp_d * h);
         if p_d > s.params.p_d_max {
             return Err(StepFailure::Discard {
                 last_good_time: t,
@@ -142,7 +154,34 @@ impl CoSimModel for Windkessel {
             });
         }
         s.t = t;
-        s.advance(h, q_u, p_d);
+        if self.slopes.any_pending() {
+            s.advance_linear(h, q_u, dq_u, p_d_start, dp_d);
+        } else {
+            s.advance(h, q_u, p_d_start);
+        }
+        self.slopes.complete_step(&mut self.inputs, h);
         Ok(())
+    }
+
+    fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
+        Ok(())
+    }
+
+    fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
+            return Err(format!("value reference {vr} is not a Real output"));
+        };
+        let s = self.state.as_ref().ok_or("the model is not initialised")?;
+        let p = &s.params;
+        let dp_c = s.p_c_rate();
+        Ok(match OUTPUTS[i].name {
+            "p_u" => p.inlet_pressure_rate(s.t),
+            "Q_d" => (self.slopes.current()[1] - dp_c) / p.r_c,
+            "P_c" => dp_c,
+            "Q_p" => dp_c / p.r_p,
+            "V_in" => self.inputs[0],
+            other => return Err(format!("no derivative for the output {other}")),
+        })
     }
 }

@@ -27,7 +27,7 @@
 //!
 //! The entry points, by topic:
 //! - [`lifecycle`]: instantiate, free, debug logging, setup, initialisation mode, terminate, reset;
-//! - [`values`]: get and set Real, Integer, Boolean, String; the derivative functions (not provided);
+//! - [`values`]: get and set Real, Integer, Boolean, String; the input and output derivative functions;
 //! - [`step`]: do step, cancel step, the status queries;
 //! - [`state`]: get, set, free, serialise and deserialise FMU states.
 

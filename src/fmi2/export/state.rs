@@ -12,7 +12,9 @@ pub const STATE_MAGIC: &[u8; 8] = b"ACFMUST\0";
 /// 2: the Artery1D settings (n_cells, c_s: Option) and the segment's Newton work struct.
 /// 3: a CRC-32 of the whole buffer at its end.
 /// 4: the segment's grid carries the outlet impedance `zc` (the weak outlet, docs/stability.md section 7).
-pub const STATE_FORMAT_VERSION: u32 = 4;
+/// 5: the input derivatives of every FMU (pending and last slopes) and the segment's Q_u of the two
+///    internal steps before the last (its output derivatives).
+pub const STATE_FORMAT_VERSION: u32 = 5;
 /// Marker at the start of every FMU-state box this layer hands out.
 const STATE_BOX_MAGIC: u64 = 0x4143_464d_5553_5431;
 

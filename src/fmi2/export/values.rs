@@ -1,10 +1,10 @@
 //! The value entry points: get and set Real, Integer and Boolean (String: none in these models), and
-//! the derivative functions, which these FMUs do not provide.
+//! the input and output derivative functions (for models that declare them).
 
 use fmi_sys::fmi2::*;
 
-use super::super::model::{CoSimModel, Phase, VarType};
-use super::{Fail, Instance, entry, instance, slice, slice_mut, unsupported};
+use super::super::model::{Causality, CoSimModel, Phase, VarType};
+use super::{ALL_PHASES, Fail, Instance, entry, instance, slice, slice_mut, unsupported};
 
 /// The states in which values may be read.
 const GET_PHASES: &[Phase] = &[Phase::InitializationMode, Phase::StepComplete, Phase::StepFailed, Phase::Terminated, Phase::Error];
@@ -207,20 +207,127 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(c: fmi2Component) -> fmi
     unsafe { unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false") }
 }
 
-/// fmi2SetRealInputDerivatives: not provided.
+/// fmi2SetRealInputDerivatives, for a model that declares `canInterpolateInputs` (else refused as
+/// not supported). FMI 2.0 section 4.2.1: the restrictions are those of fmi2SetReal, so it is allowed
+/// in Instantiated, InitializationMode and StepComplete, for Real inputs only; order 0 is not
+/// allowed. Every element is checked before any is applied (a refused call changes nothing): a
+/// variable that is not a Real input, an order below 1 and a NaN or infinite derivative are
+/// fmi2Error naming the variable. Orders of 2 and more are ignored with fmi2Warning (logged under
+/// logStatusWarning): only the first derivative is used, the input is extrapolated linearly.
 ///
 /// # Safety
-/// FMI 2.0 contract: `c` is NULL or an instance of this FMU.
-pub unsafe fn set_real_input_derivatives<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: `c` as the caller promises.
-    unsafe { unsupported::<M>(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false") }
+/// FMI 2.0 contract: `vr`, `order` and `value` point to `nvr` elements.
+pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2SetRealInputDerivatives";
+    // SAFETY: by the FMI contract `c` is NULL or a live instance of this FMU, and `vr`, `order` and
+    // `value` hold `nvr` elements, alive during the call.
+    let (inst, vrs, orders, values) = unsafe { (instance::<M>(c), slice(vr, nvr), slice(order, nvr), slice(value, nvr)) };
+    // a model without the capability refuses the call in every state, as the other optional functions
+    let supported = inst.as_ref().is_some_and(|i| i.info.capabilities.can_interpolate_inputs);
+    entry(inst, F, if supported { SET_PHASES } else { ALL_PHASES }, |inst| {
+        if !supported {
+            return Err(inst.error("not supported: canInterpolateInputs is false"));
+        }
+        let (Some(vrs), Some(orders), Some(values)) = (vrs, orders, values) else {
+            return Err(inst.error("NULL value reference, order or value array."));
+        };
+        let mut ignored = Vec::new();
+        for ((&r, &o), &v) in vrs.iter().zip(orders).zip(values) {
+            let var = inst.variable(VarType::Real, r)?;
+            let name = var.name;
+            if var.causality != Causality::Input {
+                return Err(inst.error(&format!(
+                    "variable {name} is a {} {}; only Real inputs take derivatives (refused).",
+                    var.variability.as_str(),
+                    var.causality.as_str()
+                )));
+            }
+            check_settable(inst, VarType::Real, r)?;
+            if o < 1 {
+                return Err(inst.error(&format!("order {o} of the derivative of {name}: the order must be at least 1 (refused).")));
+            }
+            if !v.is_finite() {
+                let what = if v.is_nan() { "NaN".to_string() } else { v.to_string() };
+                return Err(inst.error(&format!("derivative of {name} is {what}; refused.")));
+            }
+            if o >= 2 {
+                ignored.push(format!("{name} (order {o})"));
+            }
+        }
+        for ((&r, &o), &v) in vrs.iter().zip(orders).zip(values) {
+            if o == 1 {
+                let name = inst.variable(VarType::Real, r)?.name;
+                inst.core.model.set_input_derivative(r, v).map_err(|m| inst.error(&format!("{name}: {m}")))?;
+            }
+        }
+        if ignored.is_empty() {
+            return Ok(fmi2Status_fmi2OK);
+        }
+        let msg = format!(
+            "{F}: ignored the derivative of {}: only first-order input derivatives are used (the input is extrapolated linearly over the step).",
+            ignored.join(", ")
+        );
+        inst.log(fmi2Status_fmi2Warning, "logStatusWarning", &msg);
+        Ok(fmi2Status_fmi2Warning)
+    })
 }
 
-/// fmi2GetRealOutputDerivatives: not provided.
+/// fmi2GetRealOutputDerivatives, for a model that declares `maxOutputDerivativeOrder` >= 1 (else
+/// refused as not supported). FMI 2.0 section 4.2.1: the restrictions are those of fmi2GetReal (the
+/// same states; in initialisation mode the model is initialised first), the value is the
+/// derivative at the FMU's current time (after fmi2DoStep: at the end of the step). A variable that
+/// is not a Real output, or an order other than 1 ..= maxOutputDerivativeOrder, is fmi2Error naming
+/// the variable.
 ///
 /// # Safety
-/// FMI 2.0 contract: `c` is NULL or an instance of this FMU.
-pub unsafe fn get_real_output_derivatives<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: `c` as the caller promises.
-    unsafe { unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0") }
+/// FMI 2.0 contract: `vr` and `order` point to `nvr` elements, `value` to `nvr` writable ones.
+pub unsafe fn get_real_output_derivatives<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetRealOutputDerivatives";
+    // SAFETY: by the FMI contract `c` is NULL or a live instance of this FMU, `vr` and `order` hold
+    // `nvr` elements and `value` `nvr` writable ones, alive and not aliased during the call.
+    let (inst, vrs, orders, values) = unsafe { (instance::<M>(c), slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) };
+    let max = inst.as_ref().map_or(0, |i| i.info.capabilities.max_output_derivative_order);
+    entry(inst, F, if max > 0 { GET_PHASES } else { ALL_PHASES }, |inst| {
+        if max == 0 {
+            return Err(inst.error("not supported: maxOutputDerivativeOrder is 0"));
+        }
+        let (Some(vrs), Some(orders), Some(values)) = (vrs, orders, values) else {
+            return Err(inst.error("NULL value reference, order or value array."));
+        };
+        if vrs.is_empty() {
+            return Ok(fmi2Status_fmi2OK);
+        }
+        for (&r, &o) in vrs.iter().zip(orders) {
+            let var = inst.variable(VarType::Real, r)?;
+            let name = var.name;
+            if var.causality != Causality::Output {
+                return Err(inst.error(&format!(
+                    "variable {name} is a {} {}; only Real outputs have derivatives here.",
+                    var.variability.as_str(),
+                    var.causality.as_str()
+                )));
+            }
+            if o < 1 || o as i64 > max as i64 {
+                return Err(inst.error(&format!("order {o} of the derivative of {name}: maxOutputDerivativeOrder is {max}.")));
+            }
+        }
+        inst.ensure_initialized()?;
+        for (&r, out) in vrs.iter().zip(values) {
+            let name = inst.variable(VarType::Real, r)?.name;
+            *out = inst.core.model.get_output_derivative(r).map_err(|m| inst.error(&format!("{name}: {m}")))?;
+        }
+        Ok(fmi2Status_fmi2OK)
+    })
 }
