@@ -166,12 +166,16 @@ def test_get_set_fmu_state_round_trip(model):
     u = Unit(model)
     u.start(**SMALL[model])
     u.step(H, 20)
+    # an input derivative pending when the state is taken is part of it
+    inp = next(v for v in u.md.modelVariables if v.causality == "input")
+    u.slave.setRealInputDerivatives([inp.valueReference], [1], [1e-3 * float(inp.start or 1.0)])
     state = u.slave.getFMUstate()
     t = u.time
-    first = run_outputs(u, 15)
+    out_vrs = [u.vr(n) for n in outputs(u.md)]
+    first = run_outputs(u, 15) + [u.slave.getRealOutputDerivatives(out_vrs, [1] * len(out_vrs))]
     u.slave.setFMUstate(state)
     u.time = t
-    again = run_outputs(u, 15)
+    again = run_outputs(u, 15) + [u.slave.getRealOutputDerivatives(out_vrs, [1] * len(out_vrs))]
     assert first == again  # bit for bit
     u.slave.freeFMUstate(state)
     u.free()
