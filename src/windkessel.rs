@@ -209,7 +209,7 @@ mod tests {
         let p = WindkesselParams::default();
         let start = WindkesselState { params: p.clone(), t: 0.0, p_c: 90.0 * MMHG, v_in: 0.0, p_d_last: p.p_c0 };
         let p_d = 100.0 * MMHG;
-        for (h, dp_d, dq_u) in [(0.5, 60.0 * MMHG, 2.0 * ML), (0.5, -80.0 * MMHG, -1.0 * ML), (1e-3, 5000.0 * MMHG, 0.0)] {
+        for (h, dp_d, dq_u) in [(0.5, 60.0 * MMHG, 2.0 * ML), (0.5, -80.0 * MMHG, -ML), (1e-3, 5000.0 * MMHG, 0.0)] {
             let mut a = start.clone();
             a.advance_linear(h, 3.0 * ML, dq_u, p_d, dp_d);
             let n = 20_000;

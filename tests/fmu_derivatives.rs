@@ -298,7 +298,8 @@ fn artery_output_derivatives_match_centred_differences() {
         assert_eq!(fmu.get_der(n), 0.0, "{n} at the equilibrium");
     }
     let dt = 1e-4;
-    let (names, der, fd) = derivative_and_centred_difference(fmu, &[("p_u", 95.0 * MMHG, 100.0 * MMHG), ("Q_d", 0.0, 200.0 * ML)], 0.02, dt);
+    let (names, der, fd) =
+        derivative_and_centred_difference(fmu, &[("p_u", 95.0 * MMHG, 100.0 * MMHG), ("Q_d", 0.0, 200.0 * ML)], 0.02, dt);
     let scale: Vec<f64> = der.iter().zip(&fd).map(|(a, b)| a.abs().max(b.abs())).collect();
     let (w, which) = worst(&names, &der, &fd, &scale);
     eprintln!("Artery1D: derivatives {der:?}\n centred {fd:?}\n worst relative {w:e} ({which})");
@@ -624,10 +625,14 @@ fn errors_are_named<M: CoSimModel>(input: &str, output: &str, param: &str) {
         assert_eq!(e::exit_initialization_mode::<M>(f.c), fmi2Status_fmi2OK);
     };
     assert_eq!(f.set_der_status(output, 1, 1.0), fmi2Status_fmi2Error);
-    assert!(log_contains(&format!("fmi2SetRealInputDerivatives: variable {output} is a continuous output; only Real inputs take derivatives")));
+    assert!(log_contains(&format!(
+        "fmi2SetRealInputDerivatives: variable {output} is a continuous output; only Real inputs take derivatives"
+    )));
     reset(&f);
     assert_eq!(f.set_der_status(param, 1, 1.0), fmi2Status_fmi2Error);
-    assert!(log_contains(&format!("fmi2SetRealInputDerivatives: variable {param} is a fixed parameter; only Real inputs take derivatives")));
+    assert!(log_contains(&format!(
+        "fmi2SetRealInputDerivatives: variable {param} is a fixed parameter; only Real inputs take derivatives"
+    )));
     reset(&f);
     assert_eq!(f.set_der_status(input, 0, 1.0), fmi2Status_fmi2Error);
     assert!(log_contains(&format!("fmi2SetRealInputDerivatives: order 0 of the derivative of {input}: the order must be at least 1")));
@@ -651,7 +656,9 @@ fn errors_are_named<M: CoSimModel>(input: &str, output: &str, param: &str) {
     reset(&f);
 
     assert_eq!(f.get_der_status(input, 1).0, fmi2Status_fmi2Error);
-    assert!(log_contains(&format!("fmi2GetRealOutputDerivatives: variable {input} is a continuous input; only Real outputs have derivatives")));
+    assert!(log_contains(&format!(
+        "fmi2GetRealOutputDerivatives: variable {input} is a continuous input; only Real outputs have derivatives"
+    )));
     reset(&f);
     assert_eq!(f.get_der_status(param, 1).0, fmi2Status_fmi2Error);
     assert!(log_contains(&format!("fmi2GetRealOutputDerivatives: variable {param} is a fixed parameter")));

@@ -512,15 +512,7 @@ fn time_eps(p: &CirculationParams, t: f64) -> f64 {
 
 /// One classical RK4 step with frozen valve states, on one smooth branch of a(t). Returns the new
 /// state and the increment of the exchanged volume.
-fn rk4_step(
-    p: &CirculationParams,
-    phase: Phase,
-    t0: f64,
-    dt: f64,
-    s: &[bool; 4],
-    coupling: Option<Coupling>,
-    x0: &State,
-) -> (State, f64) {
+fn rk4_step(p: &CirculationParams, phase: Phase, t0: f64, dt: f64, s: &[bool; 4], coupling: Option<Coupling>, x0: &State) -> (State, f64) {
     let f = |t: f64, x: &State| rhs(p, activation(p, phase.systole, t - phase.beat_start), s, coupling.map(|c| c.at(t)), x);
     let axpy = |x: &State, k: &State, c: f64| -> State { std::array::from_fn(|i| x[i] + c * k[i]) };
     let (k1, e1) = f(t0, x0);

@@ -21,7 +21,8 @@ pub mod units;
 pub mod xml;
 
 pub use model::{
-    Capabilities, Causality, CoSimModel, DefaultExperiment, LOG_EVENTS, LogEvent, ModelInfo, Phase, StepFailure, Value, VarType, Variability, Variable,
+    Capabilities, Causality, CoSimModel, DefaultExperiment, LOG_EVENTS, LogEvent, ModelInfo, Phase, StepFailure, Value, VarType,
+    Variability, Variable,
 };
 
 /// Emits every FMI 2.0 function (`fmi2GetVersion` ... `fmi2GetStringStatus`) for the model type

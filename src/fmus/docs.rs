@@ -6,6 +6,7 @@ use crate::fmi2::doc::ModelDoc;
 const DISCARD: &str = "A step the solver cannot complete returns fmi2Discard: the state stays at the last good internal time, fmi2GetRealStatus(fmi2LastSuccessfulTime) answers it and fmi2GetBooleanStatus(fmi2Terminated) is true; restore an FMU state saved before and retry with other inputs or parameters.";
 const ERROR: &str = "After any fmi2Error the instance is in state Error: only fmi2Reset, fmi2FreeInstance, fmi2SetFMUstate (a state saved before) and the other FMU-state functions, the getters and the status queries are accepted.";
 const STATE: &str = "FMU states can be saved, restored and serialised (a pointer-free buffer with a format version, the GUID and a CRC-32, restorable in another process).";
+const DERIVATIVES: &str = "Input derivatives (canInterpolateInputs): a first-order derivative set with fmi2SetRealInputDerivatives makes the input follow u + u' s over the next step; afterwards the input holds u + u' h and the derivative is cleared. Higher orders are ignored with fmi2Warning. Output derivatives (maxOutputDerivativeOrder = 1): fmi2GetRealOutputDerivatives gives dy/dt at the current time, the left derivative along the step just computed.";
 
 /// The documentation of the FMU `model_identifier`.
 pub fn model_doc(model_identifier: &str) -> Option<ModelDoc> {
@@ -16,7 +17,9 @@ pub fn model_doc(model_identifier: &str) -> Option<ModelDoc> {
                 "Inputs: the inlet pressure p_u (the total pressure p + rho u^2/2 of an inflow) and the outlet flow Q_d, from the 0D side. Outputs: the inlet flow Q_u and outlet pressure p_d for the 0D side, and the mid-length velocity, pressure, radius, wall coordinate and the segment volume. At the end of initialisation mode the segment takes the static equilibrium for the inputs set then.",
             ],
             limits: &[
-                "Communication step: the segment sub-steps any step into equal internal steps of at most dt_max (default 1e-4 s, the paper's step); a step within a relative 1e-9 of k dt_max is exactly k internal steps. Inputs are held within a step, or ramped over min(input_ramp, h): keep the communication step at or below about 13 ms, a longer one with piecewise-constant inputs excites ringing that can stop the solver.",
+                "Communication step: the segment sub-steps any step into equal internal steps of at most dt_max (default 1e-4 s, the paper's step); a step within a relative 1e-9 of k dt_max is exactly k internal steps. Inputs are held within a step, or ramped over min(input_ramp, h), or follow the line of their derivative (each internal step applies it at its end): keep the communication step at or below about 13 ms, a longer one with piecewise-constant inputs excites ringing that can stop the solver.",
+                "Output derivatives: the BDF2 backward derivative over the last three internal states (first order after one internal step, 0 at the static equilibrium); dV_segment/dt = Q_u - Q_d exactly.",
+                DERIVATIVES,
                 "No output depends directly on an input (dependencies=\"\"): every output is computed from the state at the last communication point.",
                 "Stents (c_s > c0 around x_star): with the paper's L_star = L the axial tension is negative inside the stent and the membrane equations are ill-posed; use an axial prestretch L_star = L/1.2 and, with a reflecting (closed-loop) partner, a small wall viscosity eta_w = 1e-4 s.",
                 DISCARD,
@@ -32,7 +35,9 @@ pub fn model_doc(model_identifier: &str) -> Option<ModelDoc> {
                 "Classical RK4 with steps of at most dt_max (1e-4 s) that never straddle a kink of the activation and stop at every located valve switch; the blood volume is conserved to round-off. The default parameters give 118/77 mmHg, 5.5 l/min, EF 60 % (this project's calibration, not the paper's unlisted table).",
             ],
             limits: &[
-                "Communication step: any; the model sub-steps at dt_max and locates valve switches, inputs are held over a step. Coupled to Artery1D, step at 1e-4 s (the paper's).",
+                "Communication step: any; the model sub-steps at dt_max and locates valve switches, inputs are held over a step, or linear in time with a derivative (evaluated at every RK4 stage). Coupled to Artery1D, step at 1e-4 s (the paper's).",
+                "Output derivatives: exact from the right-hand side at the current state and inputs; ventricular pressures and valve flows with the valves frozen in their current states.",
+                DERIVATIVES,
                 "No output depends directly on an input (dependencies=\"\").",
                 DISCARD,
                 ERROR,
@@ -46,7 +51,8 @@ pub fn model_doc(model_identifier: &str) -> Option<ModelDoc> {
                 "A drop-in replacement for the 0D side with the same four variables as Circulation0D: a prescribed periodic inlet pressure p_u (p_dia + (p_sys - p_dia) sin^2(pi t'/t_s) in systole) and a three-element Windkessel outlet (R_c, C, R_p) driven by the partner's outlet pressure p_d, whose flow Q_d goes back to the partner. The input Q_u does not act on the model; it is integrated into V_in.",
             ],
             limits: &[
-                "Communication step: any; the outlet is integrated exactly over a step with p_d held. Q_d uses the p_d of the last completed step, so no output depends directly on an input.",
+                "Communication step: any; the outlet is integrated exactly over a step with p_d held, or linear in time with a derivative. Q_d uses p_d at the end of the last completed step, so no output depends directly on an input. Output derivatives are exact.",
+                DERIVATIVES,
                 "A step whose input p_d exceeds p_d_max (a plausibility limit) is refused with fmi2Discard, the state kept at the start of the step.",
                 DISCARD,
                 ERROR,

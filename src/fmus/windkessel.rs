@@ -51,7 +51,14 @@ pub const OUTPUTS: &[OutputSpec<WindkesselState>] = &[
         MMHG_D,
         "Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t'/t_s) in systole, p_dia in diastole"
     ),
-    output!(WindkesselState, |s| s.q_d(), "Q_d", "m3/s", MLS, "Flow into the Windkessel (p_d - P_c)/R_c, with p_d at the end of the last step"),
+    output!(
+        WindkesselState,
+        |s| s.q_d(),
+        "Q_d",
+        "m3/s",
+        MLS,
+        "Flow into the Windkessel (p_d - P_c)/R_c, with p_d at the end of the last step"
+    ),
     output!(WindkesselState, |s| s.p_c, "P_c", "Pa", MMHG_D, "Pressure of the Windkessel compliance C"),
     output!(WindkesselState, |s| s.q_p(), "Q_p", "m3/s", MLS, "Peripheral flow (P_c - p_out)/R_p"),
     output!(WindkesselState, |s| s.v_in, "V_in", "m3", Some("ml"), "Time integral of the input Q_u since the start (diagnostic)"),
