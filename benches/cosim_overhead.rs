@@ -88,7 +88,15 @@ fn cases() -> Vec<Case> {
 /// Through the FMUs: the master's initialisation, then its Gauss-Seidel steps (timed).
 fn run_fmi(case: &Case) -> Result<Outcome, String> {
     let system = System::build(&case.spec).map_err(|e| e.to_string())?;
-    let opts = RunOptions { stop: case.stop, step: STEP, algorithm: Algorithm::GaussSeidel, record: Some(vec![]), ..RunOptions::default() };
+    // held inputs: the in-process loop it is compared with holds them too
+    let opts = RunOptions {
+        stop: case.stop,
+        step: STEP,
+        algorithm: Algorithm::GaussSeidel,
+        extrapolate: false,
+        record: Some(vec![]),
+        ..RunOptions::default()
+    };
     let mut m = Master::new(system, opts).map_err(|e| e.to_string())?;
     m.initialize().map_err(|e| e.to_string())?;
     let n = ((case.stop / STEP) - 1e-9).ceil() as usize;

@@ -24,39 +24,39 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="p_u" valueReference="0" causality="input" variability="continuous" description="Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow">
-      <Real start="12665.626804425001" unit="Pa" displayUnit="mmHg"/>
+      <Real start="12665.626804425001" unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="Q_d" valueReference="1" causality="input" variability="continuous" description="Outlet volume flow (from the 0D side, x4)">
-      <Real start="0.0" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="0.0" unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="Q_u" valueReference="2" causality="output" variability="continuous" description="Inlet volume flow pi R^2 u at x = 0">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="p_d" valueReference="3" causality="output" variability="continuous" description="Outlet transmural pressure at x = L">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="u_mid" valueReference="4" causality="output" variability="continuous" description="Axial velocity at x = L/2">
-      <Real unit="m/s" displayUnit="cm/s"/>
+      <Real unit="m/s" displayUnit="cm/s" nominal="0.1"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="p_mid" valueReference="5" causality="output" variability="continuous" description="Transmural pressure at x = L/2">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="R_mid" valueReference="6" causality="output" variability="continuous" description="Wall radius at x = L/2">
-      <Real unit="m" displayUnit="cm"/>
+      <Real unit="m" displayUnit="cm" nominal="0.01"/>
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="S_mid" valueReference="7" causality="output" variability="continuous" description="Undeformed axial coordinate of the wall point now at x = L/2">
-      <Real unit="m" displayUnit="cm"/>
+      <Real unit="m" displayUnit="cm" nominal="0.01"/>
     </ScalarVariable>
     <!-- 9 -->
     <ScalarVariable name="V_segment" valueReference="8" causality="output" variability="continuous" description="Blood volume of the segment">
-      <Real unit="m3" displayUnit="ml"/>
+      <Real unit="m3" displayUnit="ml" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 10 -->
     <ScalarVariable name="c0" valueReference="9" causality="parameter" variability="fixed" description="Zhou-Fung stiffness c0 of the wall (strain energy per unit area), 2e5 dyn/cm in the paper">

@@ -22,63 +22,63 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="Q_u" valueReference="0" causality="input" variability="continuous" description="Inlet flow of the 1D segment (coupled mode, eq. 5.1)">
-      <Real start="7.69444661543e-5" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="7.69444661543e-5" unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="p_d" valueReference="1" causality="input" variability="continuous" description="Outlet pressure of the 1D segment (coupled mode, eq. 5.2)">
-      <Real start="10528.3197528905" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10528.3197528905" unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="p_u" valueReference="2" causality="output" variability="continuous" description="Thoracic aortic pressure x3, inlet pressure of the 1D segment">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="Q_d" valueReference="3" causality="output" variability="continuous" description="Flow x4 through L2, outlet flow of the 1D segment">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="p_ao" valueReference="4" causality="output" variability="continuous" description="Aortic root pressure x1">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="p_lv" valueReference="5" causality="output" variability="continuous" description="Left ventricular pressure (4.3)">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="V_lv" valueReference="6" causality="output" variability="continuous" description="Left ventricular volume x12">
-      <Real unit="m3" displayUnit="ml"/>
+      <Real unit="m3" displayUnit="ml" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="p_rv" valueReference="7" causality="output" variability="continuous" description="Right ventricular pressure (4.3)">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 9 -->
     <ScalarVariable name="V_rv" valueReference="8" causality="output" variability="continuous" description="Right ventricular volume x6">
-      <Real unit="m3" displayUnit="ml"/>
+      <Real unit="m3" displayUnit="ml" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 10 -->
     <ScalarVariable name="p_sv" valueReference="9" causality="output" variability="continuous" description="Systemic venous pressure x5">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 11 -->
     <ScalarVariable name="p_pa" valueReference="10" causality="output" variability="continuous" description="Pulmonary arterial pressure x7">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 12 -->
     <ScalarVariable name="p_pv" valueReference="11" causality="output" variability="continuous" description="Pulmonary venous pressure x11">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 13 -->
     <ScalarVariable name="Q_ao" valueReference="12" causality="output" variability="continuous" description="Aortic valve flow">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="Q_mv" valueReference="13" causality="output" variability="continuous" description="Mitral valve flow">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="V_total" valueReference="14" causality="output" variability="continuous" description="Blood volume C1 x1 + C2 x3 + C3 x5 + C4 x7 + C5 x9 + C6 x11 + x6 + x12 (invariant standalone)">
-      <Real unit="m3" displayUnit="ml"/>
+      <Real unit="m3" displayUnit="ml" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="R1" valueReference="15" causality="parameter" variability="fixed" description="Aortic root (characteristic) resistance, with R_l in series after the aortic valve">

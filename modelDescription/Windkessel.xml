@@ -20,31 +20,31 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="Q_u" valueReference="0" causality="input" variability="continuous" description="Inlet flow reported by the partner (not used by the model; integrated into V_in)">
-      <Real start="0.0" unit="m3/s" displayUnit="ml/s"/>
+      <Real start="0.0" unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="p_d" valueReference="1" causality="input" variability="continuous" description="Outlet pressure of the partner, driving the three-element Windkessel">
-      <Real start="10665.7909932" unit="Pa" displayUnit="mmHg"/>
+      <Real start="10665.7909932" unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="p_u" valueReference="2" causality="output" variability="continuous" description="Prescribed periodic inlet pressure: p_dia + (p_sys - p_dia) sin^2(pi t&apos;/t_s) in systole, p_dia in diastole">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="Q_d" valueReference="3" causality="output" variability="continuous" description="Flow into the Windkessel (p_d - P_c)/R_c, with p_d at the end of the last step">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="P_c" valueReference="4" causality="output" variability="continuous" description="Pressure of the Windkessel compliance C">
-      <Real unit="Pa" displayUnit="mmHg"/>
+      <Real unit="Pa" displayUnit="mmHg" nominal="10000.0"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="Q_p" valueReference="5" causality="output" variability="continuous" description="Peripheral flow (P_c - p_out)/R_p">
-      <Real unit="m3/s" displayUnit="ml/s"/>
+      <Real unit="m3/s" displayUnit="ml/s" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="V_in" valueReference="6" causality="output" variability="continuous" description="Time integral of the input Q_u since the start (diagnostic)">
-      <Real unit="m3" displayUnit="ml"/>
+      <Real unit="m3" displayUnit="ml" nominal="0.0001"/>
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="p_sys" valueReference="7" causality="parameter" variability="fixed" description="Peak (systolic) inlet pressure">

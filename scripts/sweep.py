@@ -6,7 +6,8 @@ A sweep is a list of cases. A case is a dict:
      "stop": 8.0, "step": 1e-4,                              # simulated time, communication step (s)
      "measure": "mid_stats",                                 # a name (or list of names) in MEASURES
      "fmus": {"circulation": "Circulation0D.fmu", "artery": "Artery1D.fmu"},   # optional
-     "record": [...]}                                        # optional, cosim --record
+     "record": [...],                                        # optional, cosim --record
+     "options": ["--algorithm", "iterative"]}                # optional, more cosim run arguments
 
 Each case runs the coupled system through the `cosim` binary (a separate process) and returns
 {measure name: measures}, a small JSON-able dict. Cases run on a `dask.distributed` cluster: a
@@ -124,9 +125,15 @@ MEASURES = {
 def normalize(case: dict) -> dict:
     """The case with every default filled in (so equal runs get equal keys); refuses unknown keys
     and unknown measures at once, on the client."""
-    unknown = set(case) - {"set", "stop", "step", "measure", "fmus", "record"}
+    unknown = set(case) - {"set", "stop", "step", "measure", "fmus", "record", "options"}
     if unknown:
-        raise ValueError(f"case has unknown keys {sorted(unknown)}: a case has set, stop, step, measure, fmus, record")
+        raise ValueError(f"case has unknown keys {sorted(unknown)}: a case has set, stop, step, measure, fmus, record, options")
+    options = [str(o) for o in case.get("options", [])]
+    if any(
+        o in ("--out", "--stop", "--step", "--record", "--set") or o.startswith(("--out=", "--stop=", "--step=", "--record="))
+        for o in options
+    ):
+        raise ValueError(f"case options {options}: --out, --stop, --step, --record and --set are the case's own keys")
     measure = case.get("measure", "mid_stats")
     measures = [measure] if isinstance(measure, str) else list(measure)
     for m in measures:
@@ -139,6 +146,8 @@ def normalize(case: dict) -> dict:
         "measure": measures,
         "fmus": dict(case.get("fmus", DEFAULT_FMUS)),
         "record": list(case.get("record", common.RECORD)),
+        # only when given, so the keys of cases without options are as before
+        **({"options": options} if options else {}),
     }
 
 
@@ -288,6 +297,7 @@ def execute_case(case: dict, manifest: dict, timeout: float | None = None) -> di
         for k, v in case["set"].items():
             cmd += ["--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]
         cmd += ["--stop", repr(case["stop"]), "--step", repr(case["step"]), "--record", ",".join(case["record"])]
+        cmd += case.get("options", [])
         cmd += ["--out", str(out)]
         try:
             proc = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=work, preexec_fn=_die_with_parent, timeout=timeout)

@@ -25,14 +25,16 @@ fn circulation_with_windkessel_runs_and_writes_every_step() {
     assert_eq!(rows[0][0], 0.0);
     assert_eq!(rows[8000][0], 0.8);
     assert!(rows.iter().flatten().all(|x| x.is_finite()));
-    // the connected input equals its source (Gauss-Seidel, circ first: wk sees circ's new p_u)
+    // the connected input ends each step at its source's value (Gauss-Seidel, circ first: wk's
+    // input p_d follows the line from circ's p_u at t_n to its new value at t_n+1; the FMU computes
+    // u + u' h, so to round-off)
     let (pu, pd) = (column(&header, &rows, "circ.p_u"), column(&header, &rows, "wk.p_d"));
-    assert_eq!(pu, pd);
-    // wk.V_in integrates the flow it was given
+    assert!(pu.iter().zip(&pd).all(|(a, b)| (a - b).abs() <= 1e-12 * a.abs()), "wk.p_d is not circ.p_u at the step ends");
+    // wk.V_in integrates the flow it was given: the line between the step ends, i.e. the trapezoid rule
     let q = column(&header, &rows, "wk.Q_u");
     let v = column(&header, &rows, "wk.V_in");
-    let integral: f64 = q[1..].iter().map(|x| x * 1e-4).sum();
-    assert!((v[8000] - integral).abs() <= 1e-12 * integral.abs().max(1e-12), "{} vs {integral}", v[8000]);
+    let integral: f64 = q.windows(2).map(|w| 0.5 * (w[0] + w[1]) * 1e-4).sum();
+    assert!((v[8000] - integral).abs() <= 1e-11 * integral.abs().max(1e-12), "{} vs {integral}", v[8000]);
 }
 
 #[test]
@@ -46,6 +48,7 @@ fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_firs
         &format!("artery={mock}"),
         "--stop",
         "0.01",
+        "--no-extrapolation",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -53,8 +56,9 @@ fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_firs
     assert!(!o.stderr.contains("not connected"), "every input is matched by name: {}", o.stderr);
     let (h, rows) = read_csv(&out);
     let col = |n: &str| column(&h, &rows, n);
-    // Gauss-Seidel, circulation first: the artery's inputs at t1 are the circulation's outputs at
-    // t1; the circulation's inputs at t1 are the artery's outputs at t0.
+    // Gauss-Seidel with held inputs, circulation first: the artery's inputs at t1 are the
+    // circulation's outputs at t1; the circulation's inputs at t1 are the artery's outputs at t0
+    // (extrapolated inputs: tests/coupling.rs).
     assert_eq!(col("artery.p_u")[1], col("circulation.p_u")[1]);
     assert_eq!(col("artery.Q_d")[1], col("circulation.Q_d")[1]);
     assert_eq!(col("circulation.Q_u")[1], col("artery.Q_u")[0]);
@@ -72,6 +76,7 @@ fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_firs
         "0.01",
         "--order",
         "artery,circulation",
+        "--no-extrapolation",
         "--out",
         out2.to_str().unwrap(),
     ]);
@@ -106,17 +111,19 @@ fn windkessel_in_place_of_the_circulation_drives_artery1d() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
-    // n = 50: the Windkessel's characteristic resistance R_c = 0.05 mmHg s/ml is below the segment's
-    // characteristic impedance (R_c/Z_c ~ 0.74), and an explicit pressure-flow loop with a partner
-    // resistance below Z_c diverges once the grid resolves the step (n = 100 at dt = 1e-4 s: at 0.1 s
-    // with the strong outlet, at 3 ms with the weak one; docs/stability.md section 7)
+    // iterative: the Windkessel's characteristic resistance R_c = 0.05 mmHg s/ml is below the
+    // segment's characteristic impedance (R_c/Z_c ~ 0.74), and an explicit pressure-flow loop with
+    // a partner resistance below Z_c diverges once the grid resolves the step (docs/stability.md
+    // section 7); Gauss-Seidel and Jacobi stop with the coupling-error message (tests/coupling.rs)
     let o = cosim(&[
         &format!("circulation={}", fmu("Windkessel")),
         &format!("artery={}", fmu("Artery1D")),
         "--stop",
         "0.05",
         "--set",
-        "artery.n_cells=50",
+        "artery.n_cells=100",
+        "--algorithm",
+        "iterative",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -200,21 +207,28 @@ fn diff(a: &(Vec<String>, Vec<Vec<f64>>, String), b: &(Vec<String>, Vec<Vec<f64>
 }
 
 #[test]
-fn jacobi_and_gauss_seidel_differ_by_the_first_order_coupling_error() {
+fn jacobi_and_gauss_seidel_differ_at_first_order_held_and_second_order_extrapolated() {
     let dir = tempfile::tempdir().unwrap();
-    let gs1 = run_exchange(dir.path(), "gs1", &["--step", "1e-4"]);
-    let ja1 = run_exchange(dir.path(), "ja1", &["--step", "1e-4", "--algorithm", "jacobi"]);
-    let gs2 = run_exchange(dir.path(), "gs2", &["--step", "2e-4"]);
-    let ja2 = run_exchange(dir.path(), "ja2", &["--step", "2e-4", "--algorithm", "jacobi"]);
-    let d1 = diff(&gs1, &ja1, 1, 1);
-    let d2 = diff(&gs2, &ja2, 1, 1);
+    let pair = |h: &str, extra: &[&str]| {
+        let mut g = vec!["--step", h];
+        g.extend_from_slice(extra);
+        let mut j = g.clone();
+        j.extend(["--algorithm", "jacobi"]);
+        let tag = format!("{h}{}", extra.len());
+        diff(&run_exchange(dir.path(), &format!("gs{tag}"), &g), &run_exchange(dir.path(), &format!("ja{tag}"), &j), 1, 1)
+    };
+    let (h1, h2) = (pair("1e-4", &["--no-extrapolation"]), pair("2e-4", &["--no-extrapolation"]));
+    let (e1, e2) = (pair("1e-4", &[]), pair("2e-4", &[]));
     eprintln!(
-        "FIGURE jacobi vs gauss-seidel, max relative difference of the exchanged values over 0.4 s: h = 1e-4: {d1:.3e}; h = 2e-4: {d2:.3e}; ratio {:.3}",
-        d2 / d1
+        "FIGURE jacobi vs gauss-seidel, max relative difference of the exchanged values over 0.4 s: held: h = 1e-4: {h1:.3e}, 2e-4: {h2:.3e} (ratio {:.3}); extrapolated: {e1:.3e}, {e2:.3e} (ratio {:.3})",
+        h2 / h1,
+        e2 / e1
     );
-    assert!(d1 > 0.0, "the two algorithms must differ");
-    assert!(d1 < 1e-2, "difference {d1} too large for a coupling error at h = 1e-4");
-    assert!((1.7..2.3).contains(&(d2 / d1)), "the difference should be O(h): ratio {}", d2 / d1);
+    assert!(h1 > 0.0 && e1 > 0.0, "the two algorithms must differ");
+    assert!(h1 < 1e-2, "difference {h1} too large for a coupling error at h = 1e-4");
+    assert!((1.7..2.3).contains(&(h2 / h1)), "held inputs: the difference should be O(h): ratio {}", h2 / h1);
+    assert!((3.4..4.6).contains(&(e2 / e1)), "extrapolated inputs: the difference should be O(h^2): ratio {}", e2 / e1);
+    assert!(e1 < 0.1 * h1, "extrapolation must be much closer: {e1} vs {h1}");
 }
 
 #[test]

@@ -46,7 +46,7 @@ fn jacobi_with_held_inputs_at_1e_3_s_stops_naming_the_connection() {
     let (h, rows) = read_csv(&out);
     let p = column(&h, &rows, "artery.p_mid");
     assert!(rows.len() > 10 && rows.len() < 4000, "{} rows", rows.len());
-    let mmhg = 133.322_387_415;
+    let mmhg = artery_cosim::units::MMHG;
     assert!(p.iter().all(|&x| x > 40.0 * mmhg && x < 160.0 * mmhg), "p_mid left 40..160 mmHg before the stop");
     // the same run with the check off goes on to the wrong answer (the check is what stops it)
     let off = cosim(&[
@@ -103,12 +103,13 @@ fn explicit_loop_through_the_windkessel_stops_and_iterative_runs_it() {
     let (h, rows) = read_csv(&out);
     assert_eq!(rows.len(), 8001);
     let (p, q) = (column(&h, &rows, "artery.p_mid"), column(&h, &rows, "artery.Q_u"));
-    // against Gauss-Seidel on the grid where the explicit loop runs (n = 50): the same beat
+    // against Gauss-Seidel with held inputs on the grid where that explicit loop runs (n = 50;
+    // extrapolated inputs raise the loop gain: it stops there too): the same beat
     let coarse = dir.path().join("c.csv");
     let mut gs50 = base.to_vec();
     gs50[3] = "artery.n_cells=50";
     gs50[7] = coarse.to_str().unwrap();
-    gs50.extend(["--stop", "0.8"]);
+    gs50.extend(["--stop", "0.8", "--no-extrapolation"]);
     let o50 = cosim(&gs50);
     assert!(o50.ok, "{}", o50.stderr);
     let (h50, rows50) = read_csv(&coarse);
@@ -169,4 +170,94 @@ fn a_rejected_step_leaves_both_fmus_as_they_were_bit_for_bit() {
         assert!(ya.iter().zip(&yb).all(|(x, y)| x.to_bits() == y.to_bits()), "{}: {ya:?} vs {yb:?}", md.model_identifier);
     }
     let _ = Algorithm::GaussSeidel;
+}
+
+/// Runs Circulation0D + Artery1D (n cells) for `stop` s; returns (time, p_mid, Q_u, summary).
+fn run(n: i64, stop: f64, opts: RunOptions) -> (Vec<f64>, Vec<f64>, Vec<f64>, artery_cosim::cosim::Summary) {
+    let opts = RunOptions { stop, record: Some(vec!["artery.p_mid,artery.Q_u".into()]), ..opts };
+    let mut m = Master::new(system("Circulation0D", n), opts).unwrap();
+    let mut csv = Vec::new();
+    let s = m.run(&mut csv, "memory").unwrap();
+    let (mut t, mut p, mut q) = (Vec::new(), Vec::new(), Vec::new());
+    for line in String::from_utf8(csv).unwrap().lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        t.push(f[0]);
+        p.push(f[1]);
+        q.push(f[2]);
+    }
+    (t, p, q, s)
+}
+
+/// max |y(t) - y_ref(t)| over the last beat (0.8 s) on the reference's points (y linearly
+/// interpolated) / peak-to-peak of y_ref there.
+fn last_beat_error(tr: &[f64], yr: &[f64], t: &[f64], y: &[f64]) -> f64 {
+    let t_end = tr[tr.len() - 1];
+    let (mut lo, mut hi, mut worst) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for (&x, &r) in tr.iter().zip(yr) {
+        if x < t_end - 0.8 - 1e-12 {
+            continue;
+        }
+        let i = t.partition_point(|&v| v < x).clamp(1, t.len() - 1);
+        let w = (x - t[i - 1]) / (t[i] - t[i - 1]);
+        let v = y[i - 1] + w * (y[i] - y[i - 1]);
+        lo = lo.min(r);
+        hi = hi.max(r);
+        worst = worst.max((v - r).abs());
+    }
+    worst / (hi - lo)
+}
+
+#[test]
+fn extrapolating_gauss_seidel_iterative_and_adaptive_at_large_steps_against_the_fine_run() {
+    // two beats at n = 50 (the bench: n = 200, 4 s, docs/cosim.md); reference: iterative at 1e-4 s
+    let (n, stop) = (50, 1.6);
+    let reference = RunOptions { step: 1e-4, algorithm: Algorithm::Iterative, tolerance: 1e-10, ..RunOptions::default() };
+    let (tr, pr, qr, _) = run(n, stop, reference);
+    let err = |o: &(Vec<f64>, Vec<f64>, Vec<f64>, artery_cosim::cosim::Summary)| {
+        (last_beat_error(&tr, &pr, &o.0, &o.1), last_beat_error(&tr, &qr, &o.0, &o.2))
+    };
+    // extrapolating Gauss-Seidel at 1e-3 s: within 1e-3 (p_mid) and 1e-2 (Q_u)
+    let gs = run(n, stop, RunOptions { step: 1e-3, ..RunOptions::default() });
+    let (ep, eq) = err(&gs);
+    eprintln!("FIGURE gauss-seidel, extrapolated, H = 1e-3 s: p_mid {ep:.2e}, Q_u {eq:.2e}");
+    assert!(ep < 1e-3 && eq < 1e-2, "p_mid {ep:.2e}, Q_u {eq:.2e}");
+    // the held inputs at the same step are an order worse (the first-order coupling error)
+    let held = run(n, stop, RunOptions { step: 1e-3, extrapolate: false, ..RunOptions::default() });
+    let (hp, hq) = err(&held);
+    eprintln!("FIGURE gauss-seidel, held, H = 1e-3 s: p_mid {hp:.2e}, Q_u {hq:.2e}");
+    assert!(hp > 5.0 * ep && hq > 5.0 * eq, "held {hp:.2e} {hq:.2e} vs extrapolated {ep:.2e} {eq:.2e}");
+    // iterative with IQN-ILS at 1e-3 s: at most 3 sweeps a step on average, and as accurate
+    let it = run(n, stop, RunOptions { step: 1e-3, algorithm: Algorithm::Iterative, ..RunOptions::default() });
+    let (ip, iq) = err(&it);
+    let sweeps = it.3.iterations.as_ref().map(|s| s.sweeps as f64 / it.3.steps as f64).unwrap();
+    eprintln!("FIGURE iterative (IQN-ILS), H = 1e-3 s: p_mid {ip:.2e}, Q_u {iq:.2e}, {sweeps:.2} sweeps a step");
+    assert!(sweeps <= 3.0, "{sweeps} sweeps a step");
+    assert!(ip < 1e-3 && iq < 1e-2, "p_mid {ip:.2e}, Q_u {iq:.2e}");
+    // adaptive at tolerance 1e-3 (largest step 5e-3 s): at least 5 times fewer exchanges than 1e-4 s
+    let ad = run(n, stop, RunOptions { step: 5e-3, adaptive: Some(1e-3), min_step: 1e-4, ..RunOptions::default() });
+    let (ap, aq) = err(&ad);
+    let stats = ad.3.adaptive.clone().unwrap();
+    eprintln!(
+        "FIGURE adaptive 1e-3: {} steps ({} rejected), H {:.1e} ... {:.1e} s, p_mid {ap:.2e}, Q_u {aq:.2e}",
+        stats.accepted, stats.rejected, stats.min_step, stats.max_step
+    );
+    assert!(stats.accepted * 5 <= 16000, "{} exchanges", stats.accepted);
+    assert!(stats.rejected > 0 && stats.max_step > 1e-3, "the step moves: {stats:?}");
+    assert!(ap < 2e-3 && aq < 2e-2, "p_mid {ap:.2e}, Q_u {aq:.2e}");
+    assert_eq!(*ad.0.last().unwrap(), stop, "ends on the stop time");
+    // the stale inputs (the circulation steps first) were extrapolated: Q_u reached the
+    // circulation at each step end closer to the segment's value than the held value was
+    let mut o = RunOptions { step: 1e-3, stop: 0.8, record: Some(vec!["artery.Q_u,circulation.Q_u".into()]), ..RunOptions::default() };
+    let mut cols = Vec::new();
+    for extrapolate in [true, false] {
+        o.extrapolate = extrapolate;
+        let mut m = Master::new(system("Circulation0D", n), o.clone()).unwrap();
+        let mut csv = Vec::new();
+        m.run(&mut csv, "memory").unwrap();
+        let rows: Vec<Vec<f64>> =
+            String::from_utf8(csv).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        cols.push(rows.iter().map(|r| (r[1] - r[2]).abs()).sum::<f64>() / rows.len() as f64);
+    }
+    eprintln!("FIGURE mean |artery.Q_u - circulation.Q_u| at the step ends: extrapolated {:.3e}, held {:.3e} m3/s", cols[0], cols[1]);
+    assert!(cols[0] < 0.2 * cols[1], "{cols:?}");
 }

@@ -62,6 +62,9 @@ class Config:
         if partner != "Circulation0D":
             c["fmus"] = {"circulation": str(FMU_DIR / f"{partner}.fmu"), "artery": str(FMU_DIR / "Artery1D.fmu")}
             c["record"] = [r for r in RECORD if r != "circulation.p_ao"]
+            # the Windkessel's Q_d = (p_d - P_c)/R_c is algebraic and R_c is below the segment's
+            # impedance: an explicit loop through it is unstable (docs/cosim.md), the iterative one solves it
+            c["options"] = ["--algorithm", "iterative"]
         return c
 
     def run(self, cases, desc):

@@ -93,10 +93,14 @@ impl Default for RunOptions {
 }
 
 /// The default of [`RunOptions::max_coupling_error`] (docs/cosim.md: how it was chosen).
-pub const DEFAULT_MAX_COUPLING_ERROR: f64 = 2e-2;
+pub const DEFAULT_MAX_COUPLING_ERROR: f64 = 3e-2;
 /// Communication steps before the coupling error of a signal without a declared `nominal` is
 /// estimated (its range so far is its scale).
 const WARM_UP_STEPS: usize = 20;
+/// The adaptive step's controller: the next step is the last times SAFETY (tol/est)^(1/order),
+/// at most MAX_GROWTH times the last (docs/cosim.md: the rejections measured with other values).
+const SAFETY: f64 = 0.8;
+const MAX_GROWTH: f64 = 1.5;
 /// Steps of IQN-ILS whose columns are reused.
 const IQN_REUSE: usize = 4;
 
@@ -273,6 +277,9 @@ pub struct Master {
     accel: Accelerator,
     orders: Vec<i32>,
     coupling: CouplingStats,
+    /// The estimates of the last committed steps, newest last (for the message of a stop: a
+    /// growing estimate is an unstable coupling, not a large step).
+    recent: std::collections::VecDeque<f64>,
     /// CSV column names (without `time`).
     pub columns: Vec<String>,
     row: Vec<f64>,
@@ -483,6 +490,7 @@ impl Master {
             accel: Accelerator::new(opts.acceleration, IQN_REUSE),
             orders: Vec::new(),
             coupling: CouplingStats::default(),
+            recent: std::collections::VecDeque::with_capacity(8),
             columns,
             time: opts.start,
             opts,
@@ -892,6 +900,10 @@ impl Master {
             None => self.back = Some((self.start.clone(), h)),
         }
         self.steps_taken += 1;
+        if self.recent.len() == 8 {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(est);
         if est > self.coupling.worst || self.coupling.connection.is_empty() && worst != usize::MAX {
             self.coupling.worst = self.coupling.worst.max(est);
             self.coupling.time = self.time;
@@ -913,8 +925,18 @@ impl Master {
         let order = if self.opts.extrapolate { 2.0 } else { 1.0 };
         let bound = self.opts.max_coupling_error;
         let suggest = if est.is_finite() && est > 0.0 { 0.5 * h * (bound / est).powf(1.0 / order) } else { h / 10.0 };
+        // an estimate that grew by 8 or more over the last four steps: the loop is unstable
+        let grew = self.recent.len() >= 4 && self.recent[self.recent.len() - 4] > 0.0 && est / self.recent[self.recent.len() - 4] >= 8.0;
+        let advice = if grew {
+            format!(
+                "It grew x{:.0} over the last four steps: the coupled loop is unstable with this algorithm (a smaller step may not help); `--algorithm iterative` solves each step's coupling, or try a step of about {suggest:.1e} s",
+                est / self.recent[self.recent.len() - 4]
+            )
+        } else {
+            format!("A step of about {suggest:.1e} s (`--step`), `--algorithm iterative` or `--adaptive TOL` would do")
+        };
         CosimError::Coupling(format!(
-            "the coupling error estimate of the connection {name} -> {} in the step from t = {} s by {h} s is {est:.3e} of the signal's range, above --max-coupling-error {bound:e}: the inputs its consumers were given over the step differ from what {name} then produced. A step of about {suggest:.1e} s (`--step`), `--algorithm iterative` or `--adaptive TOL` would do; `--max-coupling-error inf` turns this check off. The results up to t = {} s are written.",
+            "the coupling error estimate of the connection {name} -> {} in the step from t = {} s by {h} s is {est:.3e} of the signal's range, above --max-coupling-error {bound:e}: the inputs its consumers were given over the step differ from what {name} then produced. {advice}; `--max-coupling-error inf` turns this check off. The results up to t = {} s are written.",
             consumers.join(", "),
             self.time,
             self.time
@@ -968,7 +990,7 @@ impl Master {
             let h_try = if last { remaining } else { h };
             let saved = self.save()?;
             let (est, worst) = self.try_step(h_try)?;
-            let factor = |e: f64| if e > 0.0 { 0.9 * (tol / e).powf(1.0 / order) } else { 2.0 };
+            let factor = |e: f64| if e > 0.0 { SAFETY * (tol / e).powf(1.0 / order) } else { MAX_GROWTH };
             if est > tol && h_try > hmin * (1.0 + 1e-9) {
                 self.restore(&saved)?;
                 stats.rejected += 1;
@@ -987,7 +1009,7 @@ impl Master {
             stats.accepted += 1;
             stats.min_step = if stats.accepted == 1 { h_try } else { stats.min_step.min(h_try) };
             stats.max_step = stats.max_step.max(h_try);
-            let next = (h_try * factor(est).clamp(0.2, 2.0)).clamp(hmin, hmax);
+            let next = (h_try * factor(est).clamp(0.2, MAX_GROWTH)).clamp(hmin, hmax);
             return Ok((h_try, next));
         }
     }

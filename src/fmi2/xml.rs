@@ -123,6 +123,12 @@ pub fn model_description(info: &ModelInfo) -> String {
         if let Some(d) = v.display_unit {
             write!(w, r#" displayUnit="{}""#, escape(d)).unwrap();
         }
+        if tag == "Real"
+            && matches!(v.causality, Causality::Input | Causality::Output)
+            && let Some(nominal) = v.unit.and_then(units::unit).and_then(|u| u.nominal)
+        {
+            write!(w, r#" nominal="{}""#, num(nominal)).unwrap();
+        }
         let bound = |m: f64| if tag == "Integer" { format!("{}", m as i64) } else { num(m) };
         if let Some(m) = v.min {
             write!(w, r#" min="{}""#, bound(m)).unwrap();

@@ -1,5 +1,9 @@
 """The Rust master `cosim` against a co-simulation loop written here over fmpy's FMU2Slave: the same
-FMUs, the same initialisation and the same Gauss-Seidel order must give the same values."""
+FMUs, the same initialisation and the same Gauss-Seidel order must give the same values, with the
+inputs held over a step (`--no-extrapolation`) and with the master's default, inputs that follow a
+line (fmi2SetRealInputDerivatives): extrapolated from the source's value and output derivative
+(fmi2GetRealOutputDerivatives) when the source steps later in the sweep, interpolated to its new
+value when it has stepped already."""
 
 import csv
 import math
@@ -30,8 +34,8 @@ def cosim_binary():
     return COSIM
 
 
-def run_cosim(tmp_path, stop, step, algorithm="gauss-seidel"):
-    out = tmp_path / f"{algorithm}.csv"
+def run_cosim(tmp_path, stop, step, algorithm="gauss-seidel", extrapolate=True):
+    out = tmp_path / f"{algorithm}-{extrapolate}.csv"
     args = [cosim_binary(), "run", f"circ={FMU_DIR / 'Circulation0D.fmu'}", f"wk={FMU_DIR / 'Windkessel.fmu'}"]
     for (a, x), (b, y) in CONNECTIONS:
         args += ["--connect", f"{a}.{x}={b}.{y}"]
@@ -39,6 +43,8 @@ def run_cosim(tmp_path, stop, step, algorithm="gauss-seidel"):
         for k, v in values.items():
             args += ["--set", f"{name}.{k}={v!r}"]
     args += ["--stop", repr(stop), "--step", repr(step), "--algorithm", algorithm, "--record", ",".join(RECORD), "--out", str(out)]
+    if not extrapolate:
+        args.append("--no-extrapolation")
     r = subprocess.run(args, check=False, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     with open(out) as f:
@@ -47,10 +53,12 @@ def run_cosim(tmp_path, stop, step, algorithm="gauss-seidel"):
     return [[float(x) for x in row] for row in rows[1:]], r.stdout
 
 
-def run_fmpy(stop, step):
+def run_fmpy(stop, step, extrapolate=False):
     """Gauss-Seidel over FMU2Slave, in the order and with the call sequence the master uses."""
     units = {"circ": Unit("Circulation0D", name="circ"), "wk": Unit("Windkessel", name="wk")}
     values = {}
+    start = {}  # the sources' values at the step start
+    slope = {}  # their output derivatives there
 
     def read_outputs(name):
         for (a, x), _ in CONNECTIONS:
@@ -76,6 +84,25 @@ def run_fmpy(stop, step):
         units[name].slave.exitInitializationMode()
     for name in ORDER:
         read_outputs(name)
+    # the initial exchange, then the slopes at t = 0
+    for name in ORDER:
+        set_inputs(name)
+
+    def read_slopes():
+        for (a, x), _ in CONNECTIONS:
+            slope[(a, x)] = units[a].slave.getRealOutputDerivatives([units[a].vr(x)], [1])[0]
+
+    def set_line(name, h, stepped):
+        """Each input of `name`: the value at the step start and the slope to the end value."""
+        for src, (b, y) in CONNECTIONS:
+            if b != name:
+                continue
+            end = values[src] if src[0] in stepped else start[src] + slope[src] * h
+            units[b].set(**{y: start[src]})
+            units[b].slave.setRealInputDerivatives([units[b].vr(y)], [1], [(end - start[src]) / h])
+
+    if extrapolate:
+        read_slopes()
 
     def row(t):
         return [t] + [units[r.split(".")[0]].get(r.split(".")[1]) for r in RECORD]
@@ -88,10 +115,18 @@ def run_fmpy(stop, step):
     for i in range(n):
         t = i * step
         h = last_h if i + 1 == n else step
+        start = dict(values)
+        stepped = []
         for name in ORDER:
-            set_inputs(name)
+            if extrapolate:
+                set_line(name, h, stepped)
+            else:
+                set_inputs(name)
             units[name].slave.doStep(t, h)
             read_outputs(name)
+            stepped.append(name)
+        if extrapolate:
+            read_slopes()
         rows.append(row(stop if i + 1 == n else (i + 1) * step))
     for u in units.values():
         u.slave.terminate()
@@ -109,15 +144,25 @@ def max_rel_diff(a, b):
     return worst
 
 
+@pytest.mark.parametrize("extrapolate", [False, True])
 @pytest.mark.parametrize("stop,step", [(0.4, 1e-4), (0.25, 3e-4)])
-def test_rust_master_and_fmpy_loop_agree(tmp_path, stop, step):
-    ours, _ = run_cosim(tmp_path, stop, step)
-    theirs = run_fmpy(stop, step)
+def test_rust_master_and_fmpy_loop_agree(tmp_path, stop, step, extrapolate):
+    ours, _ = run_cosim(tmp_path, stop, step, extrapolate=extrapolate)
+    theirs = run_fmpy(stop, step, extrapolate=extrapolate)
     assert len(ours) == len(theirs)
     assert [r[0] for r in ours] == pytest.approx([r[0] for r in theirs], rel=1e-12, abs=1e-15)
     d = max_rel_diff(ours, theirs)
-    print(f"FIGURE master vs fmpy loop, stop {stop} s, step {step} s: {len(ours)} rows, max relative difference {d:.3e}")
+    print(
+        f"FIGURE master vs fmpy loop, extrapolate {extrapolate}, stop {stop} s, step {step} s: {len(ours)} rows, max relative difference {d:.3e}"
+    )
     assert d <= 1e-10
+
+
+def test_fmpy_loop_distinguishes_held_from_extrapolated_inputs(tmp_path):
+    """The comparison can fail: the master's extrapolating run differs from the held-input loop."""
+    ours, _ = run_cosim(tmp_path, 0.25, 3e-4)
+    held = run_fmpy(0.25, 3e-4, extrapolate=False)
+    assert max_rel_diff(ours, held) > 1e-6
 
 
 def test_fmpy_loop_distinguishes_jacobi(tmp_path):

@@ -61,7 +61,9 @@ RECORD = "artery.p_mid,artery.Q_u,artery.p_d,artery.V_segment,{0}.p_u,{0}.Q_d"
 
 
 def test_pythonfmu_partner_drives_artery1d(pyfmus, tmp_path):
-    common = ["--set", "artery.n_cells=40", "--stop", "0.4"]
+    # held inputs: the pythonfmu partner takes no input derivatives (the master would give it the
+    # mid-step value) while the Windkessel it is compared with does; this test is about importing it
+    common = ["--set", "artery.n_cells=40", "--stop", "0.4", "--no-extrapolation"]
     out = tmp_path / "py.csv"
     r = cosim(
         [

@@ -149,6 +149,9 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
         "fmus": wk,
         "record": ["artery.p_mid"],
         "measure": "final",
+        # held inputs: the extrapolated loop through the Windkessel's algebraic Q_d stops with the
+        # coupling-error message before p_d reaches p_d_max (tests/coupling.rs)
+        "options": ["--no-extrapolation"],
     }
     negative_c0 = {**good, "set": {**good["set"], "artery.c0": -1.0}}  # refused by the real Artery1D
     cases = [refused, good, discard, negative_c0]
