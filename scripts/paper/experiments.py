@@ -12,15 +12,19 @@ process with --serial (the same results). Finished runs are kept in the results 
 what is missing.
 
 --small runs every experiment on a coarse grid and few beats (the test of the scripts); the
-defaults are the paper's resolution (n = 800, dt = 1e-4 s) and 10 beats, which reach periodic
-steady state (the beat-to-beat change is printed for every run).
+defaults are the paper's resolution (n = 800, dt = 1e-4 s) and 10 beats for Figs. 3-7, 30 beats for
+the grid and time-step study (the beat-to-beat change is in every figure's JSON). The stent figures
+run for every wall viscosity of STENT_ETA_W (STENT_REMEDY's is the main one); failed runs are
+reported in the JSON (time of failure), not hidden.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import pathlib
+import re
 import sys
 
 import matplotlib
@@ -52,25 +56,43 @@ class Config:
         self.n = 100 if small else 800
         self.step = 4e-4 if small else 1e-4
         self.beats = 3 if small else 10
+        # wall times differ from run to run: only the full-resolution JSONs carry them
+        self.timings = not small
 
-    def case(self, measure="mid_stats", partner="Circulation0D", **artery):
-        """One run of the segment coupled to `partner` (the 0D side's FMU, instance `circulation`)."""
+    def case(self, measure="mid_stats", partner="Circulation0D", beats=None, record=None, **artery):
+        """One run of the segment coupled to `partner` (the 0D side's FMU, instance `circulation`),
+        `beats` beats long (default self.beats), recording `record` (default: common.RECORD). The
+        communication step is the segment's dt_max unless `step` is given."""
         s = {"artery.n_cells": artery.pop("n_cells", self.n), "artery.dt_max": artery.pop("dt_max", self.step)}
-        step = s["artery.dt_max"]
+        step = artery.pop("step", s["artery.dt_max"])  # the communication step: dt_max unless given
         s.update({f"artery.{k}": v for k, v in artery.items()})
-        c = {"set": s, "stop": self.beats * T_C, "step": step, "measure": measure}
+        c = {"set": s, "stop": (beats or self.beats) * T_C, "step": step, "measure": measure}
         if partner != "Circulation0D":
             c["fmus"] = {"circulation": str(FMU_DIR / f"{partner}.fmu"), "artery": str(FMU_DIR / "Artery1D.fmu")}
             c["record"] = [r for r in RECORD if r != "circulation.p_ao"]
+        if record is not None:
+            c["record"] = list(record)
         return c
+
+    def records(self, cases, desc):
+        """The store's records of every case (status, measures or error, meta with the wall time)."""
+        s = sweep.run_sweep(cases, self.store, self.client, self.serial, self.retry_failed, progress=self.progress, desc=desc)
+        c = s.counts
+        print(
+            f"{desc}: {c['total']} runs, {c['ran']} run now ({c['failed']} failed), {c['skipped_ok']} from the store"
+            f" ({c['skipped_failed']} stored as failed)",
+            file=sys.stderr,
+        )
+        return s
 
     def run(self, cases, desc):
         """The measures of every case (a list of {measure: values}); a failed case stops the figure
         with every failure's cosim message."""
-        s = sweep.run_sweep(cases, self.store, self.client, self.serial, self.retry_failed, progress=self.progress, desc=desc)
-        c = s.counts
-        print(f"{desc}: {c['total']} runs, {c['ran']} run now ({c['failed']} failed), {c['skipped_ok']} from the store", file=sys.stderr)
-        return s.measures()
+        return self.records(cases, desc).measures()
+
+    def wall(self, rec):
+        """The cosim wall time of a record (s), or None (no timings in --small)."""
+        return rec.get("meta", {}).get("cosim_wall_s") if self.timings else None
 
     def save(self, name, fig, summary):
         self.out.mkdir(parents=True, exist_ok=True)
@@ -116,7 +138,11 @@ def fig3(cfg: Config):
 
 def fig4(cfg: Config):
     c0s = np.logspace(5, 7, 5 if cfg.small else 9)
-    runs = cfg.run([cfg.case(c0=float(c0) * DYN_PER_CM) for c0 in c0s], "fig4")
+    # the softest wall, slowest to reach the periodic state, also at twice the beats (a check)
+    runs = cfg.run(
+        [cfg.case(c0=float(c0) * DYN_PER_CM) for c0 in c0s] + [cfg.case(c0=float(c0s[0]) * DYN_PER_CM, beats=2 * cfg.beats)], "fig4"
+    )
+    check = runs.pop()["mid_stats"]
     stats = [m["mid_stats"] for m in runs]
     lam = np.array([s["lambda2_hat"] for s in stats])
     amp = np.array([s["A_hat"] for s in stats])
@@ -127,6 +153,16 @@ def fig4(cfg: Config):
         "lambda2_drop": float((lam[0] - lam[-1]) / lam[0]),
         "A_drop": float((amp[0] - amp[-1]) / amp[0]),
         "worst_beat_to_beat_change": max(s["beat_to_beat_change"] for s in stats),
+        "beat_to_beat_change": [s["beat_to_beat_change"] for s in stats],
+        "more_beats_check": {
+            "c0_dyn_cm": float(c0s[0]),
+            "beats": 2 * cfg.beats,
+            "beat_to_beat_change": check["beat_to_beat_change"],
+            "lambda2_hat_change": check["lambda2_hat"] - stats[0]["lambda2_hat"],
+            "A_hat_change": check["A_hat"] - stats[0]["A_hat"],
+            "R_max_cm_change": check["R_max_cm"] - stats[0]["R_max_cm"],
+            "p_max_mmHg_change": check["p_max_mmHg"] - stats[0]["p_max_mmHg"],
+        },
     }
     fig, ax = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
     ax[0].semilogx(c0s, lam, "k*-")
@@ -176,20 +212,36 @@ def wave_speeds(b, c0):
     }
 
 
+def partner_cells(cfg, partner):
+    """The segment's cells with `partner`: the Windkessel's outlet flow is algebraic in the lagged p_d
+    with R_c ~ 0.7 Z_c, and that explicit loop diverges at n >= 100 with the summation-by-parts end
+    rows (README, docs/stability.md section 7.1): it runs at n = WINDKESSEL_CELLS."""
+    return min(cfg.n, WINDKESSEL_CELLS) if partner == "Windkessel" else cfg.n
+
+
 def fig5(cfg: Config):
     """PU loop and wave speeds at mid-length, c0 = 2e5 dyn/cm: with the closed-loop circulation (the
     paper's system) and with the Windkessel partner, whose outlet (R_c close to the segment's
     characteristic impedance) absorbs the wave, so that the single-point methods see one wave."""
     c0 = 2e5 * DYN_PER_CM
     partners = ["Circulation0D", "Windkessel"]
-    runs = cfg.run([cfg.case("last_beats", partner=q, c0=c0) for q in partners], "fig5")
+    recs = cfg.records([cfg.case("last_beats", partner=q, c0=c0, n_cells=partner_cells(cfg, q)) for q in partners], "fig5").records
+    if recs[0]["status"] != "ok":  # the paper's system must run; the Windkessel comparison may fail
+        raise sweep.SweepError(f"fig5, closed loop: {recs[0].get('error')}")
     fig, axes = plt.subplots(1, 2, figsize=(10, 5))
     summary = {}
-    for q, m, ax in zip(partners, runs, axes):
+    for q, rec, ax in zip(partners, recs, axes):
+        if rec["status"] != "ok":
+            summary[q] = {"n_cells": partner_cells(cfg, q), "status": "failed", "failed_at_s": failure_time(rec.get("error"))}
+            summary[q]["error"] = (rec.get("error") or "")[:300]
+            ax.set_title(f"partner {q}, n = {partner_cells(cfg, q)}: failed at t = {summary[q]['failed_at_s']} s")
+            continue
+        m = rec["measures"]
         b = last_beats(series(m["last_beats"]), 1)
         w = wave_speeds(b, c0)
         i0, i1 = w.pop("early_systole")
         w["beat_to_beat_change"] = m["last_beats"]["beat_to_beat_change"]
+        w["n_cells"] = partner_cells(cfg, q)
         summary[q] = w
         u, p = b["artery.u_mid"], b["artery.p_mid"]
         ax.plot(u * 100, p / MMHG, "k-")
@@ -198,96 +250,423 @@ def fig5(cfg: Config):
         ax.set_ylabel("p (mmHg)")
         ax.legend()
         ax.grid(alpha=0.3)
-        ax.set_title(f"partner {q}")
+        ax.set_title(f"partner {q}, n = {partner_cells(cfg, q)}")
     fig.suptitle("PU loop at mid-length, c0 = 2e5 dyn/cm (paper Fig. 5)")
     cfg.save("fig5", fig, summary)
     return summary
 
 
-def stent_case(cfg, ratio, c0=2e5 * DYN_PER_CM, measure="mid_stats", **remedy):
-    return cfg.case(measure, partner=STENT_PARTNER, c0=c0, c_s=ratio * c0, x_star=0.04, sigma=0.01, **remedy)
+def stent_case(cfg, ratio, c0=2e5 * DYN_PER_CM, measure=None, partner=None, **remedy):
+    """A stented (c_s = ratio c0) run. The unstented run and the Fig. 7 stent (ratios 1 and
+    FIG7_RATIO) record the last beats too, so that Fig. 7 reuses Fig. 6's runs."""
+    if measure is None:
+        measure = ["mid_stats", "last_beats"] if ratio in (1, FIG7_RATIO) else "mid_stats"
+    partner = partner or STENT_PARTNER
+    n = partner_cells(cfg, partner)
+    return cfg.case(measure, partner=partner, c0=c0, c_s=ratio * c0, x_star=0.04, sigma=0.01, n_cells=remedy.pop("n_cells", n), **remedy)
 
 
-def fig6(cfg: Config, remedy: dict):
-    ratios = [1, 10, 100, 1000, 5000] if cfg.small else [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 5000]
-    runs = cfg.run([stent_case(cfg, q, **remedy) for q in ratios], "fig6")
-    st = [m["mid_stats"] for m in runs]
-    base = st[0]
-    rR = [s["R_max_cm"] / base["R_max_cm"] for s in st]
-    rp = [s["p_max_mmHg"] / base["p_max_mmHg"] for s in st]
+def failure_time(error: str):
+    """The time (s) at which a cosim run stopped, from its error message (None if not stated)."""
+    m = re.search(r"at t = ([-+0-9.eE]+) s", error or "")
+    return float(m.group(1)) if m else None
+
+
+def stent_rows(cfg, ratios, recs):
+    """One row a stent stiffness: the mid-length maxima, their ratio to the unstented run (ratios[0]
+    must be 1), the beat-to-beat change, or when the run failed the time and the message's head."""
+    rows = []
+    base = recs[0]["measures"]["mid_stats"] if recs[0]["status"] == "ok" else None
+    for q, rec in zip(ratios, recs):
+        row = {"c_s_over_c0": q, "status": rec["status"]}
+        if rec["status"] == "ok":
+            st = rec["measures"]["mid_stats"]
+            row.update({k: st[k] for k in ("beat_to_beat_change", "R_max_cm", "p_max_mmHg", "u_max_cm_s")})
+            row["periodic"] = st["beat_to_beat_change"] < PERIODIC_TOL
+            if base is not None:
+                row["R_max_ratio"] = st["R_max_cm"] / base["R_max_cm"]
+                row["p_max_ratio"] = st["p_max_mmHg"] / base["p_max_mmHg"]
+        else:
+            row["failed_at_s"] = failure_time(rec.get("error"))
+            row["error"] = (rec.get("error") or "")[:300]
+        w = cfg.wall(rec)
+        if w is not None:
+            row["wall_s"] = w
+        rows.append(row)
+    return rows
+
+
+def max_rel_diff(a, b, names):
+    """max |a - b| / peak-to-peak of b over the last beat (both "last_beats" series on the same
+    times), for each name."""
+    out = {}
+    for name in names:
+        ya, yb = last_beats(a, 1)[name], last_beats(b, 1)[name]
+        k = min(len(ya), len(yb))
+        out[name.split(".")[1]] = float(np.max(np.abs(ya[-k:] - yb[-k:])) / np.ptp(yb[-k:]))
+    return out
+
+
+def fig6(cfg: Config, remedy: dict, eta_ws=None):
+    """Stented/unstented maxima at mid-length against c_s/c0, for every wall viscosity of eta_ws
+    (default STENT_ETA_W and remedy's; --small: 0 and remedy's), the closed loop at (n, dt) and the
+    Windkessel partner at n = WINDKESSEL_CELLS for remedy's eta_w; a dt check (STENT_DT_CHECK) and
+    the paper's L* = L (every stented run fails) for remedy's eta_w."""
+    ratios = [1, 10, 100, 1000, 5000] if cfg.small else STENT_RATIOS
+    main_eta = remedy["eta_w"]
+    if eta_ws is None:
+        eta_ws = [0.0, main_eta] if cfg.small else sorted(set(STENT_ETA_W) | {main_eta})
+    series_cases = [(eta, q) for eta in eta_ws for q in ratios]
+    cases = [stent_case(cfg, q, **{**remedy, "eta_w": eta}) for eta, q in series_cases]
+    # the Windkessel partner (absorbing outlet), main eta_w
+    cases += [stent_case(cfg, q, partner="Windkessel", **remedy) for q in ratios]
+    # dt check at the main eta_w
+    dt_fine = cfg.step / 4 if cfg.small else STENT_DT_CHECK["dt"]
+    dt_ratios = [1] + [q for q in STENT_DT_CHECK["ratios"] if q in ratios and q != 1]
+    cases += [stent_case(cfg, q, dt_max=dt_fine, **remedy) for q in dt_ratios]
+    # the paper's L* = L (no prestretch), main eta_w
+    lstar_ratios = [q for q in (10, 1000) if q in ratios]
+    cases += [stent_case(cfg, q, **{**remedy, "L_star": 0.08}) for q in lstar_ratios]
+    recs = cfg.records(cases, "fig6").records
+    nr = len(ratios)
+    by_eta = {eta: stent_rows(cfg, ratios, recs[i * nr : (i + 1) * nr]) for i, eta in enumerate(eta_ws)}
+    off = len(eta_ws) * nr
+    wk = stent_rows(cfg, ratios, recs[off : off + nr])
+    off += nr
+    fine = stent_rows(cfg, dt_ratios, recs[off : off + len(dt_ratios)])
+    off += len(dt_ratios)
+    lstar = stent_rows(cfg, lstar_ratios, [recs[off + i] for i in range(len(lstar_ratios))])
+    coarse = {r["c_s_over_c0"]: r for r in by_eta[main_eta]}
+    dt_check = {"dt_fine": dt_fine, "dt": cfg.step, "eta_w": main_eta, "cases": []}
+    for r in fine:
+        c = coarse[r["c_s_over_c0"]]
+        row = {"c_s_over_c0": r["c_s_over_c0"], "fine": r}
+        for k in ("R_max_ratio", "p_max_ratio", "R_max_cm", "p_max_mmHg"):
+            if k in r and k in c:
+                row[f"{k}_fine_minus_coarse"] = r[k] - c[k]
+        dt_check["cases"].append(row)
+    # how much the ratios depend on eta_w: largest |ratio(eta) - ratio(main)| over the stented runs
+    # that are periodic (and main's), and over every run that finished (periodic or not)
+    sens = {}
+    for eta, rows in by_eta.items():
+        d = {}
+        for k in ("R_max_ratio", "p_max_ratio"):
+            pairs = [(r, coarse[r["c_s_over_c0"]]) for r in rows if r["c_s_over_c0"] != 1 and k in r and k in coarse[r["c_s_over_c0"]]]
+            per = [abs(r[k] - c[k]) for r, c in pairs if r["periodic"] and c["periodic"]]
+            d[f"max_abs_{k}_minus_main_periodic"] = max(per) if per else None
+            d[f"max_abs_{k}_minus_main_all_finished"] = max((abs(r[k] - c[k]) for r, c in pairs), default=None)
+        d["not_periodic"] = [r["c_s_over_c0"] for r in rows if r["status"] == "ok" and not r["periodic"]]
+        d["failed"] = [r["c_s_over_c0"] for r in rows if r["status"] != "ok"]
+        sens[f"{eta:g}"] = d
+    # the wall viscosity's effect on the unstented run (L* = L/1.2): against the elastic wall
+    unst = {eta: recs[i * nr] for i, eta in enumerate(eta_ws)}
+    names = ("artery.p_mid", "artery.u_mid", "artery.R_mid", "artery.Q_u")
+    eta_effect = {}
+    if 0.0 in unst and unst[0.0]["status"] == "ok":
+        ref = series(unst[0.0]["measures"]["last_beats"])
+        for eta, rec in unst.items():
+            if eta != 0.0 and rec["status"] == "ok":
+                eta_effect[f"{eta:g}"] = max_rel_diff(series(rec["measures"]["last_beats"]), ref, names)
     summary = {
         "remedy": remedy,
         "partner": STENT_PARTNER,
+        "n_cells": cfg.n,
+        "dt": cfg.step,
+        "beats": cfg.beats,
+        "periodic_tol": PERIODIC_TOL,
         "c_s_over_c0": ratios,
-        "R_max_ratio": rR,
-        "p_max_ratio": rp,
-        "worst_beat_to_beat_change": max(s["beat_to_beat_change"] for s in st),
+        # the main setting (remedy's eta_w), as before
+        "R_max_ratio": [r.get("R_max_ratio") for r in by_eta[main_eta]],
+        "p_max_ratio": [r.get("p_max_ratio") for r in by_eta[main_eta]],
+        "worst_beat_to_beat_change": max((r["beat_to_beat_change"] for r in by_eta[main_eta] if r["status"] == "ok"), default=None),
+        "by_eta_w": {f"{eta:g}": rows for eta, rows in by_eta.items()},
+        "eta_w_sensitivity": sens,
+        "unstented_eta_w_effect_vs_elastic": eta_effect,
+        "windkessel": {"n_cells": partner_cells(cfg, "Windkessel"), "eta_w": main_eta, "rows": wk},
+        "dt_check": dt_check,
+        "paper_L_star_equal_L": {"eta_w": main_eta, "rows": lstar},
     }
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.semilogx(ratios, rR, "k-", label="R max stented / unstented")
-    ax.semilogx(ratios, rp, "k--", label="p max stented / unstented")
-    ax.set_xlabel("c_s / c0")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend()
-    ax.set_title("Paper Fig. 6 (c0 = 2e5 dyn/cm, sigma = 1 cm)")
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    for eta, rows in by_eta.items():
+        lw, lab = (2.5, f"eta_w = {eta:g} s (main)") if eta == main_eta else (1, f"eta_w = {eta:g} s")
+        for a, k in zip(ax, ("R_max_ratio", "p_max_ratio")):
+            ok = [r for r in rows if k in r]
+            (line,) = a.semilogx([r["c_s_over_c0"] for r in ok], [r[k] for r in ok], "-", lw=lw, label=lab)
+            bad = [r for r in ok if not r["periodic"]]
+            a.semilogx([r["c_s_over_c0"] for r in bad], [r[k] for r in bad], "o", mfc="none", color=line.get_color())
+            for r in rows:
+                if r["status"] != "ok":
+                    a.axvline(r["c_s_over_c0"], color=line.get_color(), ls=":", lw=1)
+    for a, k in zip(ax, ("R_max_ratio", "p_max_ratio")):
+        ok = [r for r in wk if k in r]
+        a.semilogx(
+            [r["c_s_over_c0"] for r in ok],
+            [r[k] for r in ok],
+            "k--",
+            lw=1,
+            label=f"Windkessel partner, n = {partner_cells(cfg, 'Windkessel')}",
+        )
+        a.set_xlabel("c_s / c0")
+        a.grid(alpha=0.3, which="both")
+    ax[0].set_ylabel("R max stented / unstented")
+    ax[1].set_ylabel("p max stented / unstented")
+    ax[0].legend(fontsize=7)
+    fig.suptitle(
+        "Paper Fig. 6 (c0 = 2e5 dyn/cm, sigma = 1 cm, L* = L/1.2); open circles: not periodic (beat-to-beat > "
+        f"{PERIODIC_TOL:g}), dotted: failed",
+        fontsize=9,
+    )
     cfg.save("fig6", fig, summary)
     return summary
 
 
-def fig7(cfg: Config, remedy: dict):
-    both = ["mid_stats", "last_beats"]
-    runs = cfg.run([stent_case(cfg, 1, measure=both, **remedy), stent_case(cfg, 1000, measure=both, **remedy)], "fig7")
+def fig7(cfg: Config, remedy: dict, eta_ws=None):
+    """Mid-length u and p, c_s = FIG7_RATIO c0 against the unstented artery (the plot: remedy's
+    eta_w), and the crossing times of the wave for every eta_w and with the Windkessel partner."""
+    main_eta = remedy["eta_w"]
+    if eta_ws is None:
+        eta_ws = [0.0, main_eta] if cfg.small else sorted(set(STENT_ETA_W) | {main_eta})
+    cases = [stent_case(cfg, q, **{**remedy, "eta_w": eta}) for eta in eta_ws for q in (1, FIG7_RATIO)]
+    cases += [stent_case(cfg, q, partner="Windkessel", **remedy) for q in (1, FIG7_RATIO)]
+    recs = cfg.records(cases, "fig7").records
+    labels = ["unstented", f"c_s = {FIG7_RATIO} c0"]
+
+    def pair(rs):
+        out = {}
+        for rec, lab in zip(rs, labels):
+            if rec["status"] != "ok":
+                out[lab] = {"status": "failed", "failed_at_s": failure_time(rec.get("error")), "error": (rec.get("error") or "")[:300]}
+                continue
+            b1 = last_beats(series(rec["measures"]["last_beats"]), 1)
+            tt = b1["time"]
+            crossing = foot_time(tt, b1["artery.p_d"]) - foot_time(tt, b1["circulation.p_u"])
+            out[lab] = {"status": "ok", "crossing_time_ms": float(crossing * 1e3), **rec["measures"]["mid_stats"]}
+        a, s = (out[lab].get("crossing_time_ms") for lab in labels)
+        if a is not None and s is not None:
+            out["crossing_time_ratio_unstented_over_stented"] = a / s if s > 0 else float("nan")
+            out["u_max_ratio"] = out[labels[1]]["u_max_cm_s"] / out[labels[0]]["u_max_cm_s"]
+        return out
+
+    summary = {"remedy": remedy, "partner": STENT_PARTNER, "c_s_over_c0": FIG7_RATIO, "by_eta_w": {}}
+    for i, eta in enumerate(eta_ws):
+        summary["by_eta_w"][f"{eta:g}"] = pair(recs[2 * i : 2 * i + 2])
+    summary["windkessel"] = {"n_cells": partner_cells(cfg, "Windkessel"), "eta_w": main_eta, **pair(recs[-2:])}
+    # the main setting, flat (as before)
+    summary.update(summary["by_eta_w"][f"{main_eta:g}"])
+    i = eta_ws.index(main_eta)
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    summary = {"remedy": remedy, "partner": STENT_PARTNER}
-    for m, lab, lw in zip(runs, ["unstented", "c_s = 1000 c0"], [1, 2.5]):
-        r = series(m["last_beats"])
-        b = r
+    for rec, lab, lw in zip(recs[2 * i : 2 * i + 2], labels, [1, 2.5]):
+        if rec["status"] != "ok":
+            continue
+        b = series(rec["measures"]["last_beats"])
         t = b["time"] - b["time"][0]
         ax[0].plot(t, b["artery.u_mid"] * 100, lw=lw, label=lab)
         ax[1].plot(t, b["artery.p_mid"] / MMHG, lw=lw)
-        b1 = last_beats(r, 1)
-        tt = b1["time"]
-        crossing = foot_time(tt, b1["artery.p_d"]) - foot_time(tt, b1["circulation.p_u"])
-        summary[lab] = {"crossing_time_ms": float(crossing * 1e3), **m["mid_stats"]}
-    a, s = summary["unstented"]["crossing_time_ms"], summary["c_s = 1000 c0"]["crossing_time_ms"]
-    summary["crossing_time_ratio_unstented_over_stented"] = a / s if s > 0 else float("nan")
     ax[0].set_ylabel("u (cm/s)")
     ax[1].set_ylabel("p (mmHg)")
     ax[1].set_xlabel("time in the last two beats (s)")
     ax[0].legend()
     for x in ax:
         x.grid(alpha=0.3)
-    fig.suptitle("Paper Fig. 7: mid-length u and p, stented (bold) and unstented")
+    fig.suptitle(f"Paper Fig. 7: mid-length u and p, stented (bold) and unstented, eta_w = {main_eta:g} s")
     cfg.save("fig7", fig, summary)
     return summary
 
 
+GRID_NAMES = ("artery.p_mid", "artery.u_mid", "artery.R_mid", "artery.Q_u")
+
+
+def beat_residue(r, names=GRID_NAMES):
+    """max |last beat - the one before| / peak-to-peak of the last beat, for each name (the
+    normalisation of the grid study's differences)."""
+    dt = r["time"][1] - r["time"][0]
+    per = round(T_C / dt)
+    return {n.split(".")[1]: float(np.max(np.abs(r[n][-per:] - r[n][-2 * per : -per])) / np.ptp(r[n][-per:])) for n in names}
+
+
+def diff_last_beat(a, b, names=GRID_NAMES):
+    """max over the last beat of |a - b| / peak-to-peak of b, on a's times (b's step divides a's, so
+    the times coincide and np.interp only takes b's own values). Times are taken from each run's end
+    (a whole number of beats), so runs of different lengths compare at the same phase."""
+    ta, tb = a["time"] - a["time"][-1], b["time"] - b["time"][-1]
+    keep = ta >= ta[-1] - T_C + 1e-9
+    kb = tb >= tb[-1] - T_C + 1e-9
+    return {n.split(".")[1]: float(np.max(np.abs(a[n][keep] - np.interp(ta[keep], tb, b[n]))) / np.ptp(b[n][kb])) for n in names}
+
+
 def grid(cfg: Config):
+    """Grid and time-step study of the Fig. 3 case (c0 = 2e5 dyn/cm, the default closed loop), dt =
+    the communication step, GRID_BEATS beats for every case. Differences over the last beat against
+    the reference (finest n at the smallest dt), and between successive refinements (observed orders)."""
     ns = [50, 100, 200] if cfg.small else [100, 200, 400, 800, 1600]
-    dts = [4e-4, 2e-4] if cfg.small else [4e-4, 2e-4, 1e-4]
+    dts = [4e-4, 2e-4] if cfg.small else [1e-4, 5e-5, 2.5e-5]
+    beats = cfg.beats if cfg.small else GRID_BEATS
     c0 = 2e5 * DYN_PER_CM
     keys = [(n, dt) for n in ns for dt in dts]
-    runs = cfg.run([cfg.case("last_beat_mid", c0=c0, n_cells=n, dt_max=dt) for n, dt in keys], "grid")
+    cases = [cfg.case("last_beats", c0=c0, n_cells=n, dt_max=dt, beats=beats, record=GRID_NAMES) for n, dt in keys]
+    # the time-step series run longer at one n (the residue of the small steps hides the dt error
+    # after GRID_BEATS beats), and the paper's resolution as Figs. 3-7 run it (cfg.beats beats)
+    long_n = ns[1]
+    long_beats = 2 * beats if cfg.small else GRID_LONG_BEATS
+    long_keys = [(long_n, dt) for dt in dts]
+    cases += [cfg.case("last_beats", c0=c0, n_cells=n, dt_max=dt, beats=long_beats, record=GRID_NAMES) for n, dt in long_keys]
+    # which step makes the dt error: the communication step (inputs held over it) or the segment's
+    # own dt_max? The coarsest step with the segment at the finest dt_max
+    cases.append(cfg.case("last_beats", c0=c0, n_cells=long_n, dt_max=dts[-1], step=dts[0], beats=long_beats, record=GRID_NAMES))
+    cases.append(cfg.case("last_beats", c0=c0, record=GRID_NAMES))
+    all_recs = cfg.records(cases, "grid").records
+    for c, rec in zip(cases, all_recs):
+        if rec["status"] != "ok":
+            raise sweep.SweepError(f"grid case {c['set']}, {c['stop']} s failed: {rec.get('error')}")
+    recs = all_recs[: len(keys)]
+    run = {k: series(rec["measures"]["last_beats"]) for k, rec in zip(keys, recs)}
+    long_run = {k: series(rec["measures"]["last_beats"]) for k, rec in zip(long_keys, all_recs[len(keys) : len(keys) + len(long_keys)])}
+    paper = series(all_recs[-1]["measures"]["last_beats"])
+    split = series(all_recs[-2]["measures"]["last_beats"])
     ref_key = (ns[-1], dts[-1])
-    ref = series(runs[keys.index(ref_key)]["last_beat_mid"])
-    tref = ref["time"]
-    summary = {"reference": {"n_cells": ref_key[0], "dt": ref_key[1]}, "cases": []}
-    for (n, dt), m in zip(keys, runs):
-        b = series(m["last_beat_mid"])
-        row = {"n_cells": n, "dt": dt, "beat_to_beat_change": m["last_beat_mid"]["beat_to_beat_change"]}
-        for name in ("artery.p_mid", "artery.u_mid", "artery.R_mid"):
-            y = np.interp(tref, b["time"], b[name])
-            row[f"max_rel_diff_{name.split('.')[1]}"] = float(np.max(np.abs(y - ref[name])) / np.max(np.abs(ref[name])))
+    ref = run[ref_key]
+    short = [n.split(".")[1] for n in GRID_NAMES]
+    summary = {
+        "reference": {"n_cells": ref_key[0], "dt": ref_key[1]},
+        "beats": beats,
+        "c0_dyn_cm": 2e5,
+        "normalisation": "max over the last beat of |difference| / peak-to-peak of the reference (residue: last beat - the one before)",
+        "cases": [],
+    }
+    ref_res = beat_residue(ref)
+    for k, rec in zip(keys, recs):
+        n, dt = k
+        b = run[k]
+        res = beat_residue(b)
+        row = {"n_cells": n, "dt": dt, "beat_to_beat_change": rec["measures"]["last_beats"]["beat_to_beat_change"]}
+        row["residue"] = res
+        if k != ref_key:
+            d = diff_last_beat(b, ref)
+            row["diff_vs_reference"] = d
+            # resolved: the difference exceeds what the two runs' distance from periodicity allows
+            row["resolved"] = {v: d[v] > res[v] + ref_res[v] for v in short}
+        w = cfg.wall(rec)
+        if w is not None:
+            row["wall_s"] = w
         summary["cases"].append(row)
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for dt in dts:
-        rows = [c for c in summary["cases"] if c["dt"] == dt and (c["n_cells"], c["dt"]) != ref_key]
-        ax.loglog([c["n_cells"] for c in rows], [c["max_rel_diff_p_mid"] for c in rows], "o-", label=f"dt = {dt:g} s")
-    ax.set_xlabel("n_cells")
-    ax.set_ylabel("max rel. difference of p_mid vs finest")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend()
-    ax.set_title("Grid study, Fig. 3 case c0 = 2e5 dyn/cm")
+
+    def successive(pairs, runs=run):
+        out = []
+        for ka, kb in pairs:
+            d = diff_last_beat(runs[ka], runs[kb])
+            noise = {v: beat_residue(runs[ka])[v] + beat_residue(runs[kb])[v] for v in short}
+            out.append({"a": {"n_cells": ka[0], "dt": ka[1]}, "b": {"n_cells": kb[0], "dt": kb[1]}, "diff": d, "residue_sum": noise})
+        return out
+
+    # in n at each dt: |y(n) - y(2n)|; in dt at each n: |y(dt) - y(dt/2)|; observed order = log2 of the
+    # ratio of two successive differences (only meaningful where both exceed the residue)
+    in_n = {f"{dt:g}": successive([((ns[i], dt), (ns[i + 1], dt)) for i in range(len(ns) - 1)]) for dt in dts}
+    in_dt = {str(n): successive([((n, dts[j]), (n, dts[j + 1])) for j in range(len(dts) - 1)]) for n in ns}
+
+    def orders(seq):
+        out = []
+        for x, y in itertools.pairwise(seq):
+            o = {}
+            for v in short:
+                ok = x["diff"][v] > x["residue_sum"][v] and y["diff"][v] > y["residue_sum"][v]
+                o[v] = float(np.log2(x["diff"][v] / y["diff"][v])) if ok else None
+            out.append({"from": x["a"], "to": y["b"], "order": o})
+        return out
+
+    summary["successive_in_n"] = in_n
+    summary["successive_in_dt"] = in_dt
+    summary["observed_order_in_n"] = {dt: orders(seq) for dt, seq in in_n.items()}
+    summary["observed_order_in_dt"] = {n: orders(seq) for n, seq in in_dt.items()}
+    # each dt against the smallest at the same n
+    summary["vs_smallest_dt_same_n"] = {str(n): successive([((n, dt), (n, dts[-1])) for dt in dts[:-1]]) for n in ns}
+    # the long time-step series: residues, successive differences, order, and how far each
+    # GRID_BEATS-beat run was from the long run's state (its true distance from periodicity)
+    seq = successive([(long_keys[j], long_keys[j + 1]) for j in range(len(dts) - 1)], long_run)
+    summary["long_dt_series"] = {
+        "n_cells": long_n,
+        "beats": long_beats,
+        "residue": {f"{k[1]:g}": beat_residue(long_run[k]) for k in long_keys},
+        "beat_to_beat_change": {
+            f"{k[1]:g}": rec["measures"]["last_beats"]["beat_to_beat_change"]
+            for k, rec in zip(long_keys, all_recs[len(keys) : len(keys) + len(long_keys)])
+        },
+        "successive_in_dt": seq,
+        "vs_smallest_dt": [diff_last_beat(long_run[k], long_run[long_keys[-1]]) for k in long_keys[:-1]],
+        "observed_order_in_dt": orders(seq),
+        "short_run_vs_long_run": {f"{k[1]:g}": diff_last_beat(run[k], long_run[k]) for k in long_keys},
+    }
+    if cfg.timings:
+        summary["long_dt_series"]["wall_s"] = {
+            f"{k[1]:g}": cfg.wall(rec) for k, rec in zip(long_keys, all_recs[len(keys) : len(keys) + len(long_keys)])
+        }
+    summary["coupling_check"] = {
+        "n_cells": long_n,
+        "beats": long_beats,
+        "step": dts[0],
+        "dt_max": dts[-1],
+        "beat_to_beat_change": all_recs[-2]["measures"]["last_beats"]["beat_to_beat_change"],
+        "residue": beat_residue(split),
+        "vs_step_and_dt_max_coarse": diff_last_beat(split, long_run[long_keys[0]]),
+        "vs_step_and_dt_max_fine": diff_last_beat(split, long_run[long_keys[-1]]),
+        "wall_s": cfg.wall(all_recs[-2]),
+    }
+    # the paper's resolution (n = cfg.n, dt = cfg.step, cfg.beats beats) against the converged answer
+    summary["paper_resolution"] = {
+        "n_cells": cfg.n,
+        "dt": cfg.step,
+        "beats": cfg.beats,
+        "beat_to_beat_change": all_recs[-1]["measures"]["last_beats"]["beat_to_beat_change"],
+        "residue": beat_residue(paper),
+        "vs_reference": diff_last_beat(paper, ref),
+        "vs_long_smallest_dt": diff_last_beat(paper, long_run[long_keys[-1]]),
+        "vs_same_resolution_grid_beats": diff_last_beat(paper, run[(cfg.n, cfg.step)]) if (cfg.n, cfg.step) in run else None,
+    }
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    for a, v in zip(ax, ("p_mid", "Q_u")):
+        for j, dt in enumerate(dts):
+            rows = [c for c in summary["cases"] if c["dt"] == dt and "diff_vs_reference" in c]
+            (line,) = a.loglog(
+                [c["n_cells"] for c in rows], [c["diff_vs_reference"][v] for c in rows], "o-", label=f"vs ref, dt = {dt:g} s"
+            )
+            seq = in_n[f"{dt:g}"]
+            a.loglog(
+                [s["a"]["n_cells"] for s in seq],
+                [s["diff"][v] for s in seq],
+                "s--",
+                color=line.get_color(),
+                mfc="none",
+                lw=0.8,
+                label=f"|y(n) - y(2n)|, dt = {dt:g} s",
+            )
+            a.loglog(
+                [c["n_cells"] for c in summary["cases"] if c["dt"] == dt],
+                [c["residue"][v] for c in summary["cases"] if c["dt"] == dt],
+                ":",
+                color=line.get_color(),
+                lw=1,
+            )
+        a.set_xlabel("n_cells")
+        a.set_ylabel(f"max |diff| / peak-to-peak of {v}, last beat")
+        a.grid(alpha=0.3, which="both")
+        a.set_title(f"{v} (dotted: beat-to-beat residue)", fontsize=9)
+    ax[0].legend(fontsize=7)
+    # against dt: each dt against the smallest at the same n (GRID_BEATS beats), and the long series
+    a = ax[2]
+    for v, mk in (("p_mid", "o"), ("Q_u", "s")):
+        for n in ns:
+            rows = summary["vs_smallest_dt_same_n"][str(n)]
+            a.loglog([r["a"]["dt"] for r in rows], [r["diff"][v] for r in rows], mk + "-", lw=0.6, ms=3, color="0.6")
+        lr = summary["long_dt_series"]
+        a.loglog(dts[:-1], [d[v] for d in lr["vs_smallest_dt"]], mk + "-", lw=2, label=f"{v}, n = {long_n}, {long_beats} beats")
+        a.loglog(dts, [lr["residue"][f"{dt:g}"][v] for dt in dts], mk + ":", lw=1, label=f"{v}: its residue")
+    a.set_xlabel("dt (s)")
+    a.set_ylabel(f"max |y(dt) - y({dts[-1]:g})| / peak-to-peak")
+    a.set_title(f"against dt (grey: each n, {beats} beats)", fontsize=9)
+    a.grid(alpha=0.3, which="both")
+    a.legend(fontsize=7)
+    fig.suptitle(
+        f"Grid and time-step study, c0 = 2e5 dyn/cm, {beats} beats, reference n = {ref_key[0]}, dt = {ref_key[1]:g} s", fontsize=10
+    )
     cfg.save("grid", fig, summary)
     return summary
 
@@ -328,14 +707,31 @@ def main():
         sys.exit(1)
 
 
-# The stent remedy (docs/artery-numerics.md): an axial prestretch L* = L/1.2 keeps the axial tension
-# positive inside the stent (with the paper's L* = L the membrane is compressed there and every
-# stented run fails), and a small Kelvin-Voigt wall viscosity eta_w = 1e-4 s damps the growing
-# oscillation that a stented segment otherwise develops against the closed-loop circulation
-# (section 11). Stented and unstented runs of Figs. 6 and 7 use the same remedy.
-STENT_REMEDY: dict = {"L_star": 0.08 / 1.2, "eta_w": 1e-4}
+# The stent remedy (docs/artery-numerics.md section 11, docs/stability.md section 7.4): an axial
+# prestretch L* = L/1.2 keeps the axial tension positive inside the stent (with the paper's L* = L the
+# membrane is compressed there and every stented run fails), and a Kelvin-Voigt wall viscosity eta_w:
+# 1e-3 s, the low end of the measured arterial values (1-3 ms), is the main setting; an elastic
+# stented wall (eta_w = 0) is not periodic as dt -> 0 (its stiffness c(x) is tied to the Eulerian x).
+# Stented and unstented runs of Figs. 6 and 7 use the same remedy.
+STENT_REMEDY: dict = {"L_star": 0.08 / 1.2, "eta_w": 1e-3}
+# the wall viscosities of the stent figures (the sensitivity; STENT_REMEDY's is the main one)
+STENT_ETA_W = [0.0, 5e-5, 1e-4, 1e-3]
+STENT_RATIOS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 5000]
+FIG7_RATIO = 1000
+# the time-step check of the stent ratios (main eta_w, against cfg.step)
+STENT_DT_CHECK = {"dt": 2.5e-5, "ratios": [10, 1000]}
 # The 0D side of the stent runs: the paper's closed loop.
 STENT_PARTNER = "Circulation0D"
+# the Windkessel partner's segment (see partner_cells)
+WINDKESSEL_CELLS = 50
+# a run is called periodic when its beat-to-beat change is below this
+PERIODIC_TOL = 1e-4
+# beats of every case of the grid and time-step study (near the periodic state at small dt)
+GRID_BEATS = 30
+# beats of the study's longer time-step series (at its second n): after GRID_BEATS beats the residue
+# of the dt <= 5e-5 s runs (slow standing waves damped only by R2, R3, x 0.93-0.96 a beat) is as large
+# as their dt differences
+GRID_LONG_BEATS = 100
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "grid": grid}
 
 if __name__ == "__main__":
