@@ -112,6 +112,17 @@ def series(m):
     return {k: np.asarray(v) for k, v in m["series"].items()}
 
 
+def ringing_peak(b, name="artery.S_mid", f_min=10.0):
+    """The strongest frequency above f_min (Hz) in one beat of `name` (Hann window, mean removed):
+    the oscillations that follow the systolic peak."""
+    t, y = b["time"], b[name]
+    w = np.hanning(len(y))
+    spec = np.abs(np.fft.rfft((y - y.mean()) * w))
+    f = np.fft.rfftfreq(len(y), t[1] - t[0])
+    keep = f >= f_min
+    return float(f[keep][np.argmax(spec[keep])])
+
+
 def fig3(cfg: Config):
     c0s = [1e5, 2e5, 5e6]
     style = ["-.", "-", "--"]
@@ -125,7 +136,7 @@ def fig3(cfg: Config):
         ax[1].plot(t, b["artery.p_mid"] / MMHG, st)
         ax[2].plot(t, b["artery.R_mid"] * 100, st)
         ax[3].plot(t, b["artery.S_mid"] * 100, st)
-        summary[f"c0={c0:.0e}"] = m["mid_stats"]
+        summary[f"c0={c0:.0e}"] = {**m["mid_stats"], "ringing_peak_Hz": ringing_peak(last_beats(b, 1))}
     for axis, lab in zip(ax, ["u (cm/s)", "p (mmHg)", "R (cm)", "S (cm)"]):
         axis.set_ylabel(lab)
         axis.grid(alpha=0.3)
@@ -652,13 +663,25 @@ def grid(cfg: Config):
     ax[0].legend(fontsize=7)
     # against dt: each dt against the smallest at the same n (GRID_BEATS beats), and the long series
     a = ax[2]
-    for v, mk in (("p_mid", "o"), ("Q_u", "s")):
+    lr = summary["long_dt_series"]
+    for v, mk, col in (("p_mid", "o", "C0"), ("Q_u", "s", "C3")):
         for n in ns:
             rows = summary["vs_smallest_dt_same_n"][str(n)]
             a.loglog([r["a"]["dt"] for r in rows], [r["diff"][v] for r in rows], mk + "-", lw=0.6, ms=3, color="0.6")
-        lr = summary["long_dt_series"]
-        a.loglog(dts[:-1], [d[v] for d in lr["vs_smallest_dt"]], mk + "-", lw=2, label=f"{v}, n = {long_n}, {long_beats} beats")
-        a.loglog(dts, [lr["residue"][f"{dt:g}"][v] for dt in dts], mk + ":", lw=1, label=f"{v}: its residue")
+        a.loglog(dts[:-1], [d[v] for d in lr["vs_smallest_dt"]], mk + "-", lw=2, color=col, label=f"{v}, n = {long_n}, {long_beats} beats")
+        seq = lr["successive_in_dt"]
+        a.loglog(
+            [x["a"]["dt"] for x in seq],
+            [x["diff"][v] for x in seq],
+            mk + "--",
+            mfc="none",
+            lw=1,
+            color=col,
+            label=f"{v}: |y(dt) - y(dt/2)|",
+        )
+        a.loglog(dts, [lr["residue"][f"{dt:g}"][v] for dt in dts], mk + ":", lw=1, ms=3, color=col, label=f"{v}: its residue")
+    d0 = lr["successive_in_dt"][0]["diff"]["p_mid"]
+    a.loglog([dts[0], dts[-1]], [d0, d0 * dts[-1] / dts[0]], "k-", lw=0.5, label="slope 1")
     a.set_xlabel("dt (s)")
     a.set_ylabel(f"max |y(dt) - y({dts[-1]:g})| / peak-to-peak")
     a.set_title(f"against dt (grey: each n, {beats} beats)", fontsize=9)
