@@ -210,3 +210,30 @@ fn after_the_junction_fix_the_coupled_spectrum_is_stable() {
     let worst = e.iter().filter(|x| x.freq_hz > 100.0 && x.freq_hz < 800.0).map(|x| x.growth_per_s).fold(f64::MIN, f64::max);
     assert!(worst < -2e-2, "least damped in 100-800 Hz: {worst:e}");
 }
+
+/// The discrete energy rate with a Kelvin-Voigt wall is never above the elastic one (issue 14): for
+/// eta_w = 1e-4, 1e-3 and 3e-3 s, with held ends and with the linearised 0D side, the largest growth
+/// rate of the spectrum and the rate of each physical standing wave (the elastic spectrum's modes
+/// below 400 Hz, followed to the nearest viscous eigenvalue) are at most the elastic ones.
+#[test]
+fn wall_viscosity_never_raises_a_growth_rate() {
+    for cl in [Closure::Held, lumped()] {
+        let elastic = spectrum(50, 100.0, 0.0, cl, Variant::sbp());
+        let waves: Vec<Eig> = elastic.iter().copied().filter(|e| e.freq_hz > 1.0 && e.freq_hz < 400.0).collect();
+        assert!(waves.len() >= 5, "{} standing waves below 400 Hz", waves.len());
+        for eta_w in [1e-4, 1e-3, 3e-3] {
+            let visc = spectrum(50, 100.0, eta_w, cl, Variant::sbp());
+            assert!(max_re(&visc) <= max_re(&elastic) + 1e-9, "eta_w = {eta_w}: {:e} > {:e}", max_re(&visc), max_re(&elastic));
+            for w in &waves {
+                let v = near(&visc, w.freq_hz);
+                assert!(
+                    v.growth_per_s <= w.growth_per_s + 1e-9,
+                    "eta_w = {eta_w}: {:.1} Hz {:e} vs elastic {:e}",
+                    w.freq_hz,
+                    v.growth_per_s,
+                    w.growth_per_s
+                );
+            }
+        }
+    }
+}
