@@ -989,7 +989,18 @@ impl Master {
             let last = h >= remaining * (1.0 - 1e-9) || remaining - h < hmin;
             let h_try = if last { remaining } else { h };
             let saved = self.save()?;
-            let (est, worst) = self.try_step(h_try)?;
+            let (est, worst) = match self.try_step(h_try) {
+                Ok(r) => r,
+                // an FMU that could not complete the step (fmi2Discard): undo, and try a quarter
+                Err(CosimError::Call { status, message, instance, .. }) if status == "fmi2Discard" && h_try > hmin * (1.0 + 1e-9) => {
+                    self.restore(&saved)?;
+                    stats.rejected += 1;
+                    log::warn!(target: "cosim", "{instance} discarded the step from t = {} s by {h_try} s ({message}); retried shorter", self.time);
+                    h = (h_try * 0.25).max(hmin);
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             let factor = |e: f64| if e > 0.0 { SAFETY * (tol / e).powf(1.0 / order) } else { MAX_GROWTH };
             if est > tol && h_try > hmin * (1.0 + 1e-9) {
                 self.restore(&saved)?;
