@@ -290,6 +290,23 @@ pub struct Master {
     pub time: f64,
 }
 
+/// Sets the Integer and Boolean inputs of a port, each to `value(slot)` (held over the step).
+fn set_discrete_inputs(p: &mut Port, inst: &mut Instance, value: impl Fn(usize) -> f64) -> Result<()> {
+    if !p.in_int.vrs.is_empty() {
+        for (b, &s) in p.in_int.buf.iter_mut().zip(&p.in_int.slots) {
+            *b = value(s) as i32;
+        }
+        inst.set_integer(&p.in_int.vrs, &p.in_int.buf)?;
+    }
+    if !p.in_bool.vrs.is_empty() {
+        for (b, &s) in p.in_bool.buf.iter_mut().zip(&p.in_bool.slots) {
+            *b = (value(s) != 0.0) as i32;
+        }
+        inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
+    }
+    Ok(())
+}
+
 fn steps_of(opts: &RunOptions) -> Result<(usize, f64)> {
     let span = opts.stop - opts.start;
     if !(opts.step > 0.0) || !opts.step.is_finite() {
@@ -536,20 +553,8 @@ impl Master {
         if interp {
             inst.set_real_input_slopes(&p.in_real.vrs, &p.in_slope, &mut self.orders)?;
         }
-        let discrete = |s: usize| if self.fresh[s] { self.values[s] } else { iterate.map_or(self.start[s], |x| x[s]) };
-        if !p.in_int.vrs.is_empty() {
-            for (b, &s) in p.in_int.buf.iter_mut().zip(&p.in_int.slots) {
-                *b = discrete(s) as i32;
-            }
-            inst.set_integer(&p.in_int.vrs, &p.in_int.buf)?;
-        }
-        if !p.in_bool.vrs.is_empty() {
-            for (b, &s) in p.in_bool.buf.iter_mut().zip(&p.in_bool.slots) {
-                *b = (discrete(s) != 0.0) as i32;
-            }
-            inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
-        }
-        Ok(())
+        let (fresh, values, start) = (&self.fresh, &self.values, &self.start);
+        set_discrete_inputs(p, inst, |s| if fresh[s] { values[s] } else { iterate.map_or(start[s], |x| x[s]) })
     }
 
     /// Sets every input of FMU `k` to the slot values `src`, held (initialisation).
@@ -560,19 +565,7 @@ impl Master {
             *b = src[s];
         }
         inst.set_real(&p.in_real.vrs, &p.in_real.buf)?;
-        if !p.in_int.vrs.is_empty() {
-            for (b, &s) in p.in_int.buf.iter_mut().zip(&p.in_int.slots) {
-                *b = src[s] as i32;
-            }
-            inst.set_integer(&p.in_int.vrs, &p.in_int.buf)?;
-        }
-        if !p.in_bool.vrs.is_empty() {
-            for (b, &s) in p.in_bool.buf.iter_mut().zip(&p.in_bool.slots) {
-                *b = (src[s] != 0.0) as i32;
-            }
-            inst.set_boolean(&p.in_bool.vrs, &p.in_bool.buf)?;
-        }
-        Ok(())
+        set_discrete_inputs(p, inst, |s| src[s])
     }
 
     /// The slopes of the connected Real outputs at the current time: the FMU's own

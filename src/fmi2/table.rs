@@ -113,6 +113,14 @@ impl<P, S> Tables<P, S> {
         real_slot(vr, self.inputs.len(), self.outputs.len(), self.reals.len())
     }
 
+    /// The output table's index of a Real output's value reference, or an error naming it.
+    pub fn output_index(&self, vr: u32) -> Result<usize, String> {
+        match self.real_slot(vr) {
+            Some(RealSlot::Output(i)) => Ok(i),
+            _ => Err(format!("value reference {vr} is not a Real output")),
+        }
+    }
+
     /// The `ScalarVariable` list: inputs with the start values `input_starts`, outputs, parameters with
     /// start values from `defaults`.
     pub fn variables(&self, input_starts: &[f64], defaults: &P) -> Vec<Variable> {

@@ -16,9 +16,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::artery::{Artery, ArteryError, ArteryParams, SolverStats};
-use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
-use crate::fmus::{InputSlopes, input_index};
+use crate::fmus::InputSlopes;
 use crate::units::MMHG;
 
 pub const GUID: &str = "{8d4f0b6e-1a2c-4e7d-b3f5-a17e41d00001}";
@@ -265,14 +265,11 @@ impl CoSimModel for Artery1D {
     }
 
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
-        Ok(())
+        self.slopes.set(vr, INPUTS.len(), value)
     }
 
     fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
-        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
-            return Err(format!("value reference {vr} is not a Real output"));
-        };
+        let i = TABLES.output_index(vr)?;
         let a = self.model.as_ref().ok_or("the segment is not initialised")?;
         Ok(match OUTPUTS[i].name {
             "Q_u" => a.q_u_rate(),

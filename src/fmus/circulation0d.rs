@@ -15,9 +15,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::circulation::VALVE_NAMES;
 use crate::circulation::{Circulation, CirculationError, CirculationParams, LinearCoupling};
-use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
-use crate::fmus::{InputSlopes, input_index};
+use crate::fmus::InputSlopes;
 
 /// Parameters of the FMU: the model's own plus the coupling switch.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -235,14 +235,11 @@ impl CoSimModel for Circulation0D {
     }
 
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
-        Ok(())
+        self.slopes.set(vr, INPUTS.len(), value)
     }
 
     fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
-        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
-            return Err(format!("value reference {vr} is not a Real output"));
-        };
+        let i = TABLES.output_index(vr)?;
         let m = self.model.as_ref().ok_or("the model is not initialised")?;
         let r = m.rates(self.settings.coupled.then_some((self.inputs[0], self.inputs[1])));
         Ok(match OUTPUTS[i].name {

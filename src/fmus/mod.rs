@@ -45,6 +45,12 @@ pub struct InputSlopes {
 }
 
 impl InputSlopes {
+    /// fmi2SetRealInputDerivatives of the Real input `vr` (order 1) of a model with `n_inputs` inputs.
+    pub fn set(&mut self, vr: u32, n_inputs: usize, value: f64) -> Result<(), String> {
+        self.pending[input_index(vr, n_inputs)?] = Some(value);
+        Ok(())
+    }
+
     /// Is any derivative set for the next step?
     pub fn any_pending(&self) -> bool {
         self.pending.iter().any(Option::is_some)

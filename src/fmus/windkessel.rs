@@ -16,9 +16,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fmi2::table::{InputSpec, OutputSpec, ParamSpec, RealSlot, Tables, output, real_param};
+use crate::fmi2::table::{InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, ModelInfo, StepFailure};
-use crate::fmus::{InputSlopes, input_index};
+use crate::fmus::InputSlopes;
 use crate::units::MMHG;
 use crate::windkessel::{WindkesselParams, WindkesselState};
 
@@ -171,14 +171,11 @@ impl CoSimModel for Windkessel {
     }
 
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        self.slopes.pending[input_index(vr, INPUTS.len())?] = Some(value);
-        Ok(())
+        self.slopes.set(vr, INPUTS.len(), value)
     }
 
     fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
-        let Some(RealSlot::Output(i)) = TABLES.real_slot(vr) else {
-            return Err(format!("value reference {vr} is not a Real output"));
-        };
+        let i = TABLES.output_index(vr)?;
         let s = self.state.as_ref().ok_or("the model is not initialised")?;
         let p = &s.params;
         let dp_c = s.p_c_rate();
