@@ -2,7 +2,8 @@
 //! be told to panic or to fail a step: checks the panic guard, Discard handling and
 //! fmi2LastSuccessfulTime, which the real models cannot be made to do on demand.
 
-use std::sync::Mutex;
+mod fmi_support;
+use fmi_support::{collect_log, log_contains};
 
 use artery_cosim::fmi_sys::fmi2::*;
 use artery_cosim::fmi2::export as e;
@@ -79,34 +80,8 @@ impl CoSimModel for Decay {
     }
 }
 
-static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
-
-/// Collects the messages that fmi-sys's C logger (`callback_logger_handler`, which formats the
-/// variadic arguments with vsnprintf as importers do) forwards to the `log` crate.
-struct Collect;
-impl log::Log for Collect {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, r: &log::Record) {
-        LOG.lock().unwrap().push(r.args().to_string());
-    }
-    fn flush(&self) {}
-}
-static COLLECT: Collect = Collect;
-
-fn log_contains(s: &str) -> bool {
-    let log = LOG.lock().unwrap();
-    let found = log.iter().any(|m| m.contains(s));
-    if !found {
-        eprintln!("not in the log: {s:?}; log: {log:#?}");
-    }
-    found
-}
-
 fn instantiate() -> fmi2Component {
-    let _ = log::set_logger(&COLLECT);
-    log::set_max_level(log::LevelFilter::Trace);
+    collect_log();
     let cb = fmi2CallbackFunctions {
         logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
         allocateMemory: None,

@@ -7,37 +7,15 @@
 //! with the input held; the output derivatives are compared with centred differences of the
 //! outputs.
 
+mod fmi_support;
+use fmi_support::{collect_log, log_contains};
 use std::marker::PhantomData;
-use std::sync::Mutex;
 
 use artery_cosim::fmi_sys::fmi2::*;
 use artery_cosim::fmi2::CoSimModel;
 use artery_cosim::fmi2::export as e;
 use artery_cosim::fmus::{Artery1D, Circulation0D, Windkessel};
 use artery_cosim::units::{ML, MMHG};
-
-static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
-
-struct Collect;
-impl log::Log for Collect {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, r: &log::Record) {
-        LOG.lock().unwrap().push(r.args().to_string());
-    }
-    fn flush(&self) {}
-}
-static COLLECT: Collect = Collect;
-
-fn log_contains(s: &str) -> bool {
-    let log = LOG.lock().unwrap();
-    let found = log.iter().any(|m| m.contains(s));
-    if !found {
-        eprintln!("not in the log: {s:?}; log: {log:#?}");
-    }
-    found
-}
 
 /// One FMU instance of the model `M`, driven through the C entry points.
 struct Fmu<M: CoSimModel> {
@@ -49,8 +27,7 @@ struct Fmu<M: CoSimModel> {
 impl<M: CoSimModel> Fmu<M> {
     /// Instantiated (logging on, so warnings reach the log), nothing else.
     fn instantiate() -> Self {
-        let _ = log::set_logger(&COLLECT);
-        log::set_max_level(log::LevelFilter::Trace);
+        collect_log();
         let cb = fmi2CallbackFunctions {
             logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
             allocateMemory: None,
