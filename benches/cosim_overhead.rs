@@ -128,7 +128,8 @@ fn run_direct(case: &Case) -> Result<Option<Outcome>, String> {
     for s in &system.settings {
         match s.value {
             SetValue::Real(x) => models[s.fmu].set_real(s.vr, x)?,
-            v => return Err(format!("the direct run sets Real values only, not {v:?}")),
+            SetValue::Integer(x) => models[s.fmu].set_integer(s.vr, x)?,
+            SetValue::Boolean(x) => models[s.fmu].set_boolean(s.vr, x)?,
         }
     }
     let conns = system.connections.clone();

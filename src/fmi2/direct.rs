@@ -8,6 +8,8 @@ pub trait DirectModel {
     fn info(&self) -> ModelInfo;
     fn get_real(&mut self, vr: u32) -> Result<f64, String>;
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String>;
+    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String>;
     fn initialize(&mut self, start_time: f64) -> Result<(), String>;
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
 }
@@ -21,6 +23,12 @@ impl<M: CoSimModel> DirectModel for M {
     }
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         CoSimModel::set_real(self, vr, value)
+    }
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        CoSimModel::set_integer(self, vr, value)
+    }
+    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String> {
+        CoSimModel::set_boolean(self, vr, value)
     }
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         CoSimModel::initialize(self, start_time)
