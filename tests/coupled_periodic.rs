@@ -110,16 +110,21 @@ fn wall_viscosity_does_not_destabilise() {
     assert!(c[c.len() - 1] < 1e-5, "beat-to-beat change {c:?}");
 }
 
-/// eta_w = 3e-3 s (the upper end of measured Kelvin-Voigt times) at dt = 1e-4 and 2.5e-5 s: periodic,
-/// the same state at both steps.
+/// eta_w = 1e-3 and 3e-3 s (measured Kelvin-Voigt times are 1-3 ms) at dt = 1e-4 and 2.5e-5 s:
+/// periodic, the same state at both steps.
 #[test]
-fn stiffer_wall_viscosity_is_periodic_at_both_steps() {
-    let coarse = run(50, 1e-4, 3e-3, 14, false);
-    let fine = run(50, 2.5e-5, 3e-3, 14, false);
-    for r in [&coarse, &fine] {
-        let c = &r.change;
-        assert!(c[c.len() - 1] < 1e-5 && c[c.len() - 1] < 1e-3 * c[1], "beat-to-beat change {c:?}");
+fn physiological_wall_viscosity_is_periodic_at_both_steps() {
+    for eta_w in [1e-3, 3e-3] {
+        let coarse = run(50, 1e-4, eta_w, 14, false);
+        let fine = run(50, 2.5e-5, eta_w, 14, false);
+        for r in [&coarse, &fine] {
+            let c = &r.change;
+            assert!(c[c.len() - 1] < 1e-5 && c[c.len() - 1] < 1e-3 * c[1], "eta_w = {eta_w}: beat-to-beat change {c:?}");
+        }
+        let (a, b) = (coarse.q_u[coarse.q_u.len() - 1], fine.q_u[fine.q_u.len() - 1]);
+        assert!(
+            (a.0 - b.0).abs() < 1e-2 * a.0 && (a.1 - b.1).abs() < 2e-2 * a.1,
+            "eta_w = {eta_w}: last beat Q_u max/min {a:?} vs {b:?} ml/s"
+        );
     }
-    let (a, b) = (coarse.q_u[coarse.q_u.len() - 1], fine.q_u[fine.q_u.len() - 1]);
-    assert!((a.0 - b.0).abs() < 1e-2 * a.0 && (a.1 - b.1).abs() < 2e-2 * a.1, "last beat Q_u max/min {a:?} vs {b:?} ml/s");
 }
