@@ -511,7 +511,9 @@ def diff_last_beat(a, b, names=GRID_NAMES):
 def grid(cfg: Config):
     """Grid and time-step study of the Fig. 3 case (c0 = 2e5 dyn/cm, the default closed loop), dt =
     the communication step, GRID_BEATS beats for every case. Differences over the last beat against
-    the reference (finest n at the smallest dt), and between successive refinements (observed orders)."""
+    the reference (finest n at the smallest dt), and between successive refinements (observed orders).
+    At the second n, longer runs: dt = H, and the two steps apart (H at the finest dt_max, dt_max at
+    the coarsest H: which of the coupling and the segment's time stepping makes the dt error)."""
     ns = [50, 100, 200] if cfg.small else [100, 200, 400, 800, 1600]
     dts = [4e-4, 2e-4] if cfg.small else [1e-4, 5e-5, 2.5e-5]
     beats = cfg.beats if cfg.small else GRID_BEATS
@@ -524,14 +526,21 @@ def grid(cfg: Config):
     long_beats = 2 * beats if cfg.small else GRID_LONG_BEATS
     long_keys = [(long_n, dt) for dt in dts]
     cases += [cfg.case("last_beats", c0=c0, n_cells=n, dt_max=dt, beats=long_beats, record=GRID_NAMES) for n, dt in long_keys]
-    # which step makes the dt error: the communication step (inputs held over it) or the segment's
-    # own dt_max? The coarsest step with the segment at the finest dt_max
+    # which step makes the dt error: the communication step (the coupling) or the segment's own
+    # dt_max? The coarsest step with the segment at the finest dt_max
     cases.append(cfg.case("last_beats", c0=c0, n_cells=long_n, dt_max=dts[-1], step=dts[0], beats=long_beats, record=GRID_NAMES))
     cases.append(cfg.case("last_beats", c0=c0, record=GRID_NAMES))
+    # the two steps apart (long_n, long_beats): the communication step H at the finest dt_max (the
+    # coupling's error) and dt_max at the coarsest H (the segment's time stepping); the ends of both
+    # series are runs above, the middle ones run here
+    split_keys = [(h, dts[-1]) for h in dts[1:-1]] + [(dts[0], d) for d in dts[1:-1]]
+    cases += [cfg.case("last_beats", c0=c0, n_cells=long_n, dt_max=d, step=h, beats=long_beats, record=GRID_NAMES) for h, d in split_keys]
     all_recs = cfg.records(cases, "grid").records
     for c, rec in zip(cases, all_recs):
         if rec["status"] != "ok":
             raise sweep.SweepError(f"grid case {c['set']}, {c['stop']} s failed: {rec.get('error')}")
+    split_recs = dict(zip(split_keys, all_recs[len(cases) - len(split_keys) :]))
+    all_recs = all_recs[: len(cases) - len(split_keys)]
     recs = all_recs[: len(keys)]
     run = {k: series(rec["measures"]["last_beats"]) for k, rec in zip(keys, recs)}
     long_run = {k: series(rec["measures"]["last_beats"]) for k, rec in zip(long_keys, all_recs[len(keys) : len(keys) + len(long_keys)])}
@@ -624,6 +633,41 @@ def grid(cfg: Config):
         "vs_step_and_dt_max_fine": diff_last_beat(split, long_run[long_keys[-1]]),
         "wall_s": cfg.wall(all_recs[-2]),
     }
+    # (H, dt_max) -> record of the long runs at long_n
+    by_steps = {(dt, dt): rec for (_, dt), rec in zip(long_keys, all_recs[len(keys) : len(keys) + len(long_keys)])}
+    by_steps[(dts[0], dts[-1])] = all_recs[-2]
+    by_steps.update(split_recs)
+    split_runs = {k: series(rec["measures"]["last_beats"]) for k, rec in by_steps.items()}
+
+    def split_series(ks, label):
+        seq = []
+        for ka, kb in itertools.pairwise(ks):
+            d = diff_last_beat(split_runs[ka], split_runs[kb])
+            noise = {v: beat_residue(split_runs[ka])[v] + beat_residue(split_runs[kb])[v] for v in short}
+            seq.append({"a": {"step": ka[0], "dt_max": ka[1]}, "b": {"step": kb[0], "dt_max": kb[1]}, "diff": d, "residue_sum": noise})
+        return {
+            "varied": label,
+            "runs": [
+                {
+                    "step": k[0],
+                    "dt_max": k[1],
+                    "beat_to_beat_change": by_steps[k]["measures"]["last_beats"]["beat_to_beat_change"],
+                    "residue": beat_residue(split_runs[k]),
+                    **({"wall_s": cfg.wall(by_steps[k])} if cfg.timings else {}),
+                }
+                for k in ks
+            ],
+            "successive": seq,
+            "vs_finest": [diff_last_beat(split_runs[k], split_runs[ks[-1]]) for k in ks[:-1]],
+            "observed_order": orders(seq),
+        }
+
+    summary["step_split"] = {
+        "n_cells": long_n,
+        "beats": long_beats,
+        "step_at_finest_dt_max": split_series([(h, dts[-1]) for h in dts], "step (communication step H)"),
+        "dt_max_at_coarsest_step": split_series([(dts[0], d) for d in dts], "dt_max (the segment's time step)"),
+    }
     # the paper's resolution (n = cfg.n, dt = cfg.step, cfg.beats beats) against the converged answer
     summary["paper_resolution"] = {
         "n_cells": cfg.n,
@@ -683,8 +727,15 @@ def grid(cfg: Config):
             label=f"{v}: |y(dt) - y(dt/2)|",
         )
         a.loglog(dts, [lr["residue"][f"{dt:g}"][v] for dt in dts], mk + ":", lw=1, ms=3, color=col, label=f"{v}: its residue")
+    sp = summary["step_split"]
+    for key, mk, lab in (
+        ("step_at_finest_dt_max", "^", f"H, dt_max = {dts[-1]:g}"),
+        ("dt_max_at_coarsest_step", "v", f"dt_max, H = {dts[0]:g}"),
+    ):
+        a.loglog(dts[:-1], [d["p_mid"] for d in sp[key]["vs_finest"]], mk + "-.", lw=1, color="C2", label=f"p_mid against {lab}")
     d0 = lr["successive_in_dt"][0]["diff"]["p_mid"]
     a.loglog([dts[0], dts[-1]], [d0, d0 * dts[-1] / dts[0]], "k-", lw=0.5, label="slope 1")
+    a.loglog([dts[0], dts[-1]], [d0, d0 * (dts[-1] / dts[0]) ** 2], "k--", lw=0.5, label="slope 2")
     a.set_xlabel("dt (s)")
     a.set_ylabel(f"max |y(dt) - y({dts[-1]:g})| / peak-to-peak")
     a.set_title(f"against dt (grey: each n, {beats} beats)", fontsize=9)
