@@ -6,6 +6,41 @@ use std::f64::consts::PI;
 
 use artery_cosim::units::MMHG;
 
+/// Laplace's law R p = T2 solved independently of the code under test (no `laplace_radius`, no
+/// `physics` tension code): the Zhou-Fung circumferential tension (2.10) written here again from
+/// DESIGN.md section 2, in SI units, T2 = 2 (l2/l1) c0 e^Q (c3 E1 + c2 E2), E_k = (l_k^2 - 1)/2,
+/// Q = c1 E1^2 + c2 E2^2 + 2 c3 E1 E2, with l1 = L/L* (uniform state: R' = 0, S' = L*/L) and
+/// l2 = R/R*; the root of T2(l2)/(l2 R*) - p by bisection on l2 in (1e-3, 50) to 1e-15 relative.
+fn independent_laplace_radius(prm: &ArteryParams, p: f64) -> f64 {
+    let l1 = prm.length / prm.l_star;
+    let t2 = |l2: f64| {
+        let (e1, e2) = (0.5 * (l1 * l1 - 1.0), 0.5 * (l2 * l2 - 1.0));
+        let q = prm.c1 * e1 * e1 + prm.c2 * e2 * e2 + 2.0 * prm.c3 * e1 * e2;
+        2.0 * (l2 / l1) * prm.c0 * q.exp() * (prm.c3 * e1 + prm.c2 * e2)
+    };
+    let f = |l2: f64| t2(l2) / (l2 * prm.r_star) - p;
+    let (mut lo, mut hi) = (1e-3, 50.0);
+    assert!(f(lo) < 0.0 && f(hi) > 0.0, "no bracket for the Laplace root at p = {p}");
+    while hi - lo > 1e-15 * hi {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi) * prm.r_star
+}
+
+/// The independent root against the library's (a mutant in the strain or tension code moves one, not
+/// the other), over pressures and prestretches.
+#[test]
+fn laplace_radius_matches_an_independent_root() {
+    for lr in [1.0, 1.1, 1.2, 1.5] {
+        for p in [0.0, 2e3, 6e3, 1e4, 95.0 * MMHG, 2e4, 4e4] {
+            let prm = ArteryParams { l_star: 0.08 / lr, ..Default::default() };
+            let (r_ind, r_lib) = (independent_laplace_radius(&prm, p), prm.laplace_radius(p).unwrap());
+            assert!((r_lib / r_ind - 1.0).abs() < 1e-10, "L/L* = {lr}, p = {p}: library {r_lib} vs independent {r_ind}");
+        }
+    }
+}
+
 /// (a) constant p_u and Q_d = 0 with viscous damping: from the equilibrium at 6 kPa the inlet pressure
 /// is raised to 10 kPa (linear ramp over 50 ms, the default input ramp) and held; the segment settles
 /// to the uniform radius of Laplace's law R p = T2 (scalar root), rel. error < 1e-4. (Starting from the
@@ -14,7 +49,7 @@ use artery_cosim::units::MMHG;
 fn static_state_settles_to_laplace_radius() {
     let params = ArteryParams { n_cells: 40, mu: 0.5, dt_max: 5e-4, ..Default::default() };
     let p_u = 10_000.0;
-    let r_lap = params.laplace_radius(p_u).unwrap();
+    let r_lap = independent_laplace_radius(&params, p_u);
     let mut a = Artery::new(params).unwrap();
     a.equilibrate(6_000.0, 0.0).unwrap();
     assert!((a.r_mid() / r_lap - 1.0).abs() > 0.05, "the test must start away from the answer");
@@ -44,16 +79,16 @@ fn equilibrate_is_laplace_state_and_steady() {
     let p_u = 95.0 * MMHG;
     let q_d = 5e-5;
     let mut p = p_u;
-    let mut r_lap = params.laplace_radius(p).unwrap();
+    let mut r_lap = independent_laplace_radius(&params, p);
     for _ in 0..20 {
         let u = q_d / (std::f64::consts::PI * r_lap * r_lap);
         p = p_u - 0.5 * params.rho * u * u;
-        r_lap = params.laplace_radius(p).unwrap();
+        r_lap = independent_laplace_radius(&params, p);
     }
     assert!(p_u - p > 1.0 && p_u - p < 5.0, "dynamic head {} Pa", p_u - p);
     let mut a = Artery::new(params).unwrap();
     a.equilibrate(p_u, q_d).unwrap();
-    assert!(((a.r_mid() - r_lap) / r_lap).abs() < 1e-14);
+    assert!(((a.r_mid() - r_lap) / r_lap).abs() < 1e-12);
     assert!(((a.q_u() - q_d) / q_d).abs() < 1e-12);
     a.advance(0.05, p_u, q_d).unwrap();
     let drift = a.r().iter().map(|r| ((r - r_lap) / r_lap).abs()).fold(0.0, f64::max);
@@ -199,7 +234,7 @@ fn stent_profile_neutral_at_cs_equal_c0_and_stiffens_middle() {
         let mut s = Artery::new(st.clone()).unwrap();
         s.equilibrate(p95, 0.0).unwrap();
         let r_end = s.r()[0];
-        let r_uniform = ArteryParams { l_star: st.l_star, ..base.clone() }.laplace_radius(p95).unwrap();
+        let r_uniform = independent_laplace_radius(&ArteryParams { l_star: st.l_star, ..base.clone() }, p95);
         let t1min = s.axial_tension().iter().cloned().fold(f64::MAX, f64::min);
         eprintln!(
             "c_s/c0 = {ratio}: R_end = {r_end:.5} m (uniform Laplace {r_uniform:.5}), R_mid = {:.5} m, R* = {}, min T1 = {t1min:.2} N/m",
