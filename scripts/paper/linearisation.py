@@ -35,7 +35,7 @@ def prestressed_wave_speed(p, c0, c1=0.38, c2=0.26, c3=0.046, rho=1050.0, r_star
     l2 = laplace_stretch(p, c0, c1, c2, c3, r_star, l1)
     r0 = l2 * r_star
     t1, t2 = tensions(l1, l2, c0, c1, c2, c3)
-    d = 1e-6
+    d = 3e-6  # central differences: truncation (d^2) and rounding (eps/d) both ~1e-11 relative here
     t1_1 = (tensions(l1 + d, l2, c0, c1, c2, c3)[0] - tensions(l1 - d, l2, c0, c1, c2, c3)[0]) / (2 * d)
     t1_2 = (tensions(l1, l2 + d, c0, c1, c2, c3)[0] - tensions(l1, l2 - d, c0, c1, c2, c3)[0]) / (2 * d)
     t2_1 = (tensions(l1 + d, l2, c0, c1, c2, c3)[1] - tensions(l1 - d, l2, c0, c1, c2, c3)[1]) / (2 * d)
