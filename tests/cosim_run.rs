@@ -87,28 +87,23 @@ fn default_naming_connects_a_circulation_to_an_artery_interface_circulation_firs
 }
 
 #[test]
-fn the_default_system_runs_or_names_the_missing_artery_fmu() {
+fn the_default_system_runs() {
+    // the default system is target/fmu/{Circulation0D,Artery1D}.fmu: both must be built (a missing
+    // Artery1D.fmu is a failure, not a skip; the message for a missing file: tests/cosim_errors.rs)
+    fmu("Circulation0D");
+    fmu("Artery1D");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
     let o = cosim(&["--stop", "0.002", "--set", "artery.n_cells=100", "--out", out.to_str().unwrap()]);
-    if has_fmu("Artery1D") {
-        assert!(o.ok, "{}", o.stderr);
-        assert!(o.stdout.contains("time in FMUs: circulation ") && o.stdout.contains(", artery "), "{}", o.stdout);
-        let (_, rows) = read_csv(&out);
-        assert_eq!(rows.len(), 21);
-    } else {
-        eprintln!("SKIPPED part: target/fmu/Artery1D.fmu is absent; checking that the default system names it");
-        assert!(!o.ok);
-        assert!(o.stderr.contains("target/fmu/Artery1D.fmu: no such file"), "{}", o.stderr);
-    }
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stdout.contains("time in FMUs: circulation ") && o.stdout.contains(", artery "), "{}", o.stdout);
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 21);
 }
 
 #[test]
 fn windkessel_in_place_of_the_circulation_drives_artery1d() {
-    if !has_fmu("Artery1D") {
-        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent (built when fmu/artery1d has its model)");
-        return;
-    }
+    fmu("Artery1D"); // fails, with the fix, when it was not built
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
     // iterative: the Windkessel's characteristic resistance R_c = 0.05 mmHg s/ml is below the
@@ -138,10 +133,7 @@ fn windkessel_in_place_of_the_circulation_drives_artery1d() {
 fn the_first_row_shows_the_values_after_the_initial_exchange() {
     // Circulation0D is initialised first, so its inputs Q_u, p_d had only their start values when
     // Artery1D took its equilibrium; row 0 must show the connected values (as libcosim does)
-    if !has_fmu("Artery1D") {
-        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent");
-        return;
-    }
+    fmu("Artery1D"); // fails, with the fix, when it was not built
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
     let o = cosim(&["--stop", "0.001", "--set", "artery.n_cells=100", "--out", out.to_str().unwrap()]);
@@ -161,10 +153,7 @@ fn an_fmu_stepped_before_its_source_is_initialised_at_the_source_value() {
     // --order artery,circulation: the segment comes first, so the first initialisation pass gives it
     // only its start value p_u = 95 mmHg; the second pass gives it x3(0) = 79 mmHg before it leaves
     // initialisation mode, so its static state is the one at x3 (docs/stability.md section 7)
-    if !has_fmu("Artery1D") {
-        eprintln!("SKIPPED: target/fmu/Artery1D.fmu is absent");
-        return;
-    }
+    fmu("Artery1D"); // fails, with the fix, when it was not built
     let dir = tempfile::tempdir().unwrap();
     let row0 = |order: &[&str], tag: &str| {
         let out = dir.path().join(format!("{tag}.csv"));
@@ -206,6 +195,95 @@ fn diff(a: &(Vec<String>, Vec<Vec<f64>>, String), b: &(Vec<String>, Vec<Vec<f64>
     worst
 }
 
+/// One beat (0.8 s) of the default coupled system Circulation0D + Artery1D (n = 50, communication
+/// step `h`, the segment's dt_max = 1e-4 s), recording the exchanged values and the two volumes.
+fn run_coupled(dir: &std::path::Path, tag: &str, h: &str, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>, String) {
+    let out = dir.join(format!("{tag}.csv"));
+    let mut args = vec![format!("circulation={}", fmu("Circulation0D")), format!("artery={}", fmu("Artery1D"))];
+    args.extend(
+        [
+            "--stop",
+            "0.8",
+            "--step",
+            h,
+            "--set",
+            "artery.n_cells=50",
+            "--record",
+            "circulation.p_u,circulation.Q_d,artery.Q_u,artery.p_d,circulation.V_total,artery.V_segment",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .map(String::from),
+    );
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    let (hd, r) = read_csv(&out);
+    (hd, r, o.stdout)
+}
+
+/// `diff` over the coupled system's exchanged values.
+fn diff_coupled(a: &(Vec<String>, Vec<Vec<f64>>, String), b: &(Vec<String>, Vec<Vec<f64>>, String)) -> f64 {
+    let mut worst: f64 = 0.0;
+    for name in ["circulation.p_u", "circulation.Q_d", "artery.Q_u", "artery.p_d"] {
+        worst = worst.max(max_rel_diff(&column(&a.0, &a.1, name), &column(&b.0, &b.1, name)));
+    }
+    worst
+}
+
+/// The coupled system as a system: one beat with each algorithm (Gauss-Seidel, Jacobi, iterative),
+/// held and extrapolated inputs. The blood volume V = V_total (Circulation0D: its compartments only;
+/// coupled, C2 x3' = x2 - Q_u and x4 flows into C3, so V_total' = Q_d - Q_u) + V_segment is conserved
+/// up to the coupling error: each side integrates the other's flow as its input model, not as the
+/// other side's output, and over a step a held input differs from the true signal by at most the
+/// signal's variation on that step, so |V(t) - V(0)| <= h (TV(Q_u) + TV(Q_d)) (TV: total variation
+/// over the run, from the recorded samples). Linear extrapolation is second order: its error is
+/// below 1 % of that bound. Measured (h = 1e-4 s): held 4.2e-9 .. 6.2e-9 m^3 against the bound
+/// 4.6e-8; extrapolated 0.8e-11 .. 1.5e-11 m^3.
+#[test]
+fn coupled_beat_with_each_algorithm_conserves_blood_volume_to_the_coupling_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 1e-4;
+    let mut runs = Vec::new();
+    for alg in ["gauss-seidel", "jacobi", "iterative"] {
+        for held in [true, false] {
+            let mut extra = vec!["--algorithm", alg];
+            if held {
+                extra.push("--no-extrapolation");
+            }
+            let r = run_coupled(dir.path(), &format!("{alg}{held}"), "1e-4", &extra);
+            assert_eq!(r.1.len(), 8001, "{alg}: one beat of 8000 steps");
+            let col = |n: &str| column(&r.0, &r.1, n);
+            let (v0d, vseg, qu, qd) = (col("circulation.V_total"), col("artery.V_segment"), col("artery.Q_u"), col("circulation.Q_d"));
+            let tv = |q: &[f64]| q.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
+            let bound = h * (tv(&qu) + tv(&qd));
+            let drift = v0d.iter().zip(&vseg).map(|(a, b)| (a + b - v0d[0] - vseg[0]).abs()).fold(0.0, f64::max);
+            let swing = vseg.iter().map(|v| (v - vseg[0]).abs()).fold(0.0, f64::max);
+            eprintln!(
+                "FIGURE coupled beat, {alg}, {}: max |V - V(0)| = {drift:.3e} m^3, bound h TV = {bound:.3e} m^3, segment volume swing {swing:.3e} m^3, stroke (max Q_u) {:.1} ml/s",
+                if held { "held" } else { "extrapolated" },
+                qu.iter().cloned().fold(f64::MIN, f64::max) * 1e6
+            );
+            assert!(qu.iter().chain(&qd).all(|x| x.is_finite()));
+            assert!(swing > 1e-7, "the segment must exchange volume over the beat: {swing}");
+            assert!(drift < bound, "{alg}: volume drift {drift} above the coupling-error bound {bound}");
+            if !held {
+                assert!(drift < 1e-2 * bound, "{alg}, extrapolated: drift {drift} not second order (bound {bound})");
+            }
+            runs.push(((alg, held), r));
+        }
+    }
+    // the three algorithms solve the same problem: they agree to the coupling error
+    for held in [true, false] {
+        let get = |a: &str| &runs.iter().find(|((x, hh), _)| *x == a && *hh == held).unwrap().1;
+        let (gs, ja, it) = (get("gauss-seidel"), get("jacobi"), get("iterative"));
+        let (d_gj, d_gi) = (diff_coupled(gs, ja), diff_coupled(gs, it));
+        eprintln!("FIGURE coupled beat, held = {held}: GS vs Jacobi {d_gj:.3e}, GS vs iterative {d_gi:.3e}");
+        assert!(d_gj < if held { 5e-3 } else { 1e-4 }, "GS vs Jacobi {d_gj}");
+        assert!(d_gi < if held { 5e-3 } else { 1e-4 }, "GS vs iterative {d_gi}");
+    }
+}
+
 #[test]
 fn jacobi_and_gauss_seidel_differ_at_first_order_held_and_second_order_extrapolated() {
     let dir = tempfile::tempdir().unwrap();
@@ -229,6 +307,28 @@ fn jacobi_and_gauss_seidel_differ_at_first_order_held_and_second_order_extrapola
     assert!((1.7..2.3).contains(&(h2 / h1)), "held inputs: the difference should be O(h): ratio {}", h2 / h1);
     assert!((3.4..4.6).contains(&(e2 / e1)), "extrapolated inputs: the difference should be O(h^2): ratio {}", e2 / e1);
     assert!(e1 < 0.1 * h1, "extrapolation must be much closer: {e1} vs {h1}");
+
+    // the coupled system Circulation0D + Artery1D, one beat at n = 50 (measured: held 1.65e-3 at
+    // h = 1e-4, 3.32e-3 at 2e-4, ratio 2.01; extrapolated 1.78e-5, 5.66e-5, ratio 3.17: between first
+    // and second order, ~1.7, not the Windkessel partner's clean 4; the largest difference is in
+    // Q_u, the segment's inlet flow, at a time that moves with h)
+    let pair = |h: &str, extra: &[&str]| {
+        let mut j = extra.to_vec();
+        j.extend(["--algorithm", "jacobi"]);
+        let tag = format!("c{h}{}", extra.len());
+        diff_coupled(&run_coupled(dir.path(), &format!("gs{tag}"), h, extra), &run_coupled(dir.path(), &format!("ja{tag}"), h, &j))
+    };
+    let (h1, h2) = (pair("1e-4", &["--no-extrapolation"]), pair("2e-4", &["--no-extrapolation"]));
+    let (e1, e2) = (pair("1e-4", &[]), pair("2e-4", &[]));
+    eprintln!(
+        "FIGURE coupled Circulation0D + Artery1D, jacobi vs gauss-seidel over one beat: held: h = 1e-4: {h1:.3e}, 2e-4: {h2:.3e} (ratio {:.3}); extrapolated: {e1:.3e}, {e2:.3e} (ratio {:.3})",
+        h2 / h1,
+        e2 / e1
+    );
+    assert!(h1 > 0.0 && e1 > 0.0, "the two algorithms must differ");
+    assert!((1.7..2.3).contains(&(h2 / h1)), "coupled, held inputs: the difference should be O(h): ratio {}", h2 / h1);
+    assert!((2.8..4.6).contains(&(e2 / e1)), "coupled, extrapolated inputs: the difference should be O(h^1.5..2): ratio {}", e2 / e1);
+    assert!(e1 < 0.02 * h1, "coupled: extrapolation must be much closer: {e1} vs {h1}");
 }
 
 #[test]

@@ -19,10 +19,6 @@ pub fn fmu(id: &str) -> String {
     p.display().to_string()
 }
 
-pub fn has_fmu(id: &str) -> bool {
-    fmu_dir().join(format!("{id}.fmu")).exists()
-}
-
 pub struct Output {
     pub ok: bool,
     pub code: Option<i32>,
