@@ -234,6 +234,34 @@ fn serialised_state_round_trips_and_rejects_another_guid() {
     }
 }
 
+/// The deserialised state is used, not only decoded: the instance moves on to t = 0.7, is set to the
+/// state deserialised from the t = 0.4 bytes, reads x(0.4) and continues from there as the original
+/// run would (x = e^-0.5 at 0.5).
+#[test]
+fn a_deserialised_state_restores_the_instance() {
+    let (c, mut s, buf) = serialised_after_a_step();
+    unsafe {
+        let mut s2: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(e::deserialize_fmu_state::<Decay>(c, buf.as_ptr(), buf.len(), &mut s2), fmi2Status_fmi2OK);
+        assert!(!s2.is_null());
+        let mut x = 0.0;
+        assert_eq!(e::do_step::<Decay>(c, 0.4, 0.3), fmi2Status_fmi2OK);
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        assert!((x - (-0.7f64).exp()).abs() < 1e-12, "x = {x}");
+        assert_eq!(e::set_fmu_state::<Decay>(c, s2), fmi2Status_fmi2OK);
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        let bytes: Vec<u8> = buf.iter().map(|b| *b as u8).collect();
+        assert_eq!(x, e::deserialize_core::<Decay>("{decay}", &bytes).unwrap().model.x, "restored x = {x}");
+        assert!((x - (-0.4f64).exp()).abs() < 1e-12, "restored x = {x}");
+        assert_eq!(e::do_step::<Decay>(c, 0.4, 0.1), fmi2Status_fmi2OK);
+        assert_eq!(e::get_real::<Decay>(c, &0, 1, &mut x), fmi2Status_fmi2OK);
+        assert!((x - (-0.5f64).exp()).abs() < 1e-12, "after the restore x = {x}");
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut s), fmi2Status_fmi2OK);
+        assert_eq!(e::free_fmu_state::<Decay>(c, &mut s2), fmi2Status_fmi2OK);
+        e::free_instance::<Decay>(c);
+    }
+}
+
 #[test]
 fn a_serialised_state_with_one_byte_flipped_is_refused_by_its_checksum() {
     let (c, mut s, buf) = serialised_after_a_step();
