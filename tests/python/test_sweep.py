@@ -165,12 +165,12 @@ def test_failures_recorded_with_cosim_message_and_sweep_goes_on(client, tmp_path
     # the stored error is cosim's own message (same binary and arguments run directly, on target/fmu)
     code, msg = direct_cosim(refused)
     assert code == 1 and rec[0]["error"] == msg
-    # c0 = -1: the store says what cosim says (the stand-in Artery1D accepts it, the real one refuses it)
+    # c0 = -1: the real Artery1D (the fixture requires target/fmu) refuses it, and the store says what
+    # cosim says
     code, msg = direct_cosim(negative_c0)
-    assert rec[3]["status"] == ("ok" if code == 0 else "failed")
-    if code != 0:
-        assert rec[3]["error"] == msg
-    n_failed = sum(r["status"] == "failed" for r in rec)
+    assert code == 1 and "invalid parameter c0: must be > 0, is -1 N/m" in msg
+    assert rec[3]["status"] == "failed" and rec[3]["error"] == msg
+    n_failed = 3
     assert s.counts["failed"] == n_failed and s.counts["ok"] == 4 - n_failed
     # the message is in the store file, as written
     stored = json.loads((tmp_path / f"{rec[0]['key']}.json").read_text())
