@@ -14,7 +14,7 @@ cd "$root"
 source scripts/libclang.sh
 ensure_libclang
 
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, pytest, numpy, matplotlib, dask.distributed, tqdm, bokeh, pythonfmu' 2>/dev/null \
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, pytest, numpy, scipy, matplotlib, dask.distributed, tqdm, bokeh, pythonfmu' 2>/dev/null \
   || [ ! -x .venv/bin/ruff ]; then
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt
