@@ -155,7 +155,9 @@ def test_rust_master_and_fmpy_loop_agree(tmp_path, stop, step, extrapolate):
     print(
         f"FIGURE master vs fmpy loop, extrapolate {extrapolate}, stop {stop} s, step {step} s: {len(ours)} rows, max relative difference {d:.3e}"
     )
-    assert d <= 1e-10
+    # the same FMUs, the same calls in the same order, the same floating-point expressions for the
+    # lines (slope = (end - start) / h): bit for bit, as the README says
+    assert d == 0.0
 
 
 def test_fmpy_loop_distinguishes_held_from_extrapolated_inputs(tmp_path):
