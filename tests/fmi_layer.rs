@@ -3,7 +3,7 @@
 //! fmi2LastSuccessfulTime, which the real models cannot be made to do on demand.
 
 mod fmi_support;
-use fmi_support::{collect_log, log_contains};
+use fmi_support::log_contains;
 
 use artery_cosim::fmi_sys::fmi2::*;
 use artery_cosim::fmi2::export as e;
@@ -81,17 +81,7 @@ impl CoSimModel for Decay {
 }
 
 fn instantiate() -> fmi2Component {
-    collect_log();
-    let cb = fmi2CallbackFunctions {
-        logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let c = unsafe { e::instantiate::<Decay>(c"t".as_ptr(), fmi2Type_fmi2CoSimulation, c"{decay}".as_ptr(), c"".as_ptr(), &cb, 0, 0) };
-    assert!(!c.is_null());
-    c
+    fmi_support::instantiate::<Decay>(c"t", c"{decay}", false)
 }
 
 fn start(c: fmi2Component, params: &[(u32, f64)]) {

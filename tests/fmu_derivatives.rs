@@ -8,7 +8,7 @@
 //! outputs.
 
 mod fmi_support;
-use fmi_support::{collect_log, log_contains};
+use fmi_support::{instantiate, log_contains};
 use std::marker::PhantomData;
 
 use artery_cosim::fmi_sys::fmi2::*;
@@ -27,18 +27,8 @@ struct Fmu<M: CoSimModel> {
 impl<M: CoSimModel> Fmu<M> {
     /// Instantiated (logging on, so warnings reach the log), nothing else.
     fn instantiate() -> Self {
-        collect_log();
-        let cb = fmi2CallbackFunctions {
-            logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
         let guid = std::ffi::CString::new(M::info().guid).unwrap();
-        let c = unsafe { e::instantiate::<M>(c"d".as_ptr(), fmi2Type_fmi2CoSimulation, guid.as_ptr(), c"".as_ptr(), &cb, 0, 1) };
-        assert!(!c.is_null());
-        Fmu { c, t: 0.0, _m: PhantomData }
+        Fmu { c: instantiate::<M>(c"d", &guid, true), t: 0.0, _m: PhantomData }
     }
 
     /// Instantiated, the Real and Integer parameters set, initialised, in StepComplete at t = 0.

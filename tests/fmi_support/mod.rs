@@ -3,7 +3,12 @@
 //! arguments with vsnprintf as importers do) forwards to the `log` crate, collected for assertions.
 #![allow(dead_code)]
 
+use std::ffi::CStr;
 use std::sync::Mutex;
+
+use artery_cosim::fmi_sys::fmi2::*;
+use artery_cosim::fmi2::CoSimModel;
+use artery_cosim::fmi2::export as e;
 
 static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
@@ -33,4 +38,24 @@ pub fn log_contains(s: &str) -> bool {
         eprintln!("not in the log: {s:?}; log: {log:#?}");
     }
     found
+}
+
+/// fmi2Instantiate of model `M` through the export layer, as a co-simulation slave named `name`
+/// with `guid`, fmi-sys's C logger (collected, see [`collect_log`]) and `logging_on`; asserts that
+/// it gave an instance.
+pub fn instantiate<M: CoSimModel>(name: &CStr, guid: &CStr, logging_on: bool) -> fmi2Component {
+    collect_log();
+    let cb = fmi2CallbackFunctions {
+        logger: Some(artery_cosim::fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    // SAFETY: valid C strings and callbacks for the duration of the call (the layer copies them)
+    let c = unsafe {
+        e::instantiate::<M>(name.as_ptr(), fmi2Type_fmi2CoSimulation, guid.as_ptr(), c"".as_ptr(), &cb, 0, logging_on as fmi2Boolean)
+    };
+    assert!(!c.is_null());
+    c
 }
