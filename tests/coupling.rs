@@ -23,21 +23,15 @@ fn jacobi_with_held_inputs_at_1e_3_s_stops_naming_the_connection() {
     // 200 mmHg and used to end with exit 0 (issue 9); now the coupling-error estimate stops it.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
-    let o = cosim(&[
-        "--set",
-        "artery.n_cells=200",
-        "--stop",
-        "4",
-        "--step",
-        "1e-3",
-        "--algorithm",
-        "jacobi",
-        "--no-extrapolation",
-        "--record",
-        "artery.p_mid",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let out_s = out.to_str().unwrap();
+    // the run as issue 9 tried it; `extra` goes before the output options
+    let jacobi_held = |extra: &[&str]| {
+        let mut args = vec!["--set", "artery.n_cells=200", "--stop", "4", "--step", "1e-3", "--algorithm", "jacobi", "--no-extrapolation"];
+        args.extend_from_slice(extra);
+        args.extend(["--record", "artery.p_mid", "--out", out_s]);
+        cosim(&args)
+    };
+    let o = jacobi_held(&[]);
     assert!(!o.ok, "the run must fail: {}", o.stdout);
     for want in ["coupling error estimate of the connection", "artery.Q_u -> circulation.Q_u", "above --max-coupling-error", "--step"] {
         assert!(o.stderr.contains(want), "`{want}` missing from: {}", o.stderr);
@@ -49,23 +43,7 @@ fn jacobi_with_held_inputs_at_1e_3_s_stops_naming_the_connection() {
     let mmhg = artery_cosim::units::MMHG;
     assert!(p.iter().all(|&x| x > 40.0 * mmhg && x < 160.0 * mmhg), "p_mid left 40..160 mmHg before the stop");
     // the same run with the check off goes on to the wrong answer (the check is what stops it)
-    let off = cosim(&[
-        "--set",
-        "artery.n_cells=200",
-        "--stop",
-        "4",
-        "--step",
-        "1e-3",
-        "--algorithm",
-        "jacobi",
-        "--no-extrapolation",
-        "--max-coupling-error",
-        "inf",
-        "--record",
-        "artery.p_mid",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let off = jacobi_held(&["--max-coupling-error", "inf"]);
     assert!(off.ok, "{}", off.stderr);
     let fine_out = dir.path().join("fine.csv");
     let fine = cosim(&["--set", "artery.n_cells=200", "--stop", "4", "--record", "artery.p_mid", "--out", fine_out.to_str().unwrap()]);
