@@ -16,7 +16,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"/>
-    <Category name="logStatusWarning" description="Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"/>
+    <Category name="logStatusWarning" description="Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used); a defined fmi2SetupExperiment tolerance that is not &gt; 0, which is ignored"/>
     <Category name="logStatusDiscard" description="Steps that could not be completed"/>
     <Category name="logStatusError" description="Errors (always logged)"/>
   </LogCategories>
@@ -115,10 +115,18 @@
       <Real start="1.0" unit="s" displayUnit="ms"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="eta_w" valueReference="23" causality="parameter" variability="fixed" description="Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)">
-      <Real start="0.0" unit="s" displayUnit="ms"/>
+    <ScalarVariable name="rtol" valueReference="23" causality="parameter" variability="fixed" description="Relative tolerance of the error-controlled internal time stepping (variable-step BDF2, local error estimated from the predictor, dt_max the largest step); 0: fixed internal steps of dt_max, as in the paper. While it is not set, the tolerance of fmi2SetupExperiment is used when the importer gives one">
+      <Real start="0.0" unit="1"/>
     </ScalarVariable>
     <!-- 25 -->
+    <ScalarVariable name="atol" valueReference="24" causality="parameter" variability="fixed" description="Absolute tolerance of the error control in the solver&apos;s units (velocity in sqrt(c0/(rho R_star)), pressure in c0/R_star, R and S in R_star); 0: equal to rtol">
+      <Real start="0.0" unit="1"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="eta_w" valueReference="25" causality="parameter" variability="fixed" description="Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)">
+      <Real start="0.0" unit="s" displayUnit="ms"/>
+    </ScalarVariable>
+    <!-- 27 -->
     <ScalarVariable name="n_cells" valueReference="0" causality="parameter" variability="fixed" description="Number n of grid cells (n + 1 nodes)">
       <Integer start="800" min="4"/>
     </ScalarVariable>

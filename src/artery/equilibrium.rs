@@ -36,6 +36,7 @@ impl Artery {
                 self.prev2 = None;
                 self.prev_h = None;
                 self.last_h = None;
+                self.h_next = None;
                 self.inflow = 0.0;
                 self.inflow_prev = 0.0;
                 self.volume_ref = self.volume();

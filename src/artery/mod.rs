@@ -54,6 +54,14 @@ pub struct SolverStats {
     pub max_iterations_per_step: u32,
     /// Jacobian evaluations + block factorisations (time steps and static solves)
     pub jacobians: u64,
+    /// steps rejected by the local error test (error control, `rtol` > 0); included in `rejected_steps`
+    #[serde(default)]
+    pub error_test_failures: u64,
+    /// smallest and largest accepted internal step (s); 0 before the first step
+    #[serde(default)]
+    pub smallest_step: f64,
+    #[serde(default)]
+    pub largest_step: f64,
 }
 
 impl SolverStats {
@@ -66,6 +74,11 @@ impl SolverStats {
     fn record_static_newton(&mut self, c: &NewtonCount) {
         self.static_iterations += c.evals as u64;
         self.jacobians += c.factorisations;
+    }
+    /// Counts an accepted step of size `dt`.
+    fn record_step_size(&mut self, dt: f64) {
+        self.smallest_step = if self.smallest_step == 0.0 { dt } else { self.smallest_step.min(dt) };
+        self.largest_step = self.largest_step.max(dt);
     }
 }
 
@@ -82,6 +95,9 @@ struct Work {
     jac_key: (f64, f64),
     /// steps since the contraction rate was last measured
     since_theta: u32,
+    /// the predictor of the step being solved (error control only; scratch, not state)
+    #[serde(skip)]
+    pred: Vec<Vector4<f64>>,
 }
 
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
@@ -94,6 +110,26 @@ const MIN_STEP_FRACTION: f64 = 1.0 / 64.0;
 /// Relative tolerance of the sub-step count of a communication step: h <= m dt_max (1 + SUBSTEP_TOL)
 /// is m equal sub-steps (each then up to SUBSTEP_TOL longer than dt_max).
 const SUBSTEP_TOL: f64 = 1e-9;
+
+/// Error control (`rtol` > 0): the first internal step after a reset is dt_max times this (the
+/// first two steps have no error estimate: BDF1, then BDF2 with a linear predictor).
+const START_FRACTION: f64 = 1.0 / 16.0;
+/// Error control: safety factor and the bounds of the step-size ratio of the controller
+/// h_new = h min(MAX_GROWTH, max(MIN_SHRINK, SAFETY err^(-1/3))); MAX_GROWTH 2 is also the BDF2
+/// zero-stability bound the fixed-step driver keeps.
+const SAFETY: f64 = 0.9;
+const MAX_GROWTH: f64 = 2.0;
+const MIN_SHRINK: f64 = 0.2;
+/// Error control: smallest internal step as a fraction of dt_max.
+const MIN_STEP_FRACTION_CONTROLLED: f64 = 1.0 / 1048576.0;
+
+/// Why an internal step was not accepted.
+enum StepRejection {
+    /// the Newton iteration failed (message)
+    Newton(String),
+    /// the local error estimate (weighted RMS, 1 = the tolerance) was too large
+    ErrorTest(f64),
+}
 
 /// The arterial segment: parameters, state at the last accepted step, BDF2 history.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -122,6 +158,9 @@ pub struct Artery {
     q_d_applied: f64,
     /// size of the last accepted step (s); None after new/equilibrate (next step is BDF1)
     last_h: Option<f64>,
+    /// error control: the step the controller proposes next (s); None after new/equilibrate
+    #[serde(default)]
+    h_next: Option<f64>,
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
     inflow: f64,
     inflow_prev: f64,
@@ -161,6 +200,7 @@ impl Artery {
             prev2: None,
             prev_h: None,
             last_h: None,
+            h_next: None,
             q_u: 0.0,
             q_u_hist: [0.0; 2],
             p_u_applied: 0.0,
@@ -202,6 +242,7 @@ impl Artery {
             hist_a: vec![0.0; n + 1],
             jac_key: (0.0, 0.0),
             since_theta: 0,
+            pred: Vec::new(),
         }
     }
 
@@ -261,9 +302,12 @@ impl Artery {
         }
         let t0 = self.time;
         let dt_max = self.params.dt_max;
-        let dt_min = dt_max * MIN_STEP_FRACTION;
+        let controlled = self.params.rtol > 0.0;
+        let dt_min = dt_max * if controlled { MIN_STEP_FRACTION_CONTROLLED } else { MIN_STEP_FRACTION };
         let mut done = 0.0;
         let mut fail_cap = f64::INFINITY;
+        // error control: a rejection in this step forbids growth at the next accepted step
+        let mut rejected_before = false;
         let (p_from, q_from) = (self.p_u_applied, self.q_d_applied);
         let t_ramp = self.params.input_ramp.min(h);
         let mut work = self.take_work();
@@ -276,15 +320,29 @@ impl Artery {
             if let Some(hp) = self.last_h {
                 cap = cap.min(2.0 * hp);
             }
-            // a step within SUBSTEP_TOL of m caps is m sub-steps, not m + 1 (masters compute h from
-            // their own time points, one rounding error off k dt_max)
-            let m = (remaining / cap * (1.0 - SUBSTEP_TOL)).ceil().max(1.0);
-            let dt = remaining / m;
+            // `whole`: this internal step ends the communication step (lands exactly on t0 + h)
+            let (dt, whole) = if controlled {
+                // the controller's step, capped; the rest of the communication step when it is within
+                // SUBSTEP_TOL of it, half the rest when less than two steps are left (no sliver step)
+                let target = self.h_next.unwrap_or(dt_max * START_FRACTION).min(cap);
+                if remaining <= target * (1.0 + SUBSTEP_TOL) {
+                    (remaining, true)
+                } else if remaining < 2.0 * target {
+                    (0.5 * remaining, false)
+                } else {
+                    (target, false)
+                }
+            } else {
+                // a step within SUBSTEP_TOL of m caps is m sub-steps, not m + 1 (masters compute h from
+                // their own time points, one rounding error off k dt_max)
+                let m = (remaining / cap * (1.0 - SUBSTEP_TOL)).ceil().max(1.0);
+                (remaining / m, m == 1.0)
+            };
             // input ramp (see ArteryParams::input_ramp): weight 1 = the new inputs
-            let w = if m == 1.0 || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
+            let w = if (whole) || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
             let ramp = |from: f64, to: f64| if w == 1.0 { to } else { from + w * (to - from) };
             // with a slope: the input's line at the end of this internal step (exactly h at the last)
-            let s_end = if m == 1.0 { h } else { done + dt };
+            let s_end = if whole { h } else { done + dt };
             let p_app = match slopes[0] {
                 Some(d) => p_u + d * s_end,
                 None => ramp(p_from, p_u),
@@ -294,26 +352,55 @@ impl Artery {
                 None => ramp(q_from, q_d),
             };
             match self.step(&mut work, dt, p_app, q_app) {
-                Ok(()) => {
+                Ok(err) => {
                     self.p_u_applied = p_app;
                     self.q_d_applied = q_app;
-                    done = if m == 1.0 { h } else { done + dt };
-                    self.time = if m == 1.0 { t0 + h } else { t0 + done };
+                    done = if whole { h } else { done + dt };
+                    self.time = if whole { t0 + h } else { t0 + done };
                     // let the step grow back after a rejection (ratio <= 2 is enforced via last_h)
                     fail_cap = f64::INFINITY;
+                    if controlled {
+                        // err: None for the first two steps after a reset (no estimate): keep the step
+                        let grow = match err {
+                            Some(e) if e > 0.0 => (SAFETY * e.powf(-1.0 / 3.0)).clamp(MIN_SHRINK, MAX_GROWTH),
+                            Some(_) => MAX_GROWTH,
+                            None => 1.0,
+                        };
+                        let grow = if rejected_before { grow.min(1.0) } else { grow };
+                        rejected_before = false;
+                        // a step cut short by the end of the communication step keeps the
+                        // controller's step when it passed the test (no growth without evidence)
+                        let proposed = dt * grow;
+                        let kept = if whole && grow >= 1.0 { self.h_next.unwrap_or(0.0) } else { 0.0 };
+                        self.h_next = Some(proposed.max(kept).min(dt_max));
+                    }
                 }
-                Err(msg) => {
+                Err(rej) => {
                     self.stats.rejected_steps += 1;
-                    if dt * 0.5 < dt_min {
+                    let (next, msg) = match rej {
+                        StepRejection::Newton(msg) => (dt * 0.5, msg),
+                        StepRejection::ErrorTest(e) => {
+                            self.stats.error_test_failures += 1;
+                            let f = (SAFETY * e.powf(-1.0 / 3.0)).clamp(MIN_SHRINK, 0.9);
+                            (dt * f, format!("local error {e:.3e} times the tolerance (rtol = {:e})", self.params.rtol))
+                        }
+                    };
+                    if next < dt_min {
+                        let what = if controlled { "dt_max/2^20" } else { "dt_max/64" };
+                        let why = if controlled { "rejected" } else { "Newton failed" };
                         break Err(ArteryError::Solver {
                             time: self.time,
                             message: format!(
-                                "Newton failed with internal step {dt:e} s (smallest allowed {dt_min:e} s = dt_max/64): {msg}{}",
+                                "{why} with internal step {dt:e} s (smallest allowed {dt_min:e} s = {what}): {msg}{}",
                                 self.compression_note()
                             ),
                         });
                     }
-                    fail_cap = dt * 0.5;
+                    fail_cap = next;
+                    rejected_before = true;
+                    if controlled {
+                        self.h_next = Some(next);
+                    }
                 }
             }
         };
@@ -322,8 +409,10 @@ impl Artery {
     }
 
     /// One implicit step of size `dt` (s). On success the state, history and inflow integral are
-    /// updated; on failure nothing of `self` but the counters changes.
-    fn step(&mut self, work: &mut Work, dt: f64, p_u: f64, q_d: f64) -> Result<(), String> {
+    /// updated and the local error estimate is returned (error control; in units of the tolerance,
+    /// None when there is none: fixed steps, or the first two steps after a reset); on failure nothing
+    /// of `self` but the counters changes.
+    fn step(&mut self, work: &mut Work, dt: f64, p_u: f64, q_d: f64) -> Result<Option<f64>, StepRejection> {
         let sc = self.scales;
         let n = self.params.n_cells;
         let omega = match (&self.prev, self.last_h) {
@@ -368,6 +457,12 @@ impl Artery {
             }
             y[0][1] = p_u / sc.pressure - discrete::inlet_head(y[0][0]).0;
         }
+        // error control: keep the predictor (the quadratic through the last three states) to compare
+        let estimate = self.params.rtol > 0.0 && self.prev2.is_some() && self.prev_h.is_some() && self.prev.is_some();
+        if estimate {
+            work.pred.clear();
+            work.pred.extend_from_slice(&work.y);
+        }
         let mode = Mode::Dynamic { h: hs, a0, hist_u: &work.hist_u, hist_a: &work.hist_a, p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
         let key = (hs, a0);
         if (key.0 - work.jac_key.0).abs() > 1e-10 * hs || (key.1 - work.jac_key.1).abs() > 1e-10 {
@@ -392,22 +487,30 @@ impl Artery {
             let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])
                 + 0.5 * work.grid.dx * (a0 * r0 * r0 + work.hist_a[0]) / hs;
             if !((g_in - half_cell).abs() <= 1e3 * NEWTON_TOL * (1.0 + half_cell.abs())) {
-                return Err(format!(
+                return Err(StepRejection::Newton(format!(
                     "inlet flux inconsistent with the inlet half cell ({g_in:e} vs {half_cell:e}): Newton result not converged"
-                ));
+                )));
             }
         }
-        match its {
+        let c = match its {
             Ok(c) => {
                 self.stats.record_step_newton(&c);
-                self.stats.steps += 1;
-                self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(c.evals as u32);
+                c
             }
             Err(f) => {
                 self.stats.record_step_newton(&f.count);
-                return Err(f.message);
+                return Err(StepRejection::Newton(f.message));
             }
+        };
+        let err = if estimate { Some(self.local_error(work, dt)) } else { None };
+        if let Some(e) = err
+            && !(e <= 1.0)
+        {
+            return Err(StepRejection::ErrorTest(e));
         }
+        self.stats.steps += 1;
+        self.stats.max_iterations_per_step = self.stats.max_iterations_per_step.max(c.evals as u32);
+        self.stats.record_step_size(dt);
         // accept: rotate the history (prev2 <- prev <- current), reusing buffers
         let mut h = self.prev2.take().unwrap_or_else(|| History {
             u: vec![0.0; n + 1],
@@ -431,7 +534,29 @@ impl Artery {
         self.inflow_prev = self.inflow;
         self.inflow = inew;
         self.last_h = Some(dt);
-        Ok(())
+        Ok(err)
+    }
+
+    /// The local error estimate of the step just solved (in `work.y`, predictor in `work.pred`), in
+    /// units of the tolerance: the weighted RMS over all unknowns (solver units) of
+    /// C (y - y_pred), weights 1/(rtol |y| + atol). C = h/(a0 (h + h1 + h2) + h) is the variable-step
+    /// BDF2 error constant over that of the quadratic predictor (the two errors are y_ttt times
+    /// h^2 (h + h1)/(6 a0) and h (h + h1)(h + h1 + h2)/6, y_ttt the third time derivative), as in
+    /// DASSL and SUNDIALS IDA; with equal steps C = 2/11. Needs the two earlier step sizes.
+    fn local_error(&self, work: &Work, dt: f64) -> f64 {
+        let (Some(h1), Some(h2)) = (self.last_h, self.prev_h) else { return 0.0 };
+        let (a0, _, _) = bdf_coefficients(Some(dt / h1));
+        let c = dt / (a0 * (dt + h1 + h2) + dt);
+        let rtol = self.params.rtol;
+        let atol = self.params.atol_effective();
+        let mut sum = 0.0;
+        for (y, yp) in work.y.iter().zip(&work.pred) {
+            for k in 0..4 {
+                let e = c * (y[k] - yp[k]) / (rtol * y[k].abs() + atol);
+                sum += e * e;
+            }
+        }
+        (sum / (4 * work.y.len()) as f64).sqrt()
     }
 
     // ------------------------------------------------------------------ outputs
@@ -609,5 +734,42 @@ impl Artery {
                 Err(_) => f64::NAN,
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod error_control_tests {
+    use super::*;
+    use crate::units::MMHG;
+
+    /// Everything of the segment but the counters and the solver workspace, serialised.
+    fn state_bytes(a: &Artery) -> Vec<u8> {
+        let mut c = a.clone();
+        c.stats = SolverStats::default();
+        c.work = None;
+        postcard::to_stdvec(&c).unwrap()
+    }
+
+    #[test]
+    fn a_step_rejected_by_the_error_test_leaves_the_state_as_it_was() {
+        let p = ArteryParams { n_cells: 40, rtol: 1e-8, dt_max: 1e-2, ..ArteryParams::default() };
+        let mut a = Artery::new(p).unwrap();
+        a.equilibrate(90.0 * MMHG, 5e-5).unwrap();
+        for k in 0..10 {
+            a.advance(1e-4, (90.0 + 0.2 * k as f64) * MMHG, 5e-5).unwrap();
+        }
+        let before = state_bytes(&a);
+        let stats = a.stats();
+        let mut work = a.take_work();
+        // a 2 ms step that ends the rise (2000 mmHg/s) in a jump cannot pass rtol = 1e-8
+        match a.step(&mut work, 2e-3, 94.0 * MMHG, 5e-5) {
+            Err(StepRejection::ErrorTest(e)) => assert!(e > 1.0),
+            Err(StepRejection::Newton(m)) => panic!("wanted an error-test rejection, Newton failed: {m}"),
+            Ok(e) => panic!("wanted an error-test rejection, the step passed with {e:?}"),
+        }
+        a.work = Some(work);
+        assert_eq!(state_bytes(&a), before, "the rejected step changed the state");
+        assert_eq!(a.stats().steps, stats.steps);
+        assert!(a.stats().newton_iterations > stats.newton_iterations);
     }
 }

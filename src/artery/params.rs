@@ -7,7 +7,7 @@ use super::physics::{self, Material, Scales};
 
 /// Parameters of the segment, SI units. Field names follow the paper; errors name them by their FMI
 /// variable names (`c0`, `c1`, `c2`, `c3`, `R_star`, `L`, `L_star`, `rho`, `mu`, `n_cells`, `dt_max`,
-/// `c_s`, `x_star`, `sigma`, `input_ramp`, `eta_w`).
+/// `c_s`, `x_star`, `sigma`, `input_ramp`, `eta_w`, `rtol`, `atol`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ArteryParams {
     /// Zhou-Fung stiffness c0 (N/m); paper 2e5 dyn/cm = 200 N/m
@@ -50,6 +50,18 @@ pub struct ArteryParams {
     /// stented and unstented coupled runs, measured: docs/artery-numerics.md section 11.
     #[serde(default)]
     pub eta_w: f64,
+    /// Relative tolerance of the error-controlled time stepping, not in the paper. 0 (default):
+    /// fixed internal steps of dt_max as in the paper (a communication step of h is
+    /// ceil(h/dt_max) equal steps). > 0: the variable-step BDF2 controls its local error
+    /// (predictor-corrector estimate, weighted RMS over all unknowns in the solver's units) to
+    /// rtol |y| + atol, dt_max stays the largest step. docs/artery-numerics.md section 12.
+    #[serde(default)]
+    pub rtol: f64,
+    /// Absolute tolerance of the error control, in the solver's units (velocity in units of
+    /// sqrt(c0/(rho R*)), pressure of c0/R*, R and S of R*: the unknowns are O(1) there).
+    /// 0 (default): equal to rtol. Only with rtol > 0.
+    #[serde(default)]
+    pub atol: f64,
 }
 
 impl Default for ArteryParams {
@@ -71,6 +83,8 @@ impl Default for ArteryParams {
             sigma: 0.01,
             input_ramp: 1.0,
             eta_w: 0.0,
+            rtol: 0.0,
+            atol: 0.0,
         }
     }
 }
@@ -98,6 +112,8 @@ impl ArteryParams {
             ("sigma", self.sigma),
             ("input_ramp", self.input_ramp),
             ("eta_w", self.eta_w),
+            ("rtol", self.rtol),
+            ("atol", self.atol),
         ];
         for (name, v) in reals {
             if !v.is_finite() {
@@ -132,6 +148,18 @@ impl ArteryParams {
         if !(self.eta_w >= 0.0) {
             return Err(perr("eta_w", format!("must be >= 0, is {} s", self.eta_w)));
         }
+        if !(self.rtol >= 0.0 && self.rtol <= 0.1) {
+            return Err(perr("rtol", format!("must lie in [0, 0.1] (0: fixed steps of dt_max), is {}", self.rtol)));
+        }
+        if !(self.atol >= 0.0 && self.atol <= 0.1) {
+            return Err(perr("atol", format!("must lie in [0, 0.1] (0: equal to rtol), is {}", self.atol)));
+        }
+        if self.atol > 0.0 && self.rtol == 0.0 {
+            return Err(perr(
+                "atol",
+                format!("is {} but rtol is 0 (fixed steps): the absolute tolerance is used only with error control (rtol > 0)", self.atol),
+            ));
+        }
         if !(self.mu >= 0.0) {
             return Err(perr("mu", format!("must be >= 0, is {} Pa s", self.mu)));
         }
@@ -149,6 +177,11 @@ impl ArteryParams {
             return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, is {} m", self.length, self.x_star)));
         }
         Ok(())
+    }
+
+    /// The absolute tolerance of the error control: `atol`, or `rtol` when `atol` is 0.
+    pub fn atol_effective(&self) -> f64 {
+        if self.atol > 0.0 { self.atol } else { self.rtol }
     }
 
     /// The solver's unit scales for these parameters.

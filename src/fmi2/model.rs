@@ -274,4 +274,7 @@ pub trait CoSimModel: Clone + Serialize + DeserializeOwned + 'static {
     fn get_output_derivative(&mut self, vr: u32) -> Result<f64, String> {
         Err(format!("no output derivative for the Real variable with value reference {vr}"))
     }
+    /// fmi2SetupExperiment's tolerance (`Some` when toleranceDefined; finite and > 0, the layer
+    /// refuses others): a model with error control may use it. Ignored by default.
+    fn set_experiment_tolerance(&mut self, _tolerance: Option<f64>) {}
 }

@@ -13,7 +13,10 @@ use super::units;
 /// Log categories understood by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logEvents", "Valve openings and closings, step rejections and Newton trouble, a run summary at fmi2Terminate"),
-    ("logStatusWarning", "Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used)"),
+    (
+        "logStatusWarning",
+        "Warnings: input derivatives of order 2 or higher, which are ignored (only first-order ones are used); a defined fmi2SetupExperiment tolerance that is not > 0, which is ignored",
+    ),
     ("logStatusDiscard", "Steps that could not be completed"),
     ("logStatusError", "Errors (always logged)"),
 ];

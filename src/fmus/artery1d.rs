@@ -89,6 +89,22 @@ pub const PARAMS: &[ParamSpec<Settings>] = &[
         Some("ms"),
         "Within a communication step the inputs move linearly from their previous values to the new ones over min(input_ramp, h); 0: held constant. Equal to holding them for h <= dt_max. An input given a derivative (fmi2SetRealInputDerivatives) follows u + u' s over the step instead"
     ),
+    ParamSpec::<Settings> {
+        name: "rtol",
+        unit: "1",
+        display: None,
+        description: "Relative tolerance of the error-controlled internal time stepping (variable-step BDF2, local error estimated from the predictor, dt_max the largest step); 0: fixed internal steps of dt_max, as in the paper. While it is not set, the tolerance of fmi2SetupExperiment is used when the importer gives one",
+        get: |s| s.rtol_resolved(),
+        set: |s, v| s.rtol = Some(v),
+    },
+    real_param!(
+        Settings,
+        |s| s.params.atol,
+        "atol",
+        "1",
+        None,
+        "Absolute tolerance of the error control in the solver's units (velocity in sqrt(c0/(rho R_star)), pressure in c0/R_star, R and S in R_star); 0: equal to rtol"
+    ),
     real_param!(
         Settings,
         |s| s.params.eta_w,
@@ -118,12 +134,18 @@ pub struct Settings {
     pub n_cells: i32,
     /// `c_s` once set; until then it follows `c0` (the default is no stent, whatever c0 is).
     pub c_s: Option<f64>,
+    /// `rtol` once set; until then the tolerance of fmi2SetupExperiment if any, else 0 (fixed steps).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// The tolerance of fmi2SetupExperiment (when the importer gives one).
+    #[serde(default)]
+    pub experiment_tolerance: Option<f64>,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         let params = ArteryParams::default();
-        Settings { n_cells: i32::try_from(params.n_cells).unwrap_or(i32::MAX), params, c_s: None }
+        Settings { n_cells: i32::try_from(params.n_cells).unwrap_or(i32::MAX), params, c_s: None, rtol: None, experiment_tolerance: None }
     }
 }
 
@@ -136,7 +158,13 @@ impl Settings {
         let mut p = self.params.clone();
         p.n_cells = self.n_cells as usize;
         p.c_s = self.c_s.unwrap_or(p.c0);
+        p.rtol = self.rtol_resolved();
         Ok(p)
+    }
+
+    /// The relative tolerance in force: `rtol` if set, else the experiment's tolerance, else 0.
+    pub fn rtol_resolved(&self) -> f64 {
+        self.rtol.or(self.experiment_tolerance).unwrap_or(self.params.rtol)
     }
 }
 
@@ -287,14 +315,27 @@ impl CoSimModel for Artery1D {
         std::mem::take(&mut self.log)
     }
 
+    fn set_experiment_tolerance(&mut self, tolerance: Option<f64>) {
+        self.settings.experiment_tolerance = tolerance;
+        if let (Some(t), None) = (tolerance, self.settings.rtol) {
+            self.log.push(LogEvent::event(format!(
+                "fmi2SetupExperiment gives the tolerance {t}: error-controlled internal steps with rtol = {t} (set rtol = 0 for the paper's fixed steps of dt_max)"
+            )));
+        }
+    }
+
     fn terminate(&mut self) {
         let Some(a) = &self.model else { return };
         let s = a.stats();
         self.log.push(LogEvent::event(format!(
-            "summary at t = {} s: {} internal steps, {} rejected, {} Newton iterations ({:.2} a step, at most {} in one), {} Jacobian factorisations; static equilibrium: {} Newton iterations",
+            "summary at t = {} s: {} internal steps ({}), {} rejected ({} by the error test), step {:e} s to {:e} s, {} Newton iterations ({:.2} a step, at most {} in one), {} Jacobian factorisations; static equilibrium: {} Newton iterations",
             a.time(),
             s.steps,
+            if a.params().rtol > 0.0 { format!("error control, rtol = {}, atol = {}", a.params().rtol, a.params().atol_effective()) } else { format!("fixed, dt_max = {} s", a.params().dt_max) },
             s.rejected_steps,
+            s.error_test_failures,
+            s.smallest_step,
+            s.largest_step,
             s.newton_iterations,
             s.newton_iterations as f64 / s.steps.max(1) as f64,
             s.max_iterations_per_step,

@@ -159,8 +159,8 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
 /// FMI 2.0 contract.
 pub unsafe fn setup_experiment<M: CoSimModel>(
     c: fmi2Component,
-    _tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
@@ -179,11 +179,25 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
         } else {
             None
         };
+        // a defined tolerance that is not a tolerance is ignored with a warning (some importers
+        // always define one), a valid one goes to the model
+        let mut status = fmi2Status_fmi2OK;
+        let tolerance = match (tolerance_defined != 0, tolerance) {
+            (true, t) if t.is_finite() && t > 0.0 => Some(t),
+            (true, t) => {
+                let msg = format!("{}: toleranceDefined with tolerance {t}, which is not > 0: ignored", inst.function);
+                inst.log(fmi2Status_fmi2Warning, "logStatusWarning", &msg);
+                status = fmi2Status_fmi2Warning;
+                None
+            }
+            (false, _) => None,
+        };
+        inst.core.model.set_experiment_tolerance(tolerance);
         inst.core.start_time = start_time;
         inst.core.stop_time = stop;
         inst.core.time = start_time;
         inst.core.last_successful_time = start_time;
-        Ok(fmi2Status_fmi2OK)
+        Ok(status)
     })
 }
 
