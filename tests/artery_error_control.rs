@@ -111,3 +111,58 @@ fn fixed_steps_take_no_estimate_and_tolerances_are_checked() {
         assert!(e.contains(&format!("invalid parameter {what}")), "{e}");
     }
 }
+
+mod fmi_support;
+
+/// fmi2SetupExperiment's tolerance reaches the FMU's error control while `rtol` is not set; a set
+/// `rtol` wins; a defined tolerance that is not > 0 is ignored with fmi2Warning.
+#[test]
+fn the_experiment_tolerance_drives_the_error_control_of_the_fmu() {
+    use artery_cosim::fmi_sys::fmi2::*;
+    use artery_cosim::fmi2::CoSimModel;
+    use artery_cosim::fmi2::export as e;
+    use artery_cosim::fmus::Artery1D;
+    let guid = std::ffi::CString::new(Artery1D::info().guid).unwrap();
+    let vr = |n: &str| Artery1D::info().by_name(n).unwrap().value_reference;
+    let get = |c: fmi2Component, n: &str| {
+        let mut v = f64::NAN;
+        unsafe { assert_eq!(e::get_real::<Artery1D>(c, &vr(n), 1, &mut v), fmi2Status_fmi2OK) };
+        v
+    };
+    // (toleranceDefined, tolerance, rtol set before, expected status, expected rtol)
+    for (defined, tol, set, status, want) in [
+        (1, 1e-6, None, fmi2Status_fmi2OK, 1e-6),
+        (1, 1e-6, Some(0.0), fmi2Status_fmi2OK, 0.0),
+        (1, 1e-6, Some(1e-7), fmi2Status_fmi2OK, 1e-7),
+        (0, 1e-6, None, fmi2Status_fmi2OK, 0.0),
+        (1, 0.0, None, fmi2Status_fmi2Warning, 0.0),
+        (1, f64::NAN, None, fmi2Status_fmi2Warning, 0.0),
+    ] {
+        let c = fmi_support::instantiate::<Artery1D>(c"tol", &guid, true);
+        if let Some(r) = set {
+            unsafe { assert_eq!(e::set_real::<Artery1D>(c, &vr("rtol"), 1, &r), fmi2Status_fmi2OK) };
+        }
+        unsafe { assert_eq!(e::setup_experiment::<Artery1D>(c, defined, tol, 0.0, 0, 0.0), status, "tolerance {tol} defined {defined}") };
+        let n: i32 = 20;
+        unsafe {
+            assert_eq!(
+                e::set_integer::<Artery1D>(c, &Artery1D::info().by_name("n_cells").unwrap().value_reference, 1, &n),
+                fmi2Status_fmi2OK
+            );
+            assert_eq!(e::enter_initialization_mode::<Artery1D>(c), fmi2Status_fmi2OK);
+        }
+        assert_eq!(get(c, "rtol"), want, "tolerance {tol} defined {defined}, rtol set {set:?}");
+        unsafe {
+            assert_eq!(e::exit_initialization_mode::<Artery1D>(c), fmi2Status_fmi2OK);
+            assert_eq!(e::do_step::<Artery1D>(c, 0.0, 1e-3), fmi2Status_fmi2OK);
+            assert_eq!(e::terminate::<Artery1D>(c), fmi2Status_fmi2OK);
+            e::free_instance::<Artery1D>(c);
+        }
+    }
+    assert!(fmi_support::log_contains("error-controlled internal steps with rtol = 0.000001"));
+    // the run used it: the summaries at fmi2Terminate
+    assert!(fmi_support::log_contains("internal steps (error control, rtol = 0.000001, atol = 0.000001)"));
+    assert!(fmi_support::log_contains("internal steps (error control, rtol = 0.0000001, atol = 0.0000001)"));
+    assert!(fmi_support::log_contains("internal steps (fixed, dt_max = 0.0001 s)"));
+    assert!(fmi_support::log_contains("toleranceDefined with tolerance 0, which is not > 0: ignored"));
+}
