@@ -1,0 +1,268 @@
+//! Work-precision of the default coupled case (issue 10, item 3): Circulation0D + Artery1D with the
+//! default parameters, error of the last beat's mid-length waveforms against a converged periodic
+//! reference, against the wall time of the run that produced them, for fixed grids (n cells, internal
+//! step dt = communication step H) and for error-controlled internal steps (rtol) at a larger
+//! communication step. As SciML's work-precision diagrams: each row is one setting, its error and its
+//! cost.
+//!
+//! Error: max over the last beat of |y - y_ref| / peak-to-peak of y_ref, on the reference's time
+//! points (the run resampled linearly), for p_mid, R_mid, u_mid and Q_u. The reference: n = 1600,
+//! dt = H = 2.5e-5 s, run until its beat-to-beat change is below 1e-6 (cached in
+//! target/work-precision/; its beat-to-beat change is printed). Each run is its own whole job: the
+//! beats it needs to be periodic (plain stepping: WP_BEATS beats, default 10, the default run's
+//! length) and the wall time of all of them; the table prints the run's own last beat-to-beat change,
+//! which bounds how far its last beat is from its periodic state.
+//!
+//! `cargo bench --bench work_precision` (needs `scripts/build-fmus.sh` first; about 15 min with the
+//! reference, which is cached). Environment: WP_QUICK=1 (a few rows), WP_BEATS (beats a run),
+//! WP_REF_N, WP_REF_DT, WP_REF_BEATS (the reference), WP_FIXED (n:dt,n:dt,... instead of the grid),
+//! WP_RTOL (n:H:rtol,... instead of the tolerance rows). The table and the figure: docs/results.md.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use artery_cosim::cosim::{Master, RunOptions, System, SystemSpec, logging};
+
+const PERIOD: f64 = 0.8;
+const SIGNALS: [&str; 4] = ["artery.p_mid", "artery.R_mid", "artery.u_mid", "artery.Q_u"];
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+}
+
+fn env_f64(k: &str) -> Option<f64> {
+    std::env::var(k).ok().and_then(|v| v.parse().ok())
+}
+
+/// One setting of the coupled run.
+#[derive(Clone, Debug)]
+struct Case {
+    n: i64,
+    /// communication step (s)
+    h: f64,
+    /// the segment's dt_max (s)
+    dt_max: f64,
+    /// the segment's rtol (0: fixed internal steps of dt_max)
+    rtol: f64,
+    beats: usize,
+}
+
+impl Case {
+    fn label(&self) -> String {
+        if self.rtol > 0.0 {
+            format!("n = {}, rtol = {:.0e}, H = {:.0e} s", self.n, self.rtol, self.h)
+        } else {
+            format!("n = {}, dt = H = {:.1e} s", self.n, self.h)
+        }
+    }
+}
+
+/// A run's recorded time and the four signals.
+struct Outcome {
+    time: Vec<f64>,
+    y: [Vec<f64>; 4],
+    wall: f64,
+    failure: Option<String>,
+}
+
+fn run(c: &Case) -> Outcome {
+    let d = target_dir().join("fmu");
+    let mut sets = vec![format!("artery.n_cells={}", c.n), format!("artery.dt_max={:e}", c.dt_max)];
+    if c.rtol > 0.0 {
+        sets.push(format!("artery.rtol={:e}", c.rtol));
+    }
+    let spec = SystemSpec {
+        fmus: vec![("circulation".into(), d.join("Circulation0D.fmu")), ("artery".into(), d.join("Artery1D.fmu"))],
+        sets: sets.into_iter().map(|s| (s, "bench".to_string())).collect(),
+        ..SystemSpec::default()
+    };
+    let fail = |e: String| Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: Some(e) };
+    let system = match System::build(&spec) {
+        Ok(s) => s,
+        Err(e) => return fail(e.to_string()),
+    };
+    let opts = RunOptions { stop: c.beats as f64 * PERIOD, step: c.h, record: Some(vec![SIGNALS.join(",")]), ..RunOptions::default() };
+    let t0 = Instant::now();
+    let mut m = match Master::new(system, opts) {
+        Ok(m) => m,
+        Err(e) => return fail(e.to_string()),
+    };
+    let mut csv: Vec<u8> = Vec::new();
+    let r = m.run(&mut csv, "memory");
+    let wall = t0.elapsed().as_secs_f64();
+    let mut o = parse(&String::from_utf8_lossy(&csv));
+    o.wall = wall;
+    if let Err(e) = r {
+        o.failure = Some(e.to_string().chars().take(100).collect());
+    }
+    o
+}
+
+fn parse(text: &str) -> Outcome {
+    let mut o = Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: None };
+    for line in text.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+        if f.len() == 5 {
+            o.time.push(f[0]);
+            for k in 0..4 {
+                o.y[k].push(f[k + 1]);
+            }
+        }
+    }
+    o
+}
+
+fn write_csv(o: &Outcome, path: &Path) {
+    let mut s = format!("time,{}\n", SIGNALS.join(","));
+    for i in 0..o.time.len() {
+        s.push_str(&format!("{:e},{:e},{:e},{:e},{:e}\n", o.time[i], o.y[0][i], o.y[1][i], o.y[2][i], o.y[3][i]));
+    }
+    std::fs::write(path, s).expect("write the reference");
+}
+
+fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
+    let i = t.partition_point(|&v| v < x);
+    if i == 0 {
+        return y[0];
+    }
+    if i >= t.len() {
+        return y[t.len() - 1];
+    }
+    let w = (x - t[i - 1]) / (t[i] - t[i - 1]);
+    y[i - 1] + w * (y[i] - y[i - 1])
+}
+
+/// max |a - b| / peak-to-peak of b over b's beat [t_b, t_b + PERIOD], a's beat starting at t_a
+/// (each signal).
+fn beat_error(a: &Outcome, t_a: f64, b: &Outcome, t_b: f64) -> [f64; 4] {
+    let mut out = [0.0; 4];
+    for (k, e) in out.iter_mut().enumerate() {
+        let (mut lo, mut hi, mut worst) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for (i, &t) in b.time.iter().enumerate() {
+            if t < t_b - 1e-9 || t > t_b + PERIOD + 1e-9 {
+                continue;
+            }
+            let r = b.y[k][i];
+            lo = lo.min(r);
+            hi = hi.max(r);
+            worst = worst.max((interp(&a.time, &a.y[k], t - t_b + t_a) - r).abs());
+        }
+        *e = worst / (hi - lo);
+    }
+    out
+}
+
+fn last_beat_start(o: &Outcome) -> f64 {
+    let t_end = o.time.last().copied().unwrap_or(0.0);
+    ((t_end / PERIOD).round() - 1.0) * PERIOD
+}
+
+/// The run's own beat-to-beat change: its last beat against the one before (max over the signals).
+fn beat_change(o: &Outcome) -> f64 {
+    let t = last_beat_start(o);
+    beat_error(o, t - PERIOD, o, t).into_iter().fold(0.0, f64::max)
+}
+
+fn reference() -> Outcome {
+    let n = env_f64("WP_REF_N").unwrap_or(1600.0) as i64;
+    let dt = env_f64("WP_REF_DT").unwrap_or(2.5e-5);
+    let beats = env_f64("WP_REF_BEATS").unwrap_or(60.0) as usize;
+    let dir = target_dir().join("work-precision");
+    std::fs::create_dir_all(&dir).expect("target/work-precision");
+    let path = dir.join(format!("reference-n{n}-dt{dt:e}-beats{beats}.csv"));
+    let case = Case { n, h: dt, dt_max: dt, rtol: 0.0, beats };
+    let o = if let Ok(text) = std::fs::read_to_string(&path) {
+        println!("reference {} ({beats} beats): cached in {}", case.label(), path.display());
+        parse(&text)
+    } else {
+        println!("reference {} ({beats} beats): running (cached afterwards in {})", case.label(), path.display());
+        let o = run(&case);
+        if let Some(f) = &o.failure {
+            panic!("reference run failed: {f}");
+        }
+        println!("reference: {:.1} s wall", o.wall);
+        // keep the last two beats only
+        let t0 = last_beat_start(&o) - PERIOD - 1e-9;
+        let keep: Vec<usize> = (0..o.time.len()).filter(|&i| o.time[i] >= t0).collect();
+        let cut = Outcome {
+            time: keep.iter().map(|&i| o.time[i]).collect(),
+            y: std::array::from_fn(|k| keep.iter().map(|&i| o.y[k][i]).collect()),
+            wall: o.wall,
+            failure: None,
+        };
+        write_csv(&cut, &path);
+        cut
+    };
+    let change = beat_change(&o);
+    println!(
+        "reference beat-to-beat change (max over p_mid, R_mid, u_mid, Q_u): {change:.2e}{}",
+        if change > 1e-6 { "  ** not periodic to 1e-6 **" } else { "" }
+    );
+    o
+}
+
+fn parse_list(var: &str) -> Option<Vec<Vec<f64>>> {
+    let v = std::env::var(var).ok()?;
+    Some(v.split(',').map(|item| item.split(':').filter_map(|x| x.parse().ok()).collect()).collect())
+}
+
+fn main() {
+    logging::init(false, true);
+    let d = target_dir().join("fmu");
+    if !d.join("Artery1D.fmu").exists() || !d.join("Circulation0D.fmu").exists() {
+        eprintln!("work_precision bench: build the FMUs first (bash scripts/build-fmus.sh); looked in {}", d.display());
+        std::process::exit(1);
+    }
+    let quick = std::env::var("WP_QUICK").is_ok_and(|v| v == "1");
+    let beats = env_f64("WP_BEATS").unwrap_or(10.0) as usize;
+    let reference = reference();
+    let t_ref = last_beat_start(&reference);
+    let mut cases = Vec::new();
+    match parse_list("WP_FIXED") {
+        Some(l) => cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: 0.0, beats })),
+        None => {
+            let ns: &[i64] = if quick { &[50, 100, 200] } else { &[50, 100, 200, 400, 800, 1600] };
+            let dts: &[f64] = if quick { &[1e-4, 4e-4] } else { &[5e-5, 1e-4, 2e-4, 4e-4, 8e-4] };
+            for &n in ns {
+                for &dt in dts {
+                    cases.push(Case { n, h: dt, dt_max: dt, rtol: 0.0, beats });
+                }
+            }
+        }
+    }
+    match parse_list("WP_RTOL") {
+        Some(l) => cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: v[2], beats })),
+        None => {
+            let ns: &[i64] = if quick { &[100] } else { &[100, 400] };
+            let tols: &[f64] = if quick { &[1e-6, 1e-8] } else { &[1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9] };
+            for &n in ns {
+                for &rtol in tols {
+                    cases.push(Case { n, h: 1e-3, dt_max: 1e-3, rtol, beats });
+                }
+            }
+        }
+    }
+    println!("# work-precision: Circulation0D + Artery1D, default parameters, {beats} beats a run (gauss-seidel, extrapolated inputs)");
+    println!("# error: max |y - y_ref| over the last beat / peak-to-peak of y_ref; x real time = simulated s / wall s; 0D side included");
+    println!("| setting | p_mid | R_mid | u_mid | Q_u | own beat-to-beat change | wall (s) | x real time |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for c in &cases {
+        let o = run(c);
+        if let Some(f) = &o.failure {
+            println!("| {} | - | - | - | - | - | {:.2} | failed: {f} |", c.label(), o.wall);
+            continue;
+        }
+        let e = beat_error(&o, last_beat_start(&o), &reference, t_ref);
+        println!(
+            "| {} | {:.1e} | {:.1e} | {:.1e} | {:.1e} | {:.1e} | {:.2} | {:.1} |",
+            c.label(),
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            beat_change(&o),
+            o.wall,
+            c.beats as f64 * PERIOD / o.wall
+        );
+    }
+}
