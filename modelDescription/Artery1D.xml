@@ -130,6 +130,34 @@
     <ScalarVariable name="n_cells" valueReference="0" causality="parameter" variability="fixed" description="Number n of grid cells (n + 1 nodes)">
       <Integer start="800" min="4"/>
     </ScalarVariable>
+    <!-- 28 -->
+    <ScalarVariable name="solver_steps" valueReference="26" causality="local" variability="discrete" description="Accepted internal time steps">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 29 -->
+    <ScalarVariable name="solver_rejected_steps" valueReference="27" causality="local" variability="discrete" description="Rejected internal steps (Newton failures and error-test failures), each retried shorter">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 30 -->
+    <ScalarVariable name="solver_error_test_failures" valueReference="28" causality="local" variability="discrete" description="Internal steps rejected by the local error test (rtol &gt; 0)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 31 -->
+    <ScalarVariable name="solver_newton_iterations" valueReference="29" causality="local" variability="discrete" description="Newton iterations of the time steps (residual evaluations)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="solver_jacobians" valueReference="30" causality="local" variability="discrete" description="Jacobian evaluations and factorisations">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="solver_smallest_step" valueReference="31" causality="local" variability="discrete" description="Smallest accepted internal step (0 before the first)">
+      <Real unit="s" displayUnit="ms"/>
+    </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="solver_largest_step" valueReference="32" causality="local" variability="discrete" description="Largest accepted internal step (0 before the first)">
+      <Real unit="s" displayUnit="ms"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

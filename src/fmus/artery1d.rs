@@ -16,7 +16,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::artery::{Artery, ArteryError, ArteryParams, SolverStats};
-use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, output, real_param};
+use crate::fmi2::Variability;
+use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, locals, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
 use crate::fmus::InputSlopes;
 use crate::units::MMHG;
@@ -123,7 +124,54 @@ pub const INTS: &[IntParamSpec<Settings>] = &[IntParamSpec {
     set: |s, v| s.n_cells = v,
 }];
 
-/// Every variable of the FMU.
+/// The solver's counters since initialisation (cumulative), as Real local variables (discrete:
+/// they change at steps), after every other Real; also in the summary at fmi2Terminate.
+pub const STATS: &[OutputSpec<Artery>] = &[
+    output!(Artery, |a| a.stats().steps as f64, "solver_steps", "1", None, "Accepted internal time steps"),
+    output!(
+        Artery,
+        |a| a.stats().rejected_steps as f64,
+        "solver_rejected_steps",
+        "1",
+        None,
+        "Rejected internal steps (Newton failures and error-test failures), each retried shorter"
+    ),
+    output!(
+        Artery,
+        |a| a.stats().error_test_failures as f64,
+        "solver_error_test_failures",
+        "1",
+        None,
+        "Internal steps rejected by the local error test (rtol > 0)"
+    ),
+    output!(
+        Artery,
+        |a| a.stats().newton_iterations as f64,
+        "solver_newton_iterations",
+        "1",
+        None,
+        "Newton iterations of the time steps (residual evaluations)"
+    ),
+    output!(Artery, |a| a.stats().jacobians as f64, "solver_jacobians", "1", None, "Jacobian evaluations and factorisations"),
+    output!(
+        Artery,
+        |a| a.stats().smallest_step,
+        "solver_smallest_step",
+        "s",
+        Some("ms"),
+        "Smallest accepted internal step (0 before the first)"
+    ),
+    output!(
+        Artery,
+        |a| a.stats().largest_step,
+        "solver_largest_step",
+        "s",
+        Some("ms"),
+        "Largest accepted internal step (0 before the first)"
+    ),
+];
+
+/// Every variable of the FMU (but the [`STATS`] locals).
 pub const TABLES: Tables<Settings, Artery> = Tables { inputs: INPUTS, outputs: OUTPUTS, reals: PARAMS, ints: INTS, bools: &[] };
 
 /// Parameters of the FMU: the model's own, with the two that FMI sees differently.
@@ -239,7 +287,14 @@ impl CoSimModel for Artery1D {
             // 10 beats of the partner's 0.8 s cycle, as the other two FMUs, at the internal step dt_max
             // (the paper's coupling step): docs/fmus.md
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 8.0, step_size: defaults.params.dt_max, tolerance: None },
-            variables: TABLES.variables(&[P_U_START, 0.0], &defaults),
+            variables: {
+                let mut v = TABLES.variables(&[P_U_START, 0.0], &defaults);
+                v.extend(locals(STATS, TABLES.n_reals()).into_iter().map(|mut l| {
+                    l.variability = Variability::Discrete;
+                    l
+                }));
+                v
+            },
             capabilities: Capabilities::FIRST_ORDER,
         }
     }
@@ -256,6 +311,9 @@ impl CoSimModel for Artery1D {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        if let Some(l) = vr.checked_sub(TABLES.n_reals()).and_then(|i| STATS.get(i as usize)) {
+            return Ok((l.get)(self.model.as_ref().ok_or("the segment is not initialised")?));
+        }
         TABLES.get_real(vr, &self.inputs, self.model.as_ref(), &self.settings)
     }
 

@@ -80,6 +80,9 @@ def test_simulate_fmu_with_an_input_signal():
         ({"rho": -1.0}, "rho"),
         ({"L_star": 0.0}, "L_star"),
         ({"sigma": 0.0}, "sigma"),
+        ({"rtol": -1e-3}, "rtol"),
+        ({"rtol": 0.5}, "rtol"),
+        ({"atol": 1e-3}, "atol"),  # an absolute tolerance without error control
     ],
 )
 def test_bad_parameters_are_refused_naming_them(values, name):
@@ -126,3 +129,36 @@ def test_c_s_follows_c0_until_it_is_set():
     assert v.get("R_mid") < 0.9 * u.get("R_mid")  # the stent stiffens the middle
     u.free()
     v.free()
+
+
+def test_error_control_through_fmpy_and_its_statistics():
+    """rtol > 0: the solver's counters (local variables) show a controlled run, with larger
+    internal steps than dt_max = 1e-4 would allow at fixed steps, and it agrees with the fixed-step
+    run to the accuracy the tolerance gives (docs/artery-numerics.md section 12)."""
+    t = np.linspace(0, 0.4, 401)
+    p_u = (80 + 40 * np.sin(np.pi * np.clip(t / 0.3, 0, 1)) ** 2) * MMHG
+    signal = np.array(list(zip(t, p_u, np.full_like(t, 80e-6))), dtype=[("time", float), ("p_u", float), ("Q_d", float)])
+    stats = ["solver_steps", "solver_rejected_steps", "solver_error_test_failures", "solver_smallest_step", "solver_largest_step"]
+    runs = {}
+    for rtol, dt_max in [(0.0, 1e-4), (1e-7, 1e-3)]:
+        runs[rtol] = simulate_fmu(
+            fmu_path("Artery1D"),
+            start_values={"n_cells": 60, "p_u": float(p_u[0]), "Q_d": 80e-6, "rtol": rtol, "dt_max": dt_max},
+            input=signal,
+            stop_time=0.4,
+            output_interval=1e-3,
+            output=["p_mid", *stats],
+        )
+    fixed, controlled = runs[0.0], runs[1e-7]
+    assert fixed["solver_steps"][-1] == pytest.approx(4000)
+    assert fixed["solver_error_test_failures"][-1] == 0
+    assert fixed["solver_smallest_step"][-1] == pytest.approx(1e-4) and fixed["solver_largest_step"][-1] == pytest.approx(1e-4)
+    # one step at most a communication step of 1 ms; the controller takes longer steps than 1e-4 s
+    assert controlled["solver_largest_step"][-1] > 2e-4
+    assert controlled["solver_steps"][-1] < 0.5 * fixed["solver_steps"][-1]
+    assert np.all(np.diff(controlled["solver_steps"]) >= 1)
+    err = np.max(np.abs(controlled["p_mid"] - fixed["p_mid"])) / np.ptp(fixed["p_mid"])
+    print(
+        f"controlled: {controlled['solver_steps'][-1]:.0f} steps ({controlled['solver_error_test_failures'][-1]:.0f} rejected), error {err:.2e}"
+    )
+    assert err < 5e-3
