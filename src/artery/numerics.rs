@@ -85,18 +85,29 @@ impl BlockTridiag {
     }
 
     /// Solve with the factors of [`BlockTridiag::factor`]; `b` (one vector a row) is overwritten by the solution.
+    ///
+    /// Both sweeps are a chain of dependent 4x4 mat-vecs (row i needs row i - 1, resp. i + 1), so
+    /// their cost is the latency of that chain: the carried vector is kept in a local (registers)
+    /// rather than re-read from `b`, which would put a store-to-load forwarding on the chain of every
+    /// row. The arithmetic (and its order) is that of `b[i] -= lower[i] * b[i-1]; b[i] = diag[i] * b[i]`.
     pub fn solve_factored(&self, b: &mut [Vector4<f64>]) -> bool {
         let n = self.rows();
-        for i in 0..n {
-            if i > 0 {
-                let prev = b[i - 1];
-                b[i] -= self.lower[i] * prev;
-            }
-            b[i] = self.diag[i] * b[i];
+        assert_eq!(b.len(), n, "solve_factored: one right-hand side vector a row");
+        if n == 0 {
+            return true;
         }
-        for i in (0..n.saturating_sub(1)).rev() {
-            let next = b[i + 1];
-            b[i] -= self.upper[i] * next;
+        // forward: x_i = diag[i] (b_i - lower[i] x_{i-1})
+        let mut prev = self.diag[0] * b[0];
+        b[0] = prev;
+        for ((bi, l), d) in b[1..].iter_mut().zip(&self.lower[1..]).zip(&self.diag[1..]) {
+            prev = d * (*bi - l * prev);
+            *bi = prev;
+        }
+        // backward: x_i -= upper[i] x_{i+1}
+        let mut next = prev;
+        for (bi, u) in b[..n - 1].iter_mut().zip(&self.upper[..n - 1]).rev() {
+            next = *bi - u * next;
+            *bi = next;
         }
         b.iter().all(|v| v.iter().all(|x| x.is_finite()))
     }
