@@ -146,9 +146,14 @@ impl NewtonWork {
         let NewtonOptions { max_evals, tol, reuse } = *opt;
         let mut count = NewtonCount::default();
         let m = y.len();
+        // every entry of the three vectors is written before it is read (d and dbar by `correction`,
+        // trial from y and d), so they are only sized here, not cleared: zeroing them was three
+        // memsets of the whole state a solve
         for v in [&mut s.d, &mut s.dbar, &mut s.trial] {
-            v.clear();
-            v.resize(m, Vector4::zeros());
+            if v.len() != m {
+                v.clear();
+                v.resize(m, Vector4::zeros());
+            }
         }
         let fail = |count: NewtonCount, message: String| NewtonFailure { count, message };
         let mut fresh = !self.factored || !reuse;
