@@ -16,7 +16,7 @@
 //! balance (Bernoulli with trapezoidal Poiseuille friction) between nodes i-1 and i (row 1).
 
 use super::numerics::BlockTridiag;
-use super::physics::{Material, stretches, tensions};
+use super::physics::{Material, stretches, tensions, tensions_only};
 use nalgebra::{Matrix4, Vector4};
 use std::f64::consts::PI;
 
@@ -236,8 +236,12 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
 pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
     let n = g.n;
     mids.clear();
-    for j in 0..n {
-        mids.push(midpoint(&y[j], &y[j + 1], g.dx, g.c_mid[j], &g.mat, jac)?);
+    if jac {
+        for j in 0..n {
+            mids.push(midpoint(&y[j], &y[j + 1], g.dx, g.c_mid[j], &g.mat, true)?);
+        }
+    } else {
+        mid_tensions_only(g, y, mids)?;
     }
     let eta = g.eta_w;
     if eta > 0.0
@@ -253,6 +257,35 @@ pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid
                 m.g2[2] += eta * 0.5 * db;
             }
         }
+    }
+    Ok(())
+}
+
+/// The residual-only part of [`mid_tensions`] (no gradients): [`midpoint`] with `grad = false`,
+/// written out so that the tension derivatives of [`tensions`] are not computed (a simplified Newton
+/// iteration assembles the residual alone almost always: the Jacobian is kept). Same operations as
+/// [`midpoint`], so the same T1, T2 bit for bit. It checks the finiteness of T1 and T2, the values it
+/// uses (the derivatives are checked where they are computed, with the Jacobian). Any failed check
+/// is handed to [`midpoint`], which makes the error message.
+fn mid_tensions_only(g: &Grid, y: &[Vector4<f64>], mids: &mut Vec<Mid>) -> Result<(), String> {
+    let idx = 1.0 / g.dx;
+    for (j, (w, &c)) in y.windows(2).zip(&g.c_mid).enumerate() {
+        let (ya, yb) = (&w[0], &w[1]);
+        let rm = 0.5 * (ya[R] + yb[R]);
+        let rx = (yb[R] - ya[R]) * idx;
+        let sx = (yb[S] - ya[S]) * idx;
+        let ok_geometry = rm > 0.0 && sx > 0.0;
+        let (t1, t2) = if ok_geometry {
+            let (l1, l2) = stretches(rm, rx, sx);
+            tensions_only(l1, l2, c, &g.mat)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        if !(t1.is_finite() && t2.is_finite()) {
+            // midpoint() fails the same checks and says which
+            return Err(midpoint(ya, yb, g.dx, c, &g.mat, false).err().unwrap_or_else(|| format!("tension overflow at mid-point {j}")));
+        }
+        mids.push(Mid { t1, t2, g1: [0.0; 4], g2: [0.0; 4] });
     }
     Ok(())
 }

@@ -88,6 +88,23 @@ pub fn tensions(l1: f64, l2: f64, c: f64, m: &Material) -> Tensions {
     }
 }
 
+/// T1 and T2 of [`tensions`] alone, without the derivatives: the residual of a simplified Newton
+/// iteration (kept Jacobian) needs only these. The same operations in the same order as in
+/// [`tensions`], so the values are bit for bit the same.
+#[inline]
+pub fn tensions_only(l1: f64, l2: f64, c: f64, m: &Material) -> (f64, f64) {
+    let e1 = 0.5 * (l1 * l1 - 1.0);
+    let e2 = 0.5 * (l2 * l2 - 1.0);
+    let q = m.c1 * e1 * e1 + m.c2 * e2 * e2 + 2.0 * m.c3 * e1 * e2;
+    let k = 2.0 * c * q.exp();
+    let a = m.c1 * e1 + m.c3 * e2;
+    let b = m.c3 * e1 + m.c2 * e2;
+    let inv = 1.0 / (l1 * l2);
+    let r12 = l1 * l1 * inv;
+    let r21 = l2 * l2 * inv;
+    (k * r12 * a, k * r21 * b)
+}
+
 /// Stretches (2.6) on a mid-point of the staggered grid: lambda1 = sqrt(1 + R'^2)/S',
 /// lambda2 = R/R* (R* = 1 in solver units), from the mid-point values R, R', S'.
 #[inline]
@@ -202,6 +219,14 @@ mod tests {
                 let scale = an[k].abs().max(c);
                 assert!((fd[k] - an[k]).abs() < 1e-7 * scale, "{k}: fd {} an {}", fd[k], an[k]);
             }
+        }
+    }
+
+    #[test]
+    fn tensions_only_are_the_tensions_bit_for_bit() {
+        for &(l1, l2, c) in &[(1.0, 1.0, 1.0), (1.2, 1.4, 3.0), (0.9, 1.7, 1.0), (1.05, 0.8, 1000.0), (1.17, 1.62, 1.0)] {
+            let t = tensions(l1, l2, c, &M);
+            assert_eq!(tensions_only(l1, l2, c, &M), (t.t1, t.t2));
         }
     }
 
