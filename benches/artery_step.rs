@@ -142,6 +142,21 @@ fn breakdown(c: &Case) {
         assert!(work.solve_factored(&mut b));
     });
     let fac_us = cf_us - cp_us;
+    // the kept-Jacobian correction as the Newton solver does it: the residual assembly with the
+    // forward sweep fused into it, then the backward sweep
+    let fused_us = time_us(reps, || {
+        discrete::assemble_residual_forward(&g, mode, black_box(&y), &mut work, &mut mids).unwrap();
+    });
+    discrete::assemble_residual_forward(&g, mode, &y, &mut work, &mut mids).unwrap();
+    let swept = work.rhs.clone();
+    let back_us = time_us(reps, || {
+        b.copy_from_slice(black_box(&swept));
+        assert!(work.back_substitute(&mut b));
+    });
+    let copy_us = time_us(reps, || {
+        b.copy_from_slice(black_box(&swept));
+    });
+    let (sol_us, back_us) = (sol_us - copy_us, back_us - copy_us);
     let (e, j) = (c.evals_per_step, c.jacs_per_step);
     println!();
     println!(
@@ -150,16 +165,24 @@ fn breakdown(c: &Case) {
     println!("{:<44} {:>10} {:>10} {:>10}", "phase", "us a call", "us/step", "% of step");
     // the step's time: CPU time if known (the wall clock counts waiting for a core, too)
     let step = if c.cpu_per_step.is_finite() { c.cpu_per_step } else { c.wall_per_step };
+    // (name, us a call, calls a step; None: a reference, not part of the step's sum)
     let rows = [
-        ("residual-only assembly (every correction)", res_us, e),
-        ("Jacobian assembly, extra over residual", jac_us - res_us, j),
-        ("block factorisation", fac_us, j),
-        ("solve with kept factors (every correction)", sol_us, e),
+        ("residual-only assembly alone (reference)", res_us, None),
+        ("full solve with kept factors (reference)", sol_us, None),
+        ("residual assembly + forward sweep (fused)", fused_us, Some(e)),
+        ("backward sweep", back_us, Some(e)),
+        ("Jacobian assembly, extra over residual", jac_us - res_us, Some(j)),
+        ("block factorisation", fac_us, Some(j)),
     ];
     let mut sum = 0.0;
     for (name, t, per) in rows {
-        sum += t * per;
-        println!("{name:<44} {t:>10.2} {:>10.2} {:>9.1}%", t * per, 100.0 * t * per / step);
+        match per {
+            Some(per) => {
+                sum += t * per;
+                println!("{name:<44} {t:>10.2} {:>10.2} {:>9.1}%", t * per, 100.0 * t * per / step);
+            }
+            None => println!("{name:<44} {t:>10.2}"),
+        }
     }
     let rest = step - sum;
     println!("{:<44} {:>10} {rest:>10.2} {:>9.1}%", "rest (driver, predictor, Newton vectors)", "", 100.0 * rest / step);

@@ -215,6 +215,8 @@ pub fn inlet_head(u: f64) -> (f64, f64) {
 /// The rows come in the blocks of docs/artery-numerics.md section 2: the mid-point tensions
 /// ([`mid_tensions`], and the end cells' [`end_cells`]), the inner nodes ([`inner_rows`]), the inlet
 /// ([`inlet_rows`]) and the outlet ([`outlet_rows`]).
+/// The rows are assembled in the order of the nodes (inlet, inner nodes, outlet), as
+/// [`assemble_residual_forward`] needs them.
 pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
     debug_assert_eq!(y.len(), g.n + 1);
     mid_tensions(g, mode, y, mids, jac)?;
@@ -222,11 +224,34 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     if jac {
         sys.clear();
     }
+    inlet_rows(g, mode, y, &ends, sys, jac)?;
     for i in 1..g.n {
         inner_rows(g, mode, y, mids, &ends, i, sys, jac)?;
     }
-    inlet_rows(g, mode, y, &ends, sys, jac)?;
     outlet_rows(g, mode, y, &ends, sys, jac)
+}
+
+/// [`assemble`] of the residual alone (rhs = -F(y); the blocks of `sys` are not touched), fused with
+/// the forward sweep of the block solve with the factors that `sys` holds
+/// ([`BlockTridiag::forward_row`]): each row is swept as soon as it is assembled. The sweep is a
+/// chain of dependent mat-vecs, latency-bound; interleaved with the assembly of the next rows
+/// (independent, throughput-bound work) it costs little more than the assembly alone. Afterwards
+/// [`BlockTridiag::back_substitute`] on `sys.rhs` gives -J^{-1} F(y), bit for bit what
+/// `assemble(.., false)` and [`BlockTridiag::solve_factored`] give. The kept-Jacobian iteration of
+/// the Newton solver uses it.
+pub fn assemble_residual_forward(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>) -> Result<(), String> {
+    debug_assert_eq!(y.len(), g.n + 1);
+    mid_tensions(g, mode, y, mids, false)?;
+    let ends = end_cells(g, mode, y, mids, false);
+    inlet_rows(g, mode, y, &ends, sys, false)?;
+    sys.forward_row(0);
+    for i in 1..g.n {
+        inner_rows(g, mode, y, mids, &ends, i, sys, false)?;
+        sys.forward_row(i);
+    }
+    outlet_rows(g, mode, y, &ends, sys, false)?;
+    sys.forward_row(g.n);
+    Ok(())
 }
 
 /// Tensions T1, T2 (with their gradients if `jac`) at the n mid-points, into `mids`, with the

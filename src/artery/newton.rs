@@ -105,22 +105,28 @@ impl NewtonWork {
     ) -> Result<(), String> {
         let refresh = refresh || !self.factored;
         count.evals += 1;
-        if let Err(m) = discrete::assemble(g, mode, y, &mut self.sys, &mut self.mids, refresh) {
-            if refresh {
-                self.factored = false;
-            }
-            return Err(m);
-        }
         if refresh {
+            if let Err(m) = discrete::assemble(g, mode, y, &mut self.sys, &mut self.mids, true) {
+                self.factored = false;
+                return Err(m);
+            }
             if !self.sys.factor() {
                 self.factored = false;
                 return Err("singular or non-finite Newton matrix".into());
             }
             self.factored = true;
             count.factorisations += 1;
+            let mut b = std::mem::take(&mut self.sys.rhs);
+            let ok = self.sys.solve_factored(&mut b);
+            std::mem::swap(out, &mut b);
+            self.sys.rhs = b;
+            return if ok { Ok(()) } else { Err("non-finite Newton correction".into()) };
         }
+        // kept factors: the residual with the forward sweep fused into its assembly, then the
+        // backward sweep (the same arithmetic as assemble + solve_factored)
+        discrete::assemble_residual_forward(g, mode, y, &mut self.sys, &mut self.mids)?;
         let mut b = std::mem::take(&mut self.sys.rhs);
-        let ok = self.sys.solve_factored(&mut b);
+        let ok = self.sys.back_substitute(&mut b);
         std::mem::swap(out, &mut b);
         self.sys.rhs = b;
         if ok { Ok(()) } else { Err("non-finite Newton correction".into()) }

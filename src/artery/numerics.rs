@@ -96,21 +96,49 @@ impl BlockTridiag {
         if n == 0 {
             return true;
         }
-        // forward: x_i = diag[i] (b_i - lower[i] x_{i-1})
         let mut prev = self.diag[0] * b[0];
         b[0] = prev;
         for ((bi, l), d) in b[1..].iter_mut().zip(&self.lower[1..]).zip(&self.diag[1..]) {
-            prev = d * (*bi - l * prev);
+            prev = eliminate(l, d, &prev, bi);
             *bi = prev;
         }
-        // backward: x_i -= upper[i] x_{i+1}
-        let mut next = prev;
+        self.back_substitute(b)
+    }
+
+    /// The forward sweep of [`BlockTridiag::solve_factored`] for row `i` of `self.rhs`, rows 0..i
+    /// having been swept: rhs_i <- diag[i] (rhs_i - lower[i] rhs_{i-1}), the same arithmetic. With it
+    /// the forward sweep can follow the assembly row by row (`discrete::assemble_residual_forward`),
+    /// where its latency chain overlaps the assembly's independent work.
+    #[inline]
+    pub fn forward_row(&mut self, i: usize) {
+        self.rhs[i] = if i == 0 {
+            self.diag[0] * self.rhs[0]
+        } else {
+            eliminate(&self.lower[i], &self.diag[i], &self.rhs[i - 1], &self.rhs[i])
+        };
+    }
+
+    /// The backward sweep of [`BlockTridiag::solve_factored`] on a forward-swept `b`
+    /// (x_i = b_i - upper[i] x_{i+1}); `b` is overwritten by the solution. Returns false if it is not finite.
+    pub fn back_substitute(&self, b: &mut [Vector4<f64>]) -> bool {
+        let n = self.rows();
+        assert_eq!(b.len(), n, "back_substitute: one right-hand side vector a row");
+        if n == 0 {
+            return true;
+        }
+        let mut next = b[n - 1];
         for (bi, u) in b[..n - 1].iter_mut().zip(&self.upper[..n - 1]).rev() {
             next = *bi - u * next;
             *bi = next;
         }
         b.iter().all(|v| v.iter().all(|x| x.is_finite()))
     }
+}
+
+/// One row of the forward sweep: diag (b - lower prev), with diag the inverted pivot block.
+#[inline(always)]
+fn eliminate(lower: &Matrix4<f64>, diag: &Matrix4<f64>, prev: &Vector4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
+    diag * (b - lower * prev)
 }
 
 #[cfg(test)]
@@ -160,6 +188,32 @@ mod tests {
                 assert!((sys.rhs[i][a] - x[4 * i + a]).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn forward_rows_and_back_substitution_are_the_solve_bit_for_bit() {
+        let n = 9;
+        let mut sys = BlockTridiag::new(n);
+        for i in 0..n {
+            for a in 0..4 {
+                for b in 0..4 {
+                    let v = ((7 * i + 3 * a + 5 * b) % 11) as f64 / 11.0 - 0.4;
+                    sys.lower[i][(a, b)] = v;
+                    sys.upper[i][(a, b)] = 0.5 * v;
+                    sys.diag[i][(a, b)] = v + if a == b { 3.0 } else { 0.0 };
+                }
+                sys.rhs[i][a] = (i + a) as f64 * 0.37 - 1.0;
+            }
+        }
+        assert!(sys.factor());
+        let mut b = sys.rhs.clone();
+        assert!(sys.solve_factored(&mut b));
+        for i in 0..n {
+            sys.forward_row(i);
+        }
+        let mut c = std::mem::take(&mut sys.rhs);
+        assert!(sys.back_substitute(&mut c));
+        assert_eq!(b, c);
     }
 
     #[test]
