@@ -5,7 +5,8 @@
 //!
 //! Besides the wall-clock time a step, the table gives the thread's on-CPU time a step (from
 //! /proc/thread-self/schedstat, where available): on a shared machine the wall clock also counts the
-//! time the thread waited for a core, the CPU time does not.
+//! time the thread waited for a core, the CPU time does not. "best block" is the least wall time a
+//! step over blocks of 100 steps (robust to the other processes; for comparing builds).
 //!
 //! After the table, a breakdown per phase of one step at n = 800: the phases of a Newton correction
 //! (residual-only assembly, assembly with the Jacobian, block factorisation, the solve with kept
@@ -151,7 +152,7 @@ fn breakdown(c: &Case) {
     let swept = work.rhs.clone();
     let back_us = time_us(reps, || {
         b.copy_from_slice(black_box(&swept));
-        assert!(work.back_substitute(&mut b));
+        assert!(work.back_substitute(&mut b).is_some());
     });
     let copy_us = time_us(reps, || {
         b.copy_from_slice(black_box(&swept));
@@ -203,8 +204,8 @@ fn main() {
         "artery_step: dt = {dt} s, simulated {t_end} s per case, inlet 80 + 40 sin^2 mmHg (0.3 s of 0.8 s), Q_d = p_d/R_out, R_out = {r_out:.3e} Pa s/m^3"
     );
     println!(
-        "{:>6} {:>10} {:>12} {:>12} {:>10} {:>10} {:>9} {:>12} {:>12}",
-        "n", "steps", "us/step", "CPU us/step", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm"
+        "{:>6} {:>10} {:>12} {:>12} {:>11} {:>10} {:>10} {:>9} {:>12} {:>12}",
+        "n", "steps", "us/step", "CPU us/step", "best block", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm"
     );
     let mut cases = Vec::new();
     for &n in &ns {
@@ -218,7 +219,16 @@ fn main() {
         let (mut p_u, mut q_d) = (0.0, 0.0);
         let c0 = cpu_ns();
         let start = Instant::now();
+        // the least wall time a step over blocks of BLOCK steps: the blocks no other process
+        // interrupted (for comparing builds on a busy machine; the cheapest phase of the pulse)
+        const BLOCK: usize = 100;
+        let mut best_block = f64::INFINITY;
+        let mut block_start = Instant::now();
         for k in 0..steps {
+            if k % BLOCK == 0 && k > 0 {
+                best_block = best_block.min(block_start.elapsed().as_secs_f64() * 1e6 / BLOCK as f64);
+                block_start = Instant::now();
+            }
             let t = (k + 1) as f64 * dt;
             q_d = a.p_d() / r_out;
             p_u = p_inlet(t);
@@ -242,11 +252,12 @@ fn main() {
         let evals = (st.newton_iterations - s0.newton_iterations) as f64 / nsteps;
         let jacs = (st.jacobians - s0.jacobians) as f64 / nsteps;
         println!(
-            "{:>6} {:>10} {:>12.1} {:>12.1} {:>10.3} {:>10.2} {:>9.3} {:>12.2} {:>12.4}",
+            "{:>6} {:>10} {:>12.1} {:>12.1} {:>11.1} {:>10.3} {:>10.2} {:>9.3} {:>12.2} {:>12.4}",
             n,
             nsteps,
             us,
             cpu / nsteps * 1e6,
+            best_block,
             us / n as f64,
             evals,
             jacs,

@@ -71,10 +71,6 @@ struct Scratch {
     trial: Vec<Vector4<f64>>,
 }
 
-fn norm(d: &[Vector4<f64>]) -> f64 {
-    d.iter().fold(0.0f64, |m, v| m.max(v.amax()))
-}
-
 fn add(y: &mut [Vector4<f64>], d: &[Vector4<f64>]) {
     for (yi, di) in y.iter_mut().zip(d) {
         *yi += di;
@@ -93,7 +89,9 @@ impl NewtonWork {
         }
     }
 
-    /// The correction -J^{-1} F(y) into `out`, refreshing the Jacobian if asked or if no factors are kept.
+    /// The correction -J^{-1} F(y) into `out`, refreshing the Jacobian if asked or if no factors are
+    /// kept. Returns its max-norm (computed in the backward sweep, [`BlockTridiag::back_substitute`]:
+    /// no extra pass over the vector).
     fn correction(
         &mut self,
         g: &Grid,
@@ -102,7 +100,7 @@ impl NewtonWork {
         refresh: bool,
         count: &mut NewtonCount,
         out: &mut Vec<Vector4<f64>>,
-    ) -> Result<(), String> {
+    ) -> Result<f64, String> {
         let refresh = refresh || !self.factored;
         count.evals += 1;
         if refresh {
@@ -116,20 +114,19 @@ impl NewtonWork {
             }
             self.factored = true;
             count.factorisations += 1;
-            let mut b = std::mem::take(&mut self.sys.rhs);
-            let ok = self.sys.solve_factored(&mut b);
-            std::mem::swap(out, &mut b);
-            self.sys.rhs = b;
-            return if ok { Ok(()) } else { Err("non-finite Newton correction".into()) };
+            // the forward sweep row by row, as fused below (the same arithmetic as solve_factored)
+            for i in 0..self.sys.rows() {
+                self.sys.forward_row(i);
+            }
+        } else {
+            // kept factors: the residual with the forward sweep fused into its assembly
+            discrete::assemble_residual_forward(g, mode, y, &mut self.sys, &mut self.mids)?;
         }
-        // kept factors: the residual with the forward sweep fused into its assembly, then the
-        // backward sweep (the same arithmetic as assemble + solve_factored)
-        discrete::assemble_residual_forward(g, mode, y, &mut self.sys, &mut self.mids)?;
         let mut b = std::mem::take(&mut self.sys.rhs);
-        let ok = self.sys.back_substitute(&mut b);
+        let norm = self.sys.back_substitute(&mut b);
         std::mem::swap(out, &mut b);
         self.sys.rhs = b;
-        if ok { Ok(()) } else { Err("non-finite Newton correction".into()) }
+        norm.ok_or_else(|| "non-finite Newton correction".into())
     }
 
     /// Solves F(y) = 0 from the initial guess `y` (overwritten by the solution). On failure `y` holds the
@@ -163,8 +160,7 @@ impl NewtonWork {
         }
         let fail = |count: NewtonCount, message: String| NewtonFailure { count, message };
         let mut fresh = !self.factored || !reuse;
-        self.correction(g, mode, y, !reuse, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
-        let mut nd = norm(&s.d);
+        let mut nd = self.correction(g, mode, y, !reuse, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
         // first correction: accept with the contraction rate of the previous iterations (Hairer & Wanner's
         // estimate eta |d|, eta = theta/(1 - theta)) when the kept Jacobian is in use
         let th = self.theta;
@@ -181,8 +177,13 @@ impl NewtonWork {
             for ((t, yi), di) in s.trial.iter_mut().zip(y.iter()).zip(&s.d) {
                 *t = yi + di * lambda;
             }
+            // |dbar| (exactly, not theta |d|: it becomes |d| if dbar is the next correction)
+            let mut ndbar = f64::INFINITY;
             let theta = match self.correction(g, mode, &s.trial, false, &mut count, &mut s.dbar) {
-                Ok(()) => norm(&s.dbar) / nd,
+                Ok(nb) => {
+                    ndbar = nb;
+                    nb / nd
+                }
                 Err(_) => f64::INFINITY,
             };
             if lambda == 1.0 && theta.is_finite() {
@@ -196,21 +197,20 @@ impl NewtonWork {
                     return Ok(count);
                 }
                 if theta > REFRESH_RATE || lambda < 1.0 || !reuse {
-                    self.correction(g, mode, y, true, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
+                    nd = self.correction(g, mode, y, true, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
                     fresh = true;
                 } else {
                     std::mem::swap(&mut s.d, &mut s.dbar);
+                    nd = ndbar;
                     fresh = false;
                 }
-                nd = norm(&s.d);
                 if nd < tol {
                     add(y, &s.d);
                     return Ok(count);
                 }
                 lambda = (2.0 * lambda).min(1.0);
             } else if !fresh {
-                self.correction(g, mode, y, true, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
-                nd = norm(&s.d);
+                nd = self.correction(g, mode, y, true, &mut count, &mut s.d).map_err(|e| fail(count, e))?;
                 fresh = true;
             } else {
                 lambda *= 0.5;

@@ -102,7 +102,7 @@ impl BlockTridiag {
             prev = eliminate(l, d, &prev, bi);
             *bi = prev;
         }
-        self.back_substitute(b)
+        self.back_substitute(b).is_some()
     }
 
     /// The forward sweep of [`BlockTridiag::solve_factored`] for row `i` of `self.rhs`, rows 0..i
@@ -119,19 +119,27 @@ impl BlockTridiag {
     }
 
     /// The backward sweep of [`BlockTridiag::solve_factored`] on a forward-swept `b`
-    /// (x_i = b_i - upper[i] x_{i+1}); `b` is overwritten by the solution. Returns false if it is not finite.
-    pub fn back_substitute(&self, b: &mut [Vector4<f64>]) -> bool {
+    /// (x_i = b_i - upper[i] x_{i+1}); `b` is overwritten by the solution. Returns its max-norm
+    /// max_i |x_i|_inf, or None if it is not finite. Both are gathered in the sweep, off its latency
+    /// chain (free, where two more passes over `b` were not): a component is finite iff x * 0 = 0
+    /// (inf * 0 and NaN * 0 are NaN), and the max of finite values does not depend on the order.
+    pub fn back_substitute(&self, b: &mut [Vector4<f64>]) -> Option<f64> {
         let n = self.rows();
         assert_eq!(b.len(), n, "back_substitute: one right-hand side vector a row");
         if n == 0 {
-            return true;
+            return Some(0.0);
         }
+        // componentwise max (a scalar max over the components would be a chain of four a row)
         let mut next = b[n - 1];
+        let mut norm = next.abs();
+        let mut nonfinite = next * 0.0;
         for (bi, u) in b[..n - 1].iter_mut().zip(&self.upper[..n - 1]).rev() {
             next = *bi - u * next;
             *bi = next;
+            norm = norm.sup(&next.abs());
+            nonfinite += next * 0.0;
         }
-        b.iter().all(|v| v.iter().all(|x| x.is_finite()))
+        (nonfinite == Vector4::zeros()).then(|| norm.max())
     }
 }
 
@@ -212,8 +220,17 @@ mod tests {
             sys.forward_row(i);
         }
         let mut c = std::mem::take(&mut sys.rhs);
-        assert!(sys.back_substitute(&mut c));
+        let norm = sys.back_substitute(&mut c).unwrap();
         assert_eq!(b, c);
+        assert_eq!(norm, c.iter().fold(0.0f64, |m, v| m.max(v.amax())));
+        // a non-finite value anywhere is reported
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [0, 4, n - 1] {
+                let mut d = c.clone();
+                d[i][2] = bad;
+                assert!(sys.back_substitute(&mut d).is_none());
+            }
+        }
     }
 
     #[test]
