@@ -336,7 +336,10 @@ fn put_steady_momentum(blk: &mut Matrix4<f64>, d: [f64; 3]) {
 
 /// The four rows of inner node i (momentum, mass, normal and tangential equilibrium) into `sys`. Rows
 /// 1 and n-1 take the end cell's T2 at their own node ([`end_cells`]).
+// inline(always): in the loops of `assemble_residual_forward` the row's work and the forward
+// sweep then overlap (the compiler left it a call a row)
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn inner_rows(
     g: &Grid,
     mode: Mode,

@@ -109,7 +109,9 @@ impl BlockTridiag {
     /// having been swept: rhs_i <- diag[i] (rhs_i - lower[i] rhs_{i-1}), the same arithmetic. With it
     /// the forward sweep can follow the assembly row by row (`discrete::assemble_residual_forward`),
     /// where its latency chain overlaps the assembly's independent work.
-    #[inline]
+    // inline(always): a call a row would keep the sweep from overlapping the assembly around it
+    // (measured: ~3 us a step at n = 800, with inner_rows inlined too)
+    #[inline(always)]
     pub fn forward_row(&mut self, i: usize) {
         self.rhs[i] = if i == 0 {
             self.diag[0] * self.rhs[0]
