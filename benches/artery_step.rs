@@ -98,23 +98,16 @@ fn breakdown(c: &Case) {
     let sc = pr.scales();
     let g = grid(pr);
     let n = g.n;
-    let nd = |s: &[Vec<f64>; 4], i: usize| {
-        Vector4::new(s[0][i] / sc.velocity, s[1][i] / sc.pressure, s[2][i] / sc.length, s[3][i] / sc.length)
-    };
+    let nd =
+        |s: &[Vec<f64>; 4], i: usize| Vector4::new(s[0][i] / sc.velocity, s[1][i] / sc.pressure, s[2][i] / sc.length, s[3][i] / sc.length);
     let y: Vec<Vector4<f64>> = (0..=n).map(|i| nd(&c.last, i)).collect();
     let ym: Vec<Vector4<f64>> = (0..=n).map(|i| nd(&c.prev, i)).collect();
     // a BDF2 step of dt_max after a step of dt_max (omega = 1), history from the last two states
     let (a0, a1, a2) = bdf_coefficients(Some(1.0));
     let hist_u: Vec<f64> = (0..=n).map(|i| a1 * y[i][0] + a2 * ym[i][0]).collect();
     let hist_a: Vec<f64> = (0..=n).map(|i| a1 * y[i][2] * y[i][2] + a2 * ym[i][2] * ym[i][2]).collect();
-    let mode = Mode::Dynamic {
-        h: pr.dt_max / sc.time,
-        a0,
-        hist_u: &hist_u,
-        hist_a: &hist_a,
-        p_u: c.p_u / sc.pressure,
-        q_d: c.q_d / sc.flow,
-    };
+    let mode =
+        Mode::Dynamic { h: pr.dt_max / sc.time, a0, hist_u: &hist_u, hist_a: &hist_a, p_u: c.p_u / sc.pressure, q_d: c.q_d / sc.flow };
     let mut sys = BlockTridiag::new(n + 1);
     let mut mids: Vec<Mid> = Vec::with_capacity(n);
     let reps = (40_000 / n).max(5);

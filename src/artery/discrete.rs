@@ -239,7 +239,13 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
 /// [`BlockTridiag::back_substitute`] on `sys.rhs` gives -J^{-1} F(y), bit for bit what
 /// `assemble(.., false)` and [`BlockTridiag::solve_factored`] give. The kept-Jacobian iteration of
 /// the Newton solver uses it.
-pub fn assemble_residual_forward(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>) -> Result<(), String> {
+pub fn assemble_residual_forward(
+    g: &Grid,
+    mode: Mode,
+    y: &[Vector4<f64>],
+    sys: &mut BlockTridiag,
+    mids: &mut Vec<Mid>,
+) -> Result<(), String> {
     debug_assert_eq!(y.len(), g.n + 1);
     mid_tensions(g, mode, y, mids, false)?;
     let ends = end_cells(g, mode, y, mids, false);

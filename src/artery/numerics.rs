@@ -113,11 +113,8 @@ impl BlockTridiag {
     // (measured: ~3 us a step at n = 800, with inner_rows inlined too)
     #[inline(always)]
     pub fn forward_row(&mut self, i: usize) {
-        self.rhs[i] = if i == 0 {
-            self.diag[0] * self.rhs[0]
-        } else {
-            eliminate(&self.lower[i], &self.diag[i], &self.rhs[i - 1], &self.rhs[i])
-        };
+        self.rhs[i] =
+            if i == 0 { self.diag[0] * self.rhs[0] } else { eliminate(&self.lower[i], &self.diag[i], &self.rhs[i - 1], &self.rhs[i]) };
     }
 
     /// The backward sweep of [`BlockTridiag::solve_factored`] on a forward-swept `b`
