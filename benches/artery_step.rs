@@ -22,8 +22,33 @@ use artery_cosim::artery::numerics::{BlockTridiag, bdf_coefficients};
 use artery_cosim::artery::physics::{self, Material};
 use artery_cosim::artery::{Artery, ArteryParams};
 use nalgebra::Vector4;
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// The system allocator, counting allocations: the stepping should not allocate (column "allocs").
+struct Counting;
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+// SAFETY: forwards to the system allocator unchanged; only counts the calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's contract for `alloc` is passed on as it is.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract for `dealloc` is passed on as it is.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's contract for `realloc` is passed on as it is.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 use artery_cosim::units::MMHG;
 
@@ -197,8 +222,8 @@ fn main() {
         "artery_step: dt = {dt} s, simulated {t_end} s per case, inlet 80 + 40 sin^2 mmHg (0.3 s of 0.8 s), Q_d = p_d/R_out, R_out = {r_out:.3e} Pa s/m^3"
     );
     println!(
-        "{:>6} {:>10} {:>12} {:>12} {:>11} {:>10} {:>10} {:>9} {:>12} {:>12}",
-        "n", "steps", "us/step", "CPU us/step", "best block", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm"
+        "{:>6} {:>10} {:>12} {:>12} {:>11} {:>10} {:>10} {:>9} {:>12} {:>12} {:>7}",
+        "n", "steps", "us/step", "CPU us/step", "best block", "us/step/n", "Newton/st", "Jac/step", "real-time x", "R_mid max mm", "allocs"
     );
     let mut cases = Vec::new();
     for &n in &ns {
@@ -211,6 +236,7 @@ fn main() {
         let mut prev = state(&a);
         let (mut p_u, mut q_d) = (0.0, 0.0);
         let c0 = cpu_ns();
+        let allocs0 = ALLOCS.load(Ordering::Relaxed);
         let start = Instant::now();
         // the least wall time a step over blocks of BLOCK steps: the blocks no other process
         // interrupted (for comparing builds on a busy machine; the cheapest phase of the pulse)
@@ -235,6 +261,9 @@ fn main() {
             rmax = rmax.max(a.r_mid());
         }
         let wall = start.elapsed().as_secs_f64();
+        // the allocations of the stepping (the two state copies of the last step for the breakdown,
+        // 8 vectors, included)
+        let allocs = ALLOCS.load(Ordering::Relaxed) - allocs0;
         let cpu = match (c0, cpu_ns()) {
             (Some(x), Some(y)) => (y - x) as f64 * 1e-9,
             _ => f64::NAN,
@@ -245,7 +274,7 @@ fn main() {
         let evals = (st.newton_iterations - s0.newton_iterations) as f64 / nsteps;
         let jacs = (st.jacobians - s0.jacobians) as f64 / nsteps;
         println!(
-            "{:>6} {:>10} {:>12.1} {:>12.1} {:>11.1} {:>10.3} {:>10.2} {:>9.3} {:>12.2} {:>12.4}",
+            "{:>6} {:>10} {:>12.1} {:>12.1} {:>11.1} {:>10.3} {:>10.2} {:>9.3} {:>12.2} {:>12.4} {:>7}",
             n,
             nsteps,
             us,
@@ -255,7 +284,8 @@ fn main() {
             evals,
             jacs,
             a.time() / wall,
-            rmax * 1e3
+            rmax * 1e3,
+            allocs
         );
         cases.push(Case {
             params,
