@@ -16,7 +16,7 @@
 //! balance (Bernoulli with trapezoidal Poiseuille friction) between nodes i-1 and i (row 1).
 
 use super::numerics::BlockTridiag;
-use super::physics::{Material, stretches, tensions};
+use super::physics::{Material, stretches, tensions, tensions_only};
 use nalgebra::{Matrix4, Vector4};
 use std::f64::consts::PI;
 
@@ -215,6 +215,8 @@ pub fn inlet_head(u: f64) -> (f64, f64) {
 /// The rows come in the blocks of docs/artery-numerics.md section 2: the mid-point tensions
 /// ([`mid_tensions`], and the end cells' [`end_cells`]), the inner nodes ([`inner_rows`]), the inlet
 /// ([`inlet_rows`]) and the outlet ([`outlet_rows`]).
+/// The rows are assembled in the order of the nodes (inlet, inner nodes, outlet), as
+/// [`assemble_residual_forward`] needs them.
 pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
     debug_assert_eq!(y.len(), g.n + 1);
     mid_tensions(g, mode, y, mids, jac)?;
@@ -222,11 +224,40 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
     if jac {
         sys.clear();
     }
+    inlet_rows(g, mode, y, &ends, sys, jac)?;
     for i in 1..g.n {
         inner_rows(g, mode, y, mids, &ends, i, sys, jac)?;
     }
-    inlet_rows(g, mode, y, &ends, sys, jac)?;
     outlet_rows(g, mode, y, &ends, sys, jac)
+}
+
+/// [`assemble`] of the residual alone (rhs = -F(y); the blocks of `sys` are not touched), fused with
+/// the forward sweep of the block solve with the factors that `sys` holds
+/// ([`BlockTridiag::forward_row`]): each row is swept as soon as it is assembled. The sweep is a
+/// chain of dependent mat-vecs, latency-bound; interleaved with the assembly of the next rows
+/// (independent, throughput-bound work) it costs little more than the assembly alone. Afterwards
+/// [`BlockTridiag::back_substitute`] on `sys.rhs` gives -J^{-1} F(y), bit for bit what
+/// `assemble(.., false)` and [`BlockTridiag::solve_factored`] give. The kept-Jacobian iteration of
+/// the Newton solver uses it.
+pub fn assemble_residual_forward(
+    g: &Grid,
+    mode: Mode,
+    y: &[Vector4<f64>],
+    sys: &mut BlockTridiag,
+    mids: &mut Vec<Mid>,
+) -> Result<(), String> {
+    debug_assert_eq!(y.len(), g.n + 1);
+    mid_tensions(g, mode, y, mids, false)?;
+    let ends = end_cells(g, mode, y, mids, false);
+    inlet_rows(g, mode, y, &ends, sys, false)?;
+    sys.forward_row(0);
+    for i in 1..g.n {
+        inner_rows(g, mode, y, mids, &ends, i, sys, false)?;
+        sys.forward_row(i);
+    }
+    outlet_rows(g, mode, y, &ends, sys, false)?;
+    sys.forward_row(g.n);
+    Ok(())
 }
 
 /// Tensions T1, T2 (with their gradients if `jac`) at the n mid-points, into `mids`, with the
@@ -236,8 +267,12 @@ pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag
 pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
     let n = g.n;
     mids.clear();
-    for j in 0..n {
-        mids.push(midpoint(&y[j], &y[j + 1], g.dx, g.c_mid[j], &g.mat, jac)?);
+    if jac {
+        for j in 0..n {
+            mids.push(midpoint(&y[j], &y[j + 1], g.dx, g.c_mid[j], &g.mat, true)?);
+        }
+    } else {
+        mid_tensions_only(g, y, mids)?;
     }
     let eta = g.eta_w;
     if eta > 0.0
@@ -253,6 +288,35 @@ pub fn mid_tensions(g: &Grid, mode: Mode, y: &[Vector4<f64>], mids: &mut Vec<Mid
                 m.g2[2] += eta * 0.5 * db;
             }
         }
+    }
+    Ok(())
+}
+
+/// The residual-only part of [`mid_tensions`] (no gradients): [`midpoint`] with `grad = false`,
+/// written out so that the tension derivatives of [`tensions`] are not computed (a simplified Newton
+/// iteration assembles the residual alone almost always: the Jacobian is kept). Same operations as
+/// [`midpoint`], so the same T1, T2 bit for bit. It checks the finiteness of T1 and T2, the values it
+/// uses (the derivatives are checked where they are computed, with the Jacobian). Any failed check
+/// is handed to [`midpoint`], which makes the error message.
+fn mid_tensions_only(g: &Grid, y: &[Vector4<f64>], mids: &mut Vec<Mid>) -> Result<(), String> {
+    let idx = 1.0 / g.dx;
+    for (j, (w, &c)) in y.windows(2).zip(&g.c_mid).enumerate() {
+        let (ya, yb) = (&w[0], &w[1]);
+        let rm = 0.5 * (ya[R] + yb[R]);
+        let rx = (yb[R] - ya[R]) * idx;
+        let sx = (yb[S] - ya[S]) * idx;
+        let ok_geometry = rm > 0.0 && sx > 0.0;
+        let (t1, t2) = if ok_geometry {
+            let (l1, l2) = stretches(rm, rx, sx);
+            tensions_only(l1, l2, c, &g.mat)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        if !(t1.is_finite() && t2.is_finite()) {
+            // midpoint() fails the same checks and says which
+            return Err(midpoint(ya, yb, g.dx, c, &g.mat, false).err().unwrap_or_else(|| format!("tension overflow at mid-point {j}")));
+        }
+        mids.push(Mid { t1, t2, g1: [0.0; 4], g2: [0.0; 4] });
     }
     Ok(())
 }
@@ -278,7 +342,10 @@ fn put_steady_momentum(blk: &mut Matrix4<f64>, d: [f64; 3]) {
 
 /// The four rows of inner node i (momentum, mass, normal and tangential equilibrium) into `sys`. Rows
 /// 1 and n-1 take the end cell's T2 at their own node ([`end_cells`]).
+// inline(always): in the loops of `assemble_residual_forward` the row's work and the forward
+// sweep then overlap (the compiler left it a call a row)
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn inner_rows(
     g: &Grid,
     mode: Mode,

@@ -85,21 +85,67 @@ impl BlockTridiag {
     }
 
     /// Solve with the factors of [`BlockTridiag::factor`]; `b` (one vector a row) is overwritten by the solution.
+    ///
+    /// Both sweeps are a chain of dependent 4x4 mat-vecs (row i needs row i - 1, resp. i + 1), so
+    /// their cost is the latency of that chain: the carried vector is kept in a local (registers)
+    /// rather than re-read from `b`, which would put a store-to-load forwarding on the chain of every
+    /// row. The arithmetic (and its order) is that of `b[i] -= lower[i] * b[i-1]; b[i] = diag[i] * b[i]`.
     pub fn solve_factored(&self, b: &mut [Vector4<f64>]) -> bool {
         let n = self.rows();
-        for i in 0..n {
-            if i > 0 {
-                let prev = b[i - 1];
-                b[i] -= self.lower[i] * prev;
-            }
-            b[i] = self.diag[i] * b[i];
+        assert_eq!(b.len(), n, "solve_factored: one right-hand side vector a row");
+        if n == 0 {
+            return true;
         }
-        for i in (0..n.saturating_sub(1)).rev() {
-            let next = b[i + 1];
-            b[i] -= self.upper[i] * next;
+        let mut prev = self.diag[0] * b[0];
+        b[0] = prev;
+        for ((bi, l), d) in b[1..].iter_mut().zip(&self.lower[1..]).zip(&self.diag[1..]) {
+            prev = eliminate(l, d, &prev, bi);
+            *bi = prev;
         }
-        b.iter().all(|v| v.iter().all(|x| x.is_finite()))
+        self.back_substitute(b).is_some()
     }
+
+    /// The forward sweep of [`BlockTridiag::solve_factored`] for row `i` of `self.rhs`, rows 0..i
+    /// having been swept: rhs_i <- diag[i] (rhs_i - lower[i] rhs_{i-1}), the same arithmetic. With it
+    /// the forward sweep can follow the assembly row by row (`discrete::assemble_residual_forward`),
+    /// where its latency chain overlaps the assembly's independent work.
+    // inline(always): a call a row would keep the sweep from overlapping the assembly around it
+    // (measured: ~3 us a step at n = 800, with inner_rows inlined too)
+    #[inline(always)]
+    pub fn forward_row(&mut self, i: usize) {
+        self.rhs[i] =
+            if i == 0 { self.diag[0] * self.rhs[0] } else { eliminate(&self.lower[i], &self.diag[i], &self.rhs[i - 1], &self.rhs[i]) };
+    }
+
+    /// The backward sweep of [`BlockTridiag::solve_factored`] on a forward-swept `b`
+    /// (x_i = b_i - upper[i] x_{i+1}); `b` is overwritten by the solution. Returns its max-norm
+    /// max_i |x_i|_inf, or None if it is not finite. Both are gathered in the sweep, off its latency
+    /// chain (free, where two more passes over `b` were not): a component is finite iff x * 0 = 0
+    /// (inf * 0 and NaN * 0 are NaN), and the max of finite values does not depend on the order.
+    pub fn back_substitute(&self, b: &mut [Vector4<f64>]) -> Option<f64> {
+        let n = self.rows();
+        assert_eq!(b.len(), n, "back_substitute: one right-hand side vector a row");
+        if n == 0 {
+            return Some(0.0);
+        }
+        // componentwise max (a scalar max over the components would be a chain of four a row)
+        let mut next = b[n - 1];
+        let mut norm = next.abs();
+        let mut nonfinite = next * 0.0;
+        for (bi, u) in b[..n - 1].iter_mut().zip(&self.upper[..n - 1]).rev() {
+            next = *bi - u * next;
+            *bi = next;
+            norm = norm.sup(&next.abs());
+            nonfinite += next * 0.0;
+        }
+        (nonfinite == Vector4::zeros()).then(|| norm.max())
+    }
+}
+
+/// One row of the forward sweep: diag (b - lower prev), with diag the inverted pivot block.
+#[inline(always)]
+fn eliminate(lower: &Matrix4<f64>, diag: &Matrix4<f64>, prev: &Vector4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
+    diag * (b - lower * prev)
 }
 
 #[cfg(test)]
@@ -147,6 +193,41 @@ mod tests {
         for i in 0..n {
             for a in 0..4 {
                 assert!((sys.rhs[i][a] - x[4 * i + a]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn forward_rows_and_back_substitution_are_the_solve_bit_for_bit() {
+        let n = 9;
+        let mut sys = BlockTridiag::new(n);
+        for i in 0..n {
+            for a in 0..4 {
+                for b in 0..4 {
+                    let v = ((7 * i + 3 * a + 5 * b) % 11) as f64 / 11.0 - 0.4;
+                    sys.lower[i][(a, b)] = v;
+                    sys.upper[i][(a, b)] = 0.5 * v;
+                    sys.diag[i][(a, b)] = v + if a == b { 3.0 } else { 0.0 };
+                }
+                sys.rhs[i][a] = (i + a) as f64 * 0.37 - 1.0;
+            }
+        }
+        assert!(sys.factor());
+        let mut b = sys.rhs.clone();
+        assert!(sys.solve_factored(&mut b));
+        for i in 0..n {
+            sys.forward_row(i);
+        }
+        let mut c = std::mem::take(&mut sys.rhs);
+        let norm = sys.back_substitute(&mut c).unwrap();
+        assert_eq!(b, c);
+        assert_eq!(norm, c.iter().fold(0.0f64, |m, v| m.max(v.amax())));
+        // a non-finite value anywhere is reported
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [0, 4, n - 1] {
+                let mut d = c.clone();
+                d[i][2] = bad;
+                assert!(sys.back_substitute(&mut d).is_none());
             }
         }
     }
