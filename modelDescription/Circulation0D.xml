@@ -256,6 +256,54 @@
     <ScalarVariable name="coupled" valueReference="0" causality="parameter" variability="fixed" description="true: inputs Q_u, p_d replace the C2 and L2 equations (5.1)-(5.2); false: standalone closed loop">
       <Boolean start="true"/>
     </ScalarVariable>
+    <!-- 60 -->
+    <ScalarVariable name="x1" valueReference="58" causality="local" variability="continuous" description="State x1: aortic root pressure (C1); restarted by the parameter x1_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 61 -->
+    <ScalarVariable name="x2" valueReference="59" causality="local" variability="continuous" description="State x2: flow through L1; restarted by the parameter x2_0">
+      <Real unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="x3" valueReference="60" causality="local" variability="continuous" description="State x3: thoracic aortic pressure (C2), = p_u; restarted by the parameter x3_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="x4" valueReference="61" causality="local" variability="continuous" description="State x4: flow through L2, = Q_d; restarted by the parameter x4_0">
+      <Real unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="x5" valueReference="62" causality="local" variability="continuous" description="State x5: systemic venous pressure (C3); restarted by the parameter x5_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 65 -->
+    <ScalarVariable name="x6" valueReference="63" causality="local" variability="continuous" description="State x6: right ventricular volume; restarted by the parameter x6_0">
+      <Real unit="m3" displayUnit="ml"/>
+    </ScalarVariable>
+    <!-- 66 -->
+    <ScalarVariable name="x7" valueReference="64" causality="local" variability="continuous" description="State x7: pulmonary arterial pressure (C4); restarted by the parameter x7_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 67 -->
+    <ScalarVariable name="x8" valueReference="65" causality="local" variability="continuous" description="State x8: flow through L3; restarted by the parameter x8_0">
+      <Real unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 68 -->
+    <ScalarVariable name="x9" valueReference="66" causality="local" variability="continuous" description="State x9: pulmonary capillary pressure (C5); restarted by the parameter x9_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 69 -->
+    <ScalarVariable name="x10" valueReference="67" causality="local" variability="continuous" description="State x10: flow through L4; restarted by the parameter x10_0">
+      <Real unit="m3/s" displayUnit="ml/s"/>
+    </ScalarVariable>
+    <!-- 70 -->
+    <ScalarVariable name="x11" valueReference="68" causality="local" variability="continuous" description="State x11: pulmonary venous pressure (C6); restarted by the parameter x11_0">
+      <Real unit="Pa" displayUnit="mmHg"/>
+    </ScalarVariable>
+    <!-- 71 -->
+    <ScalarVariable name="x12" valueReference="69" causality="local" variability="continuous" description="State x12: left ventricular volume; restarted by the parameter x12_0">
+      <Real unit="m3" displayUnit="ml"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

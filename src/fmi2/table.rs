@@ -113,6 +113,12 @@ impl<P, S> Tables<P, S> {
         real_slot(vr, self.inputs.len(), self.outputs.len(), self.reals.len())
     }
 
+    /// The number of Real variables in the tables (inputs, outputs, parameters): the first value
+    /// reference free for [`locals`].
+    pub fn n_reals(&self) -> u32 {
+        (self.inputs.len() + self.outputs.len() + self.reals.len()) as u32
+    }
+
     /// The output table's index of a Real output's value reference, or an error naming it.
     pub fn output_index(&self, vr: u32) -> Result<usize, String> {
         match self.real_slot(vr) {
@@ -171,6 +177,30 @@ impl<P, S> Tables<P, S> {
         (b.set)(p, value);
         Ok(())
     }
+}
+
+/// Real variables with causality `local` computed from the model state `S` (not outputs: the output
+/// interface and the ModelStructure do not change), with value references from `first_vr` on (after
+/// every other Real). The Circulation0D FMU shows its state x1..x12 so (the master's periodic-state
+/// search reads a state `NAME` and restarts it through the parameter `NAME_0`: docs/cosim.md).
+pub fn locals<S>(specs: &[OutputSpec<S>], first_vr: u32) -> Vec<Variable> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(i, l)| Variable {
+            name: l.name,
+            value_reference: first_vr + i as u32,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            start: Value::Real(0.0),
+            has_start: false,
+            unit: Some(l.unit),
+            display_unit: l.display,
+            description: l.description,
+            min: None,
+            max: None,
+        })
+        .collect()
 }
 
 /// The `ScalarVariable` list of a model: inputs (start from `input_starts`), outputs, Real

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::circulation::VALVE_NAMES;
 use crate::circulation::{Circulation, CirculationError, CirculationParams, LinearCoupling};
-use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, Tables, output, real_param};
+use crate::fmi2::table::{BoolParamSpec, InputSpec, OutputSpec, ParamSpec, Tables, locals, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
 use crate::fmus::InputSlopes;
 
@@ -68,6 +68,45 @@ pub const OUTPUTS: &[OutputSpec<Circulation>] = &[
         ML,
         "Blood volume C1 x1 + C2 x3 + C3 x5 + C4 x7 + C5 x9 + C6 x11 + x6 + x12 (invariant standalone)"
     ),
+];
+
+/// The state x1..x12 as Real variables of causality `local` (after every other Real), so that an
+/// importer can read the whole state at a communication point and restart from it through the
+/// parameters x1_0..x12_0 (the master's `--periodic`: docs/cosim.md, "The periodic state").
+pub const STATES: &[OutputSpec<Circulation>] = &[
+    output!(Circulation, |c| c.state()[0], "x1", "Pa", MMHG, "State x1: aortic root pressure (C1); restarted by the parameter x1_0"),
+    output!(Circulation, |c| c.state()[1], "x2", "m3/s", MLS, "State x2: flow through L1; restarted by the parameter x2_0"),
+    output!(
+        Circulation,
+        |c| c.state()[2],
+        "x3",
+        "Pa",
+        MMHG,
+        "State x3: thoracic aortic pressure (C2), = p_u; restarted by the parameter x3_0"
+    ),
+    output!(Circulation, |c| c.state()[3], "x4", "m3/s", MLS, "State x4: flow through L2, = Q_d; restarted by the parameter x4_0"),
+    output!(Circulation, |c| c.state()[4], "x5", "Pa", MMHG, "State x5: systemic venous pressure (C3); restarted by the parameter x5_0"),
+    output!(Circulation, |c| c.state()[5], "x6", "m3", ML, "State x6: right ventricular volume; restarted by the parameter x6_0"),
+    output!(Circulation, |c| c.state()[6], "x7", "Pa", MMHG, "State x7: pulmonary arterial pressure (C4); restarted by the parameter x7_0"),
+    output!(Circulation, |c| c.state()[7], "x8", "m3/s", MLS, "State x8: flow through L3; restarted by the parameter x8_0"),
+    output!(
+        Circulation,
+        |c| c.state()[8],
+        "x9",
+        "Pa",
+        MMHG,
+        "State x9: pulmonary capillary pressure (C5); restarted by the parameter x9_0"
+    ),
+    output!(Circulation, |c| c.state()[9], "x10", "m3/s", MLS, "State x10: flow through L4; restarted by the parameter x10_0"),
+    output!(
+        Circulation,
+        |c| c.state()[10],
+        "x11",
+        "Pa",
+        MMHG,
+        "State x11: pulmonary venous pressure (C6); restarted by the parameter x11_0"
+    ),
+    output!(Circulation, |c| c.state()[11], "x12", "m3", ML, "State x12: left ventricular volume; restarted by the parameter x12_0"),
 ];
 
 pub const PARAMS: &[ParamSpec<Settings>] = &[
@@ -166,7 +205,11 @@ impl CoSimModel for Circulation0D {
                 step_size: 1e-3,
                 tolerance: None,
             },
-            variables: TABLES.variables(&input_starts(&defaults), &defaults),
+            variables: {
+                let mut v = TABLES.variables(&input_starts(&defaults), &defaults);
+                v.extend(locals(STATES, TABLES.n_reals()));
+                v
+            },
             capabilities: Capabilities::FIRST_ORDER,
         }
     }
@@ -177,6 +220,9 @@ impl CoSimModel for Circulation0D {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        if let Some(l) = vr.checked_sub(TABLES.n_reals()).and_then(|i| STATES.get(i as usize)) {
+            return Ok((l.get)(self.model.as_ref().ok_or("the model is not initialised")?));
+        }
         TABLES.get_real(vr, &self.inputs, self.model.as_ref(), &self.settings)
     }
 
