@@ -7,6 +7,8 @@
 //!           [--acceleration none|aitken|iqn-ils] [--max-coupling-error E]
 //!           [--adaptive TOL [--min-step H]] [--record NAME.var,...] [--out FILE.csv]
 //!           [--write-ssp FILE.ssp]
+//!           [--periodic TOL [--period T] [--periodic-depth M] [--periodic-max-beats N]
+//!            [--periodic-state FMU.param=FMU.var ...] [--periodic-monitor NAME.var,...]]
 //! cosim info PATH.fmu
 //! ```
 //! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
@@ -16,8 +18,10 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use artery_cosim::cosim::periodic::{DEFAULT_DEPTH, DEFAULT_MAX_BEATS};
 use artery_cosim::cosim::{
-    Acceleration, Algorithm, CosimError, DEFAULT_MAX_COUPLING_ERROR, Master, RunOptions, System, SystemSpec, logging,
+    Acceleration, Algorithm, CosimError, DEFAULT_MAX_COUPLING_ERROR, Master, PeriodicOptions, RunOptions, System, SystemSpec,
+    find_periodic, logging,
 };
 use clap::{Parser, Subcommand};
 
@@ -107,6 +111,27 @@ struct RunArgs {
     /// iterative: the sweep that is repeated.
     #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
     sweep: Algorithm,
+    /// Start the run from the periodic steady state: the fixed point of the beat map (restartable
+    /// states -> fresh FMUs -> one period -> the states), found with Anderson acceleration to
+    /// max |G(x) - x| / scale < TOL; then the run goes from it to --stop as usual.
+    #[arg(long, value_name = "TOL")]
+    periodic: Option<f64>,
+    /// With --periodic: the period, s (default: the parameter t_c of an FMU of the system).
+    #[arg(long, value_name = "T")]
+    period: Option<f64>,
+    /// With --periodic: Anderson depth (0: the plain iteration of the beat map).
+    #[arg(long, default_value_t = DEFAULT_DEPTH, value_name = "M")]
+    periodic_depth: usize,
+    /// With --periodic: the most beat-map evaluations.
+    #[arg(long, default_value_t = DEFAULT_MAX_BEATS, value_name = "N")]
+    periodic_max_beats: usize,
+    /// With --periodic: a restartable state, FMU.param=FMU.var (repeatable; default: every Real
+    /// parameter NAME_0 with a Real output or local NAME of the same FMU).
+    #[arg(long, value_name = "FMU.param=FMU.var")]
+    periodic_state: Vec<String>,
+    /// With --periodic: the variables whose beat-to-beat change is reported (default: the recorded ones).
+    #[arg(long, value_name = "NAME.var,...")]
+    periodic_monitor: Vec<String>,
     /// Turn the FMUs' debug logging on and print all their messages.
     #[arg(short, long)]
     verbose: bool,
@@ -150,12 +175,6 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
             eprintln!("cosim: warning: {w}");
         }
     }
-    if let Some(p) = &a.write_ssp {
-        artery_cosim::cosim::ssd::write_ssp(&system, 0.0, a.stop, a.step, p)?;
-        if !a.quiet {
-            eprintln!("cosim: wrote the system to {}", p.display());
-        }
-    }
     let opts = RunOptions {
         start: 0.0,
         stop: a.stop,
@@ -173,7 +192,40 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
         logging_on: a.verbose,
         progress: std::io::stderr().is_terminal() && !a.quiet,
     };
+    let no_periodic = |o: &str| CosimError::Config(format!("{o} is an option of --periodic, which is not given"));
+    if a.periodic.is_none() {
+        for (given, o) in [
+            (a.period.is_some(), "--period"),
+            (!a.periodic_state.is_empty(), "--periodic-state"),
+            (!a.periodic_monitor.is_empty(), "--periodic-monitor"),
+        ] {
+            if given {
+                return Err(no_periodic(o));
+            }
+        }
+    }
+    if let Some(p) = &a.write_ssp {
+        artery_cosim::cosim::ssd::write_ssp(&system, 0.0, a.stop, a.step, p)?;
+        if !a.quiet {
+            eprintln!("cosim: wrote the system to {}", p.display());
+        }
+    }
     let mut master = Master::new(system, opts)?;
+    if let Some(tolerance) = a.periodic {
+        let p = PeriodicOptions {
+            tolerance,
+            period: a.period,
+            max_beats: a.periodic_max_beats,
+            depth: a.periodic_depth,
+            states: a.periodic_state.clone(),
+            monitor: if a.periodic_monitor.is_empty() { None } else { Some(a.periodic_monitor.clone()) },
+        };
+        let report = find_periodic(&mut master, &p)?;
+        if !a.quiet {
+            let line = format!("cosim: {report}");
+            if a.out == "-" { eprintln!("{line}") } else { println!("{line}") }
+        }
+    }
     let to_stdout = a.out == "-";
     let mut out: Box<dyn Write> = if to_stdout {
         Box::new(std::io::BufWriter::new(std::io::stdout().lock()))

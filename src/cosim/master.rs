@@ -288,6 +288,13 @@ pub struct Master {
     opts: RunOptions,
     iterations: IterationStats,
     pub time: f64,
+    /// fmi2SetupExperiment without a stop time (the periodic-state search runs an open number of beats).
+    open_ended: bool,
+    /// Set when the system was already initialised and run (the periodic-state search): [`Master::run`]
+    /// then goes on from the current time, which its rows and summary count as the start.
+    continued: Option<f64>,
+    /// The time written in the next row (of a continued run: counted from its start).
+    row_time: f64,
 }
 
 /// Sets the Integer and Boolean inputs of a port, each to `value(slot)` (held over the step).
@@ -512,6 +519,9 @@ impl Master {
             time: opts.start,
             opts,
             iterations: IterationStats::default(),
+            open_ended: false,
+            continued: None,
+            row_time: 0.0,
         })
     }
 
@@ -631,17 +641,12 @@ impl Master {
         })
     }
 
-    /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
-    /// the connected start values are propagated in the stepping order (each FMU's inputs from the
-    /// outputs of the FMUs initialised before it, read in initialisation mode), then once more for
-    /// the inputs whose source came later in the order -> exit -> the initial
-    /// exchange (every connected input set from its source's output).
-    pub fn initialize(&mut self) -> Result<()> {
-        let (start, stop) = (self.opts.start, self.opts.stop);
-        for inst in self.instances.iter_mut() {
-            inst.setup_experiment(start, Some(stop))?;
-        }
+    /// Applies the system's settings (`--set`, the .ssd's values) to every FMU, or to FMU `only`.
+    fn apply_settings(&mut self, only: Option<usize>) -> Result<()> {
         for s in self.system.settings.clone() {
+            if only.is_some_and(|k| k != s.fmu) {
+                continue;
+            }
             let inst = &mut self.instances[s.fmu];
             match s.value {
                 SetValue::Real(x) => inst.set_real(&[s.vr], &[x]),
@@ -655,6 +660,20 @@ impl Master {
                 e => e,
             })?;
         }
+        Ok(())
+    }
+
+    /// Instantiated -> setupExperiment -> start values and parameters -> initialisation mode, where
+    /// the connected start values are propagated in the stepping order (each FMU's inputs from the
+    /// outputs of the FMUs initialised before it, read in initialisation mode), then once more for
+    /// the inputs whose source came later in the order -> exit -> the initial
+    /// exchange (every connected input set from its source's output).
+    pub fn initialize(&mut self) -> Result<()> {
+        let (start, stop) = (self.opts.start, (!self.open_ended).then_some(self.opts.stop));
+        for inst in self.instances.iter_mut() {
+            inst.setup_experiment(start, stop)?;
+        }
+        self.apply_settings(None)?;
         for inst in self.instances.iter_mut() {
             inst.enter_initialization_mode()?;
         }
@@ -719,6 +738,59 @@ impl Master {
         self.update_slopes(0.0)?;
         self.time = start;
         Ok(())
+    }
+
+    /// Runs without a stop time given to the FMUs (fmi2SetupExperiment with stopTimeDefined false):
+    /// for a search that runs an open number of beats. Call before [`Master::initialize`].
+    pub fn set_open_ended(&mut self) {
+        self.open_ended = true;
+    }
+
+    /// Marks the system as initialised and run up to now: [`Master::run`] goes on from the current
+    /// time (its rows and summary count it as the start time) instead of initialising.
+    pub fn continue_from_here(&mut self) {
+        self.continued = Some(self.time - self.opts.start);
+        for inst in self.instances.iter_mut() {
+            inst.busy = Duration::ZERO;
+        }
+        // the summary is of the run from here
+        self.coupling = CouplingStats::default();
+        self.iterations = IterationStats::default();
+        self.recent.clear();
+    }
+
+    /// Restarts FMU `k` at the current time while the others go on: a fresh instance
+    /// (fmi2Instantiate), fmi2SetupExperiment from now, the system's settings of it and then the
+    /// Real values `values` (value reference, value), initialisation with its inputs held at the
+    /// current exchanged values, and its outputs and slopes read again (the periodic-state search
+    /// restarts the FMU of the restartable states from a new state so: [`super::periodic`]).
+    pub fn restart(&mut self, k: usize, values: &[(u32, f64)]) -> Result<()> {
+        let t = self.time;
+        let fresh = Instance::new(self.system.fmus[k].clone(), &self.system.names[k], self.opts.logging_on)?;
+        let old = std::mem::replace(&mut self.instances[k], fresh);
+        self.instances[k].busy = old.busy;
+        drop(old);
+        let stop = (!self.open_ended).then_some(self.opts.stop);
+        self.instances[k].setup_experiment(t, stop)?;
+        self.apply_settings(Some(k))?;
+        for &(vr, v) in values {
+            self.instances[k].set_real(&[vr], &[v])?;
+        }
+        self.instances[k].enter_initialization_mode()?;
+        let values = std::mem::take(&mut self.values);
+        let r = self.set_inputs(k, &values);
+        self.values = values;
+        r?;
+        self.instances[k].exit_initialization_mode()?;
+        self.get_outputs(k)?;
+        // the exchange of the restarted FMU's new outputs with the others
+        let values = std::mem::take(&mut self.values);
+        let r = (0..self.instances.len()).filter(|&j| j != k).try_for_each(|j| self.set_inputs(j, &values));
+        self.values = values;
+        r?;
+        self.start.copy_from_slice(&self.values);
+        self.back = None;
+        self.update_slopes(0.0)
     }
 
     /// One sweep over the FMUs from `t` by `h`: Gauss-Seidel (each FMU with the newest values of
@@ -899,7 +971,7 @@ impl Master {
         self.recent.push_back(est);
         if est > self.coupling.worst || self.coupling.connection.is_empty() && worst != usize::MAX {
             self.coupling.worst = self.coupling.worst.max(est);
-            self.coupling.time = self.time;
+            self.coupling.time = self.time - self.continued.unwrap_or(0.0);
             self.coupling.connection = self.slot_names.get(worst).cloned().unwrap_or_default();
         }
         self.time = t_end;
@@ -1018,6 +1090,50 @@ impl Master {
         }
     }
 
+    /// Runs from the current time to `stop` without writing anything: fixed steps of `step` (the
+    /// last one shorter when `stop` is not a whole number of steps away) or, with `adaptive`,
+    /// adaptive steps; `each` is called after every step. Returns the steps taken. (The beats of
+    /// the periodic-state search: [`super::periodic`].)
+    pub fn advance_to(&mut self, stop: f64, mut each: impl FnMut(&mut Master) -> Result<()>) -> Result<usize> {
+        let t0 = self.time;
+        let mut steps = 0usize;
+        if let Some(tolerance) = self.opts.adaptive {
+            let mut stats = AdaptiveStats { tolerance, ..AdaptiveStats::default() };
+            let mut h = (self.opts.step / 16.0).max(self.opts.min_step);
+            while self.time < stop {
+                let (_, next) = self.adaptive_step(h, stop, &mut stats)?;
+                h = next;
+                steps += 1;
+                each(self)?;
+            }
+        } else {
+            let span = stop - t0;
+            let h = self.opts.step;
+            let n = (span / h * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+            for i in 0..n {
+                let last = stop - (t0 + (n - 1) as f64 * h);
+                // within round-off of a whole number of steps: every step has the same size
+                let step = if i + 1 < n || (last - h).abs() <= 1e-9 * h { h } else { last };
+                self.step(step)?;
+                self.time = if i + 1 == n { stop } else { t0 + (i + 1) as f64 * h };
+                steps += 1;
+                each(self)?;
+            }
+        }
+        Ok(steps)
+    }
+
+    /// The recorded variables (in [`Master::columns`] order, SI) at the current communication point.
+    pub fn sample(&mut self) -> Result<&[f64]> {
+        self.read_row()?;
+        Ok(&self.row)
+    }
+
+    /// The options of the run.
+    pub fn options(&self) -> &RunOptions {
+        &self.opts
+    }
+
     fn read_row(&mut self) -> Result<()> {
         for k in 0..self.instances.len() {
             let p = &mut self.ports[k];
@@ -1042,7 +1158,7 @@ impl Master {
     }
 
     fn write_row(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        write!(out, "{}", self.time)?;
+        write!(out, "{}", self.row_time)?;
         for &v in &self.row {
             // shortest round-trip text; exponent notation outside [1e-4, 1e15)
             let a = v.abs();
@@ -1068,10 +1184,15 @@ impl Master {
                 write!(out, ",{c}").map_err(io)?;
             }
             writeln!(out).map_err(io)?;
-            self.initialize()?;
+            if self.continued.is_none() {
+                self.initialize()?;
+            }
+            let shift = self.continued.unwrap_or(0.0);
+            self.row_time = self.opts.start;
             self.read_row()?;
             self.write_row(out).map_err(io)?;
             let span = self.opts.stop - self.opts.start;
+            let t0 = self.opts.start + shift;
             let bar = if self.opts.progress {
                 let b = indicatif::ProgressBar::new(1000);
                 b.set_style(
@@ -1086,21 +1207,22 @@ impl Master {
             let mut steps = 0usize;
             let mut show = |m: &Master, done: bool| {
                 if let Some(b) = &bar {
-                    let k = if done { 1000 } else { ((m.time - m.opts.start) / span * 1000.0) as u64 };
+                    let k = if done { 1000 } else { ((m.time - t0) / span * 1000.0) as u64 };
                     if k > shown {
                         shown = k;
                         b.set_position(k);
-                        b.set_message(format!("{:.3}", m.time));
+                        b.set_message(format!("{:.3}", m.time - shift));
                     }
                 }
             };
             if let Some(stats) = adaptive.as_mut() {
                 // start small: the first step has no history for the slopes
                 let mut h = (self.opts.step / 16.0).max(self.opts.min_step);
-                while self.time < self.opts.stop {
-                    let (_, next) = self.adaptive_step(h, self.opts.stop, stats)?;
+                while self.time < self.opts.stop + shift {
+                    let (_, next) = self.adaptive_step(h, self.opts.stop + shift, stats)?;
                     h = next;
                     steps += 1;
+                    self.row_time = if self.time >= self.opts.stop + shift { self.opts.stop } else { self.time - shift };
                     self.read_row()?;
                     self.write_row(out).map_err(io)?;
                     show(self, false);
@@ -1109,7 +1231,8 @@ impl Master {
                 for i in 0..n {
                     let h = if i + 1 == n { last_h } else { self.opts.step };
                     self.step(h)?;
-                    self.time = if i + 1 == n { self.opts.stop } else { self.opts.start + (i + 1) as f64 * self.opts.step };
+                    self.time = if i + 1 == n { self.opts.stop + shift } else { t0 + (i + 1) as f64 * self.opts.step };
+                    self.row_time = if i + 1 == n { self.opts.stop } else { self.opts.start + (i + 1) as f64 * self.opts.step };
                     steps += 1;
                     self.read_row()?;
                     self.write_row(out).map_err(io)?;
@@ -1134,7 +1257,7 @@ impl Master {
             algorithm: self.opts.algorithm,
             steps: n,
             start: self.opts.start,
-            end: self.time,
+            end: if self.continued.is_some() { self.row_time } else { self.time },
             step: self.opts.step,
             wall: t_wall.elapsed(),
             busy: self.instances.iter().map(|i| (i.name.clone(), i.busy)).collect(),

@@ -10,6 +10,7 @@
 //!   order, with every name and unit checked;
 //! - [`master`]: initialisation and the coupling algorithms, CSV output and the run summary;
 //!   [`coupling`]: slopes of exchanged signals, error scales, the iterative algorithm's accelerators;
+//! - [`periodic`]: the periodic steady state as the fixed point of the beat map (Anderson acceleration);
 //! - [`logging`]: the `log` backend that prints the FMUs' messages with their instance names.
 //!
 //! Built with the cargo feature `master` (default on); the FMU cdylibs build the library without it,
@@ -21,6 +22,7 @@ pub mod fmu;
 pub mod logging;
 pub mod master;
 pub mod md;
+pub mod periodic;
 pub mod python;
 pub mod ssd;
 pub mod system;
@@ -29,4 +31,5 @@ pub mod xmltree;
 pub use coupling::Acceleration;
 pub use error::{CosimError, Result};
 pub use master::{Algorithm, DEFAULT_MAX_COUPLING_ERROR, Master, RunOptions, Summary};
+pub use periodic::{PeriodicOptions, PeriodicReport, find_periodic};
 pub use system::{System, SystemSpec};

@@ -82,6 +82,7 @@ pub struct Setting {
     pub value: SetValue,
 }
 
+#[derive(Clone)]
 pub struct System {
     pub names: Vec<String>,
     pub fmus: Vec<Arc<Fmu>>,
