@@ -8,7 +8,8 @@
 //!           [--adaptive TOL [--min-step H]] [--record NAME.var,...] [--out FILE.csv]
 //!           [--write-ssp FILE.ssp]
 //!           [--periodic TOL [--period T] [--periodic-depth M] [--periodic-max-beats N]
-//!            [--periodic-state FMU.param=FMU.var ...] [--periodic-monitor NAME.var,...]]
+//!            [--periodic-state FMU.param=FMU.var ...] [--periodic-monitor NAME.var,...]
+//!            [--periodic-restart-all]]
 //! cosim info PATH.fmu
 //! ```
 //! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
@@ -132,6 +133,10 @@ struct RunArgs {
     /// With --periodic: the variables whose beat-to-beat change is reported (default: the recorded ones).
     #[arg(long, value_name = "NAME.var,...")]
     periodic_monitor: Vec<String>,
+    /// With --periodic: restart every FMU at each beat start (the others take their initial state
+    /// again), not only those holding the restartable states.
+    #[arg(long)]
+    periodic_restart_all: bool,
     /// Turn the FMUs' debug logging on and print all their messages.
     #[arg(short, long)]
     verbose: bool,
@@ -219,6 +224,7 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
             depth: a.periodic_depth,
             states: a.periodic_state.clone(),
             monitor: if a.periodic_monitor.is_empty() { None } else { Some(a.periodic_monitor.clone()) },
+            restart_all: a.periodic_restart_all,
         };
         let report = find_periodic(&mut master, &p)?;
         if !a.quiet {

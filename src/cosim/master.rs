@@ -1026,7 +1026,34 @@ impl Master {
         for inst in self.instances.iter_mut() {
             inst.save_state()?;
         }
-        Ok(Saved { values: self.values.clone(), slope: self.slope.clone(), range: self.range.clone() })
+        Ok(Saved { values: self.values.clone(), slope: self.slope.clone(), range: self.range.clone(), time: self.time })
+    }
+
+    /// As [`Master::save`], for every FMU but those in `skip`, with the time (the periodic-state
+    /// search: the FMUs it restarts are re-instantiated, so their saved states would be gone).
+    pub fn save_except(&mut self, skip: &[usize]) -> Result<Saved> {
+        for (k, inst) in self.instances.iter_mut().enumerate() {
+            if !skip.contains(&k) {
+                inst.save_state()?;
+            }
+        }
+        Ok(Saved { values: self.values.clone(), slope: self.slope.clone(), range: self.range.clone(), time: self.time })
+    }
+
+    /// Restores what [`Master::save_except`] saved (the FMUs in `skip` are left as they are) and
+    /// the time.
+    pub fn restore_except(&mut self, s: &Saved, skip: &[usize]) -> Result<()> {
+        for (k, inst) in self.instances.iter_mut().enumerate() {
+            if !skip.contains(&k) {
+                inst.restore_state()?;
+                inst.time = s.time;
+            }
+        }
+        self.values.copy_from_slice(&s.values);
+        self.slope.copy_from_slice(&s.slope);
+        self.range.clone_from(&s.range);
+        self.time = s.time;
+        Ok(())
     }
 
     /// Restores what [`Master::save`] saved: the FMUs bit for bit, and the master's tables.
@@ -1273,4 +1300,5 @@ pub struct Saved {
     values: Vec<f64>,
     slope: Vec<f64>,
     range: Vec<Range>,
+    time: f64,
 }

@@ -202,7 +202,8 @@ pub fn period_of(system: &System) -> Option<f64> {
 /// Options of the periodic-state search.
 #[derive(Clone, Debug)]
 pub struct PeriodicOptions {
-    /// Converged when max |G(x) - x| / scale < tolerance.
+    /// Converged when max |G(x) - x| / scale < tolerance and the monitored variables changed by
+    /// less than it (max |difference| / peak-to-peak) against the beat before.
     pub tolerance: f64,
     /// The period, s; `None`: a parameter `t_c` of the system.
     pub period: Option<f64>,
@@ -215,6 +216,10 @@ pub struct PeriodicOptions {
     /// Variables whose beat-to-beat change is measured (`NAME.var`, Real); `None`: the run's
     /// recorded Real variables.
     pub monitor: Option<Vec<String>>,
+    /// Restart every FMU at every beat start, not only those of the restartable states (the
+    /// others then take their initial state again: the segment its static equilibrium). Measured
+    /// worse for the artery system (docs/cosim.md); for FMUs whose whole state is restartable.
+    pub restart_all: bool,
 }
 
 impl Default for PeriodicOptions {
@@ -226,13 +231,16 @@ impl Default for PeriodicOptions {
             depth: DEFAULT_DEPTH,
             states: Vec::new(),
             monitor: None,
+            restart_all: false,
         }
     }
 }
 
 /// Defaults of [`PeriodicOptions`].
 pub const DEFAULT_MAX_BEATS: usize = 60;
-pub const DEFAULT_DEPTH: usize = 4;
+/// 0: plain beats (Anderson on the 0D state excites the segment's slow modes, which it cannot
+/// reach, and is slower for the artery system: docs/cosim.md, "The periodic state").
+pub const DEFAULT_DEPTH: usize = 0;
 
 /// The result of the search.
 #[derive(Clone, Debug)]
@@ -253,7 +261,8 @@ pub struct PeriodicReport {
     pub changes: Vec<f64>,
     pub accelerated: usize,
     pub restarts: usize,
-    /// Evaluations whose accelerated state the restarted FMU refused (replaced by the plain step).
+    /// Accelerated beats the system could not take (a refused state, a discarded step, the coupling
+    /// check), undone and replaced by the plain beat.
     pub failed: usize,
     /// The states where the run goes on from (after the check beat), (`FMU.var`, value), and
     /// the scale of each (its range over the first beat, at least a thousandth of its magnitude).
@@ -316,7 +325,9 @@ fn beat_change(a: &Trace, b: &Trace) -> (f64, usize) {
     let mut worst = (0.0f64, 0usize);
     for j in 0..ncol {
         let (lo, hi) = b.v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| (l.min(r[j]), h.max(r[j])));
-        let ptp = hi - lo;
+        // (a signal constant to round-off, like a conserved volume, is measured against a
+        // millionth of its magnitude, not against its round-off)
+        let ptp = (hi - lo).max(1e-6 * hi.abs().max(lo.abs()));
         let d = b.t.iter().zip(&b.v).map(|(&t, r)| (r[j] - a.at(j, t)).abs()).fold(0.0, f64::max);
         let c = if ptp > 0.0 {
             d / ptp
@@ -386,10 +397,20 @@ impl Probe {
     }
 }
 
-/// Restarts the FMUs of the restartable states from `x` (the others go on).
-fn restart_from(m: &mut Master, states: &[RestartState], x: &[f64]) -> Result<()> {
+/// Restarts the FMUs of the restartable states from `x` (the others go on), or, with `all`, every
+/// FMU (in the stepping order).
+fn restart_from(m: &mut Master, states: &[RestartState], x: &[f64], all: bool) -> Result<()> {
     let mut fmus: Vec<usize> = states.iter().map(|s| s.fmu).collect();
     fmus.dedup();
+    if all {
+        let order = m.system.order.clone();
+        fmus.sort_by_key(|k| order.iter().position(|o| o == k));
+        for k in order {
+            if !fmus.contains(&k) {
+                fmus.push(k);
+            }
+        }
+    }
     for k in fmus {
         let values: Vec<(u32, f64)> = states.iter().zip(x).filter(|(s, _)| s.fmu == k).map(|(s, &v)| (s.param_vr, v)).collect();
         m.restart(k, &values)?;
@@ -444,6 +465,13 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     }
     let mut probe = Probe { buf: vec![0.0; monitor.len()], states, monitor, monitor_names };
     let n = probe.states.len();
+    // the FMUs restarted at a beat start, and whether the others can be put back (saved FMU
+    // states; an adaptive run uses the one save slot for its own steps)
+    let mut restarted: Vec<usize> = probe.states.iter().map(|s| s.fmu).collect();
+    restarted.dedup();
+    let undoable = !p.restart_all
+        && master.options().adaptive.is_none()
+        && (0..master.instances.len()).all(|k| restarted.contains(&k) || master.system.fmus[k].md.can_get_and_set_fmu_state);
 
     master.set_open_ended();
     master.initialize()?;
@@ -473,7 +501,10 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
         let res = worst.0;
         history.push(res);
         log::info!(target: "cosim", "periodic: beat {evaluations}: residual {res:.3e} ({}), change {:.3e}", probe.states[worst.1].name, changes.last().copied().unwrap_or(f64::NAN));
-        if res < p.tolerance {
+        // converged: the states repeat, and so do the monitored variables (the segment's own slow
+        // modes show only in these)
+        let change = changes.last().copied().unwrap_or(f64::NAN);
+        if res < p.tolerance && change < p.tolerance {
             let (check, _, _, end) = probe.beat(master, period)?;
             let (change, j) = beat_change(&trace, &check);
             master.continue_from_here();
@@ -496,31 +527,45 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
         }
         if evaluations >= p.max_beats {
             return Err(CosimError::Config(format!(
-                "--periodic: the periodic state was not found in {evaluations} beat-map evaluations (--periodic-max-beats): the residual is {res:.3e} ({}), above the tolerance {:e}; residuals: {}",
+                "--periodic: the periodic state was not found in {evaluations} beat-map evaluations (--periodic-max-beats): the residual of the states is {res:.3e} ({}) and the change of the monitored variables {change:.3e}, to be below the tolerance {:e}; residuals: {}; changes: {}",
                 probe.states[worst.1].name,
                 p.tolerance,
-                history.iter().map(|r| format!("{r:.2e}")).collect::<Vec<_>>().join(", ")
+                history.iter().map(|r| format!("{r:.2e}")).collect::<Vec<_>>().join(", "),
+                changes.iter().skip(1).map(|r| format!("{r:.2e}")).collect::<Vec<_>>().join(", ")
             )));
         }
         let z: Vec<f64> = x.iter().zip(&scales).map(|(v, s)| v / s).collect();
         let gz: Vec<f64> = g.iter().zip(&scales).map(|(v, s)| v / s).collect();
         let next: Vec<f64> = acc.next(&z, &gz).iter().zip(&scales).map(|(v, s)| v * s).collect();
-        // the plain step continues as it is (plain time stepping); an accelerated one restarts
-        if next.iter().zip(&g).any(|(a, b)| (a - b).abs() > 1e-15 * b.abs()) {
-            match restart_from(master, &probe.states, &next) {
-                Ok(()) => x = next,
+        // the plain step continues as it is (plain time stepping); an accelerated one restarts.
+        // An accelerated beat the system cannot take (a state the FMU refuses, a step it discards,
+        // the coupling check) is undone when the FMUs that go on can save their state: the plain
+        // beat instead, from where they were.
+        let accelerate = p.restart_all || next.iter().zip(&g).any(|(a, b)| (a - b).abs() > 1e-15 * b.abs());
+        let (t, end) = if accelerate {
+            let undo = if undoable { Some(master.save_except(&restarted)?) } else { None };
+            match restart_from(master, &probe.states, &next, p.restart_all).and_then(|()| probe.beat(master, period)) {
+                Ok((t, _, _, end)) => {
+                    x = next;
+                    (t, end)
+                }
                 Err(e) => {
-                    log::warn!(target: "cosim", "periodic: the accelerated state was refused ({e}); the plain beat instead");
+                    let Some(saved) = undo else { return Err(e) };
+                    log::warn!(target: "cosim", "periodic: the accelerated beat failed ({e}); the plain beat instead");
                     failed += 1;
                     acc.reset();
-                    restart_from(master, &probe.states, &g)?;
+                    master.restore_except(&saved, &restarted)?;
+                    restart_from(master, &probe.states, &g, p.restart_all)?;
                     x = g.clone();
+                    let (t, _, _, end) = probe.beat(master, period)?;
+                    (t, end)
                 }
             }
         } else {
             x = g.clone();
-        }
-        let (t, _, _, end) = probe.beat(master, period)?;
+            let (t, _, _, end) = probe.beat(master, period)?;
+            (t, end)
+        };
         changes.push(beat_change(&trace, &t).0);
         trace = t;
         g = end;

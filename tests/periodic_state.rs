@@ -1,0 +1,212 @@
+//! `--periodic`: the periodic steady state of the coupled system (Circulation0D + Artery1D, small
+//! grids) and of the 0D model alone, through the library (Master + find_periodic) and the binary.
+//! The Anderson routine itself: the unit tests in src/cosim/periodic.rs.
+
+mod cosim_support;
+use cosim_support::*;
+
+use artery_cosim::cosim::periodic::{PeriodicOptions, PeriodicReport, find_periodic};
+use artery_cosim::cosim::{Master, RunOptions, System, SystemSpec};
+
+const T: f64 = 0.8;
+/// The beat-to-beat change of these is what "periodic" means here.
+const MONITOR: &str = "artery.p_mid,artery.R_mid,artery.u_mid,artery.Q_u";
+
+fn coupled(n_cells: u32) -> System {
+    let mut spec = SystemSpec::default();
+    spec.fmus.push(("circulation".into(), fmu("Circulation0D").into()));
+    spec.fmus.push(("artery".into(), fmu("Artery1D").into()));
+    spec.sets.push((format!("artery.n_cells={n_cells}"), "test".into()));
+    System::build(&spec).unwrap()
+}
+
+fn master(system: System) -> Master {
+    Master::new(system, RunOptions { stop: T, record: Some(vec![MONITOR.into()]), ..RunOptions::default() }).unwrap()
+}
+
+/// The 0D state x1..x12 now.
+fn states(m: &mut Master) -> Vec<f64> {
+    let k = m.system.names.iter().position(|n| n == "circulation").unwrap();
+    let md = m.system.fmus[k].md.clone();
+    (1..=12)
+        .map(|i| {
+            let vr = md.variable(&format!("x{i}")).unwrap().value_reference;
+            let mut v = [0.0];
+            m.instances[k].get_real(&[vr], &mut v).unwrap();
+            v[0]
+        })
+        .collect()
+}
+
+/// One beat from now: the monitored variables at every step.
+fn beat(m: &mut Master) -> Vec<Vec<f64>> {
+    let mut rows = vec![m.sample().unwrap().to_vec()];
+    let t = m.time + T;
+    m.advance_to(t, |m| {
+        rows.push(m.sample().unwrap().to_vec());
+        Ok(())
+    })
+    .unwrap();
+    rows
+}
+
+/// max over the columns of max |a - b| / peak-to-peak of b (same sampling).
+fn change(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    (0..b[0].len())
+        .map(|j| {
+            let (lo, hi) = b.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| (l.min(r[j]), h.max(r[j])));
+            a.iter().zip(b).map(|(x, y)| (x[j] - y[j]).abs()).fold(0.0, f64::max) / (hi - lo)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn scaled_distance(a: &[f64], b: &[f64], scales: &[f64]) -> f64 {
+    a.iter().zip(b).zip(scales).map(|((x, y), s)| ((x - y) / s).abs()).fold(0.0, f64::max)
+}
+
+fn periodic(n_cells: u32, tolerance: f64, depth: usize) -> (Master, PeriodicReport) {
+    let mut m = master(coupled(n_cells));
+    let p = PeriodicOptions { tolerance, depth, monitor: Some(vec![MONITOR.into()]), ..PeriodicOptions::default() };
+    let r = find_periodic(&mut m, &p).unwrap();
+    (m, r)
+}
+
+#[test]
+fn the_periodic_state_is_a_fixed_point_of_the_beat_map() {
+    let tol = 1e-4;
+    for depth in [0, 4] {
+        let (mut m, r) = periodic(50, tol, depth);
+        assert!(r.residual < tol && r.beat_change < tol, "depth {depth}: {r}");
+        // one more plain beat from where the run goes on: the states come back, the signals repeat
+        let x0 = states(&mut m);
+        for ((name, v), x) in r.states.iter().zip(&x0) {
+            assert_eq!(v, x, "{name}: the reported state is where the master stands");
+        }
+        let b1 = beat(&mut m);
+        let x1 = states(&mut m);
+        let d = scaled_distance(&x0, &x1, &r.scales);
+        assert!(d < tol, "depth {depth}: the 0D state moved by {d:.2e} (scaled) over a beat from the periodic state");
+        let b2 = beat(&mut m);
+        let c = change(&b1, &b2);
+        assert!(c < tol, "depth {depth}: beat-to-beat change {c:.2e} of {MONITOR} after the periodic state");
+    }
+}
+
+#[test]
+fn the_periodic_state_agrees_with_many_plain_beats_accelerated_or_not() {
+    // plain time stepping for 40 beats (n = 50: the slowest mode decays ~0.75 a beat)
+    let mut plain = master(coupled(50));
+    plain.set_open_ended();
+    plain.initialize().unwrap();
+    plain.advance_to(39.0 * T, |_| Ok(())).unwrap();
+    let b_plain = beat(&mut plain);
+    let x_plain = states(&mut plain);
+    for depth in [0, 4] {
+        let (mut m, r) = periodic(50, 1e-5, depth);
+        let x = states(&mut m);
+        let d = scaled_distance(&x, &x_plain, &r.scales);
+        let b = beat(&mut m);
+        let c = change(&b, &b_plain);
+        eprintln!("depth {depth}: {} evaluations; state {d:.2e}, signals {c:.2e} from the 40th plain beat", r.evaluations);
+        // stated tolerances: 1e-4 of each state's range, 2e-4 of each signal's peak-to-peak
+        assert!(d < 1e-4, "depth {depth}: the 0D state differs from 40 plain beats' by {d:.2e} (scaled); {r}");
+        assert!(c < 2e-4, "depth {depth}: {MONITOR} differ from the 40th plain beat's by {c:.2e}; {r}");
+    }
+}
+
+#[test]
+fn anderson_pays_when_the_slow_modes_are_restartable_the_0d_model_alone() {
+    // the 0D loop alone (standalone equations) from a perturbed state: the whole state restartable
+    let run = |depth: usize| {
+        let mut spec = SystemSpec::default();
+        spec.fmus.push(("c".into(), fmu("Circulation0D").into()));
+        for s in ["c.coupled=false", "c.x5_0=800", "c.x12_0=1e-4"] {
+            spec.sets.push((s.into(), "test".into()));
+        }
+        let mut m = Master::new(System::build(&spec).unwrap(), RunOptions { stop: T, ..RunOptions::default() }).unwrap();
+        let p = PeriodicOptions { tolerance: 1e-8, depth, max_beats: 200, ..PeriodicOptions::default() };
+        find_periodic(&mut m, &p).unwrap()
+    };
+    let (plain, fast) = (run(0), run(4));
+    assert!(fast.evaluations * 2 < plain.evaluations, "Anderson(4): {fast}; plain: {plain}");
+    assert!(fast.accelerated > 0 && plain.accelerated == 0);
+    let scales = &plain.scales;
+    let d = plain.states.iter().zip(&fast.states).zip(scales).map(|(((_, a), (_, b)), s)| ((a - b) / s).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-7, "the two periodic states differ by {d:.2e} (scaled)");
+}
+
+#[test]
+fn cosim_run_periodic_writes_the_periodic_beat_from_time_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.csv");
+    let o = cosim(&[
+        &format!("circulation={}", fmu("Circulation0D")),
+        &format!("artery={}", fmu("Artery1D")),
+        "--set",
+        "artery.n_cells=50",
+        "--periodic",
+        "1e-4",
+        "--periodic-monitor",
+        MONITOR,
+        "--record",
+        MONITOR,
+        "--stop",
+        "1.6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stdout.contains("periodic state (period 0.8 s): "), "{}", o.stdout);
+    assert!(o.stdout.contains("simulated 1.6 s (16000 steps of 0.0001 s, gauss-seidel)"), "{}", o.stdout);
+    let (h, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 16001);
+    assert_eq!(rows[0][0], 0.0);
+    assert_eq!(rows[16000][0], 1.6);
+    assert!((rows[8000][0] - 0.8).abs() < 1e-12);
+    let beats: Vec<Vec<f64>> = rows.iter().map(|r| r[1..].to_vec()).collect();
+    let c = change(&beats[..8001], &beats[8000..]);
+    assert!(c < 1e-4, "the two beats written differ by {c:.2e} ({h:?})");
+}
+
+#[test]
+fn bad_periodic_input_is_refused_with_the_reason() {
+    let sys = [format!("circulation={}", fmu("Circulation0D")), format!("artery={}", fmu("Artery1D"))];
+    let run = |extra: &[&str]| {
+        let mut a: Vec<&str> = sys.iter().map(String::as_str).collect();
+        a.extend(["--set", "artery.n_cells=20", "--stop", "0.01", "--out", "-", "-q"]);
+        a.extend_from_slice(extra);
+        cosim(&a)
+    };
+    for (args, want) in [
+        (&["--periodic", "0"][..], "--periodic: the tolerance must be a positive number, is 0"),
+        (&["--periodic=-1e-5"][..], "the tolerance must be a positive number, is -0.00001"),
+        (&["--periodic", "NaN"][..], "the tolerance must be a positive number, is NaN"),
+        (&["--periodic", "1e-5", "--period", "0"][..], "--period must be a positive number of seconds, is 0"),
+        (&["--periodic", "1e-5", "--period=-0.8"][..], "--period must be a positive number of seconds, is -0.8"),
+        (&["--periodic", "1e-5", "--periodic-max-beats", "1"][..], "--periodic-max-beats must be at least 2"),
+        (&["--period", "0.8"][..], "--period is an option of --periodic, which is not given"),
+        (&["--periodic", "1e-5", "--periodic-state", "circulation.x1_0"][..], "expected FMU.param=FMU.var"),
+        (
+            &["--periodic", "1e-5", "--periodic-state", "circulation.x1=circulation.x1_0"][..],
+            "the first of the pair must be a Real parameter",
+        ),
+        (&["--periodic", "1e-5", "--periodic-state", "circulation.x1_0=artery.p_mid"][..], "of different FMUs"),
+        (&["--periodic", "1e-5", "--periodic-monitor", "artery.nope"][..], "unknown variable `artery.nope`"),
+        (&["--periodic", "1e-9", "--periodic-max-beats", "2"][..], "the periodic state was not found in 2 beat-map evaluations"),
+    ] {
+        let o = run(args);
+        assert!(!o.ok, "{args:?} was accepted");
+        assert!(o.stderr.contains(want), "{args:?}: expected `{want}` in: {}", o.stderr);
+    }
+    // a system without restartable states, and one without a period
+    let alone = format!("artery={}", fmu("Artery1D"));
+    let o = cosim(&[&alone, "--set", "artery.n_cells=20", "--stop", "0.01", "--out", "-", "-q", "--periodic", "1e-5", "--period", "0.8"]);
+    assert!(
+        !o.ok && o.stderr.contains("--periodic: no restartable state found: no FMU of the system (artery) has a Real parameter NAME_0"),
+        "{}",
+        o.stderr
+    );
+    let o = cosim(&[&alone, "--set", "artery.n_cells=20", "--stop", "0.01", "--out", "-", "-q", "--periodic", "1e-5"]);
+    assert!(!o.ok && o.stderr.contains("--periodic needs the period: no FMU of the system has a Real parameter t_c"), "{}", o.stderr);
+}
