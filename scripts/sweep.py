@@ -25,6 +25,11 @@ parameter; its message is stored) are skipped too unless `--retry-failed`. A wor
 mid-case has its case rescheduled on another worker by Dask (distributed.scheduler.allowed-failures
 times, then the case is recorded as failed with the KilledWorker message).
 
+Periodic state: `--periodic TOL` (or "options": ["--periodic", "1e-5"] in a case) starts each run from
+the periodic steady state (cosim runs beats until the 0D state and the recorded signals repeat to TOL,
+then records --stop from there: docs/cosim.md, "The periodic state"); --stop 1.6 then gives two
+periodic beats to measure. Off by default (the stored results and keys are unchanged).
+
 CLI (one case a line of a JSON list, or a Cartesian product of --vary values):
   python scripts/sweep.py --vary artery.c0=100,200,500 --set artery.n_cells=100 --stop 1.6 \
       --step 4e-4 --measure mid_stats --store results/sweeps/mine
@@ -609,6 +614,10 @@ def cases_from_args(a):
             c.setdefault("measure", a.measure.split(","))
         if a.record:
             c.setdefault("record", a.record.split(","))
+        if a.periodic is not None:
+            opts = [str(o) for o in c.get("options", [])]
+            if not any(o == "--periodic" or o.startswith("--periodic=") for o in opts):
+                c["options"] = opts + ["--periodic", repr(a.periodic)]
         out.append(c)
     return out
 
@@ -624,6 +633,12 @@ def build_parser():
     ap.add_argument("--step", type=float, help="communication step, s (default 1e-4)")
     ap.add_argument("--record", help="recorded variables, NAME.var,... (default: the paper scripts' common.RECORD)")
     ap.add_argument("--measure", help=f"measure(s), comma-separated: {', '.join(MEASURES)} (default mid_stats)")
+    ap.add_argument(
+        "--periodic",
+        type=float,
+        metavar="TOL",
+        help="start every run from the periodic state to TOL (cosim run --periodic; the case's options)",
+    )
     ap.add_argument("--store", default=str(DEFAULT_STORE), help="results store folder (default %(default)s)")
     ap.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
     ap.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one a core)")

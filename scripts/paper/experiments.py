@@ -45,7 +45,17 @@ class Config:
     """Resolution and where the runs go: client None and serial True runs them here, one after the
     other; else on the Dask client's cluster. Both write the same results store."""
 
-    def __init__(self, small: bool, out: pathlib.Path, client=None, serial: bool = False, store=None, retry_failed=False, progress=True):
+    def __init__(
+        self,
+        small: bool,
+        out: pathlib.Path,
+        client=None,
+        serial: bool = False,
+        store=None,
+        retry_failed=False,
+        progress=True,
+        periodic=None,
+    ):
         self.small = small
         self.out = out
         self.client = client
@@ -56,6 +66,11 @@ class Config:
         self.n = 100 if small else 800
         self.step = 4e-4 if small else 1e-4
         self.beats = 3 if small else 10
+        # --periodic TOL: every run starts from the periodic state (cosim run --periodic), and two
+        # beats of it are recorded unless a figure asks for more; None: the runs as before
+        self.periodic = periodic
+        if periodic is not None:
+            self.beats = 2
         # wall times differ from run to run: only the full-resolution JSONs carry them
         self.timings = not small
 
@@ -75,6 +90,8 @@ class Config:
             c["options"] = ["--algorithm", "iterative"]
         if record is not None:
             c["record"] = list(record)
+        if self.periodic is not None:
+            c["options"] = c.get("options", []) + ["--periodic", repr(self.periodic)]
         return c
 
     def records(self, cases, desc):
@@ -758,6 +775,12 @@ def main():
     ap.add_argument("--scheduler", help="an existing Dask scheduler, tcp://HOST:PORT")
     ap.add_argument("--store", default=None, help="results store (default results/sweeps/paper)")
     ap.add_argument("--retry-failed", action="store_true", help="run again the cases the store has as failed")
+    ap.add_argument(
+        "--periodic",
+        type=float,
+        metavar="TOL",
+        help="start every run from the periodic state to TOL (cosim run --periodic) and record 2 beats (default: off)",
+    )
     a = ap.parse_args()
     out = pathlib.Path(a.out) if a.out else (ROOT / "results" / "small" if a.small else ROOT / "docs" / "figures")
     which = ["fig3", "fig4", "fig5", "fig6", "fig7", "grid"] if "all" in a.which else a.which
@@ -767,7 +790,7 @@ def main():
     remedy = STENT_REMEDY
     failed = []
     with sweep.sweep_client(a.serial, a.scheduler, a.workers) as client:
-        cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed)
+        cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed, periodic=a.periodic)
         for w in which:
             try:
                 if w in ("fig6", "fig7"):

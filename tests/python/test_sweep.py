@@ -421,3 +421,14 @@ def test_key_changes_with_fmu_bytes_and_measure_code(monkeypatch):
     assert sweep.case_key(case, {**hashes, "cosim": "0" * 24}) != k
     monkeypatch.setitem(sweep.MEASURES, "mid_stats", lambda r: {})  # an edited measure
     assert sweep.case_key(case, hashes) != k
+
+
+def test_periodic_option_starts_each_case_from_the_periodic_state(tmp_path):
+    a = sweep.build_parser().parse_args(["--set", "artery.n_cells=40", "--stop", "1.6", "--periodic", "1e-4", "--measure", "final"])
+    cases = sweep.cases_from_args(a)
+    assert cases[0]["options"] == ["--periodic", "0.0001"]
+    # without it the cases (and their store keys) are as before
+    plain = sweep.cases_from_args(sweep.build_parser().parse_args(["--set", "artery.n_cells=40", "--stop", "1.6", "--measure", "final"]))
+    assert "options" not in sweep.normalize(plain[0])
+    s = sweep.run_sweep(cases, tmp_path, client=None, serial=True, progress=False)
+    assert s.records[0]["status"] == "ok", s.records[0].get("error")
