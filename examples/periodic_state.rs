@@ -51,7 +51,11 @@ fn main() {
         let system = System::build(&spec).expect("the FMUs (scripts/build-fmus.sh)");
         let base = PeriodicOptions { tolerance: 1e-5, monitor: Some(vec![MONITOR.into()]), max_beats: 120, ..PeriodicOptions::default() };
         row(&format!("coupled n = {n}, plain beats (depth 0)"), &system, &base);
-        row(&format!("coupled n = {n}, Anderson(4) on the 0D state, segment goes on"), &system, &PeriodicOptions { depth: 4, ..base.clone() });
+        row(
+            &format!("coupled n = {n}, Anderson(4) on the 0D state, segment goes on"),
+            &system,
+            &PeriodicOptions { depth: 4, ..base.clone() },
+        );
         row(
             &format!("coupled n = {n}, Anderson(4), every FMU restarted (segment re-equilibrated)"),
             &system,
