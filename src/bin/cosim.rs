@@ -112,25 +112,28 @@ struct RunArgs {
     /// iterative: the sweep that is repeated.
     #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
     sweep: Algorithm,
-    /// Start the run from the periodic steady state: the fixed point of the beat map (restartable
-    /// states -> fresh FMUs -> one period -> the states), found with Anderson acceleration to
-    /// max |G(x) - x| / scale < TOL; then the run goes from it to --stop as usual.
+    /// Start the run from the periodic steady state: beats until the restartable states (x = G(x),
+    /// G the beat map) and the monitored variables repeat to TOL (relative to their ranges), plain
+    /// or with Anderson acceleration (--periodic-depth); then the run goes from there to --stop as
+    /// usual, its time counted from 0.
     #[arg(long, value_name = "TOL")]
     periodic: Option<f64>,
     /// With --periodic: the period, s (default: the parameter t_c of an FMU of the system).
     #[arg(long, value_name = "T")]
     period: Option<f64>,
-    /// With --periodic: Anderson depth (0: the plain iteration of the beat map).
+    /// With --periodic: Anderson depth on the restartable states (0: plain beats; measured faster
+    /// for the artery system, docs/cosim.md).
     #[arg(long, default_value_t = DEFAULT_DEPTH, value_name = "M")]
     periodic_depth: usize,
-    /// With --periodic: the most beat-map evaluations.
+    /// With --periodic: the most beats of the search (then an error).
     #[arg(long, default_value_t = DEFAULT_MAX_BEATS, value_name = "N")]
     periodic_max_beats: usize,
     /// With --periodic: a restartable state, FMU.param=FMU.var (repeatable; default: every Real
     /// parameter NAME_0 with a Real output or local NAME of the same FMU).
     #[arg(long, value_name = "FMU.param=FMU.var")]
     periodic_state: Vec<String>,
-    /// With --periodic: the variables whose beat-to-beat change is reported (default: the recorded ones).
+    /// With --periodic: the variables whose beat-to-beat change must be below TOL (default: the
+    /// recorded Real ones).
     #[arg(long, value_name = "NAME.var,...")]
     periodic_monitor: Vec<String>,
     /// With --periodic: restart every FMU at each beat start (the others take their initial state

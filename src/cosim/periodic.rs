@@ -58,7 +58,7 @@ impl Anderson {
         let g = DVector::from_column_slice(g);
         let f = &g - DVector::from_column_slice(x);
         let norm = f.amax();
-        if norm > self.last_norm {
+        if norm > self.last_norm && self.depth > 0 {
             self.reset();
             self.restarts += 1;
         }
