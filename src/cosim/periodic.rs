@@ -473,11 +473,12 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     let mut probe = Probe { buf: vec![0.0; monitor.len()], states, monitor, monitor_names };
     let n = probe.states.len();
     // the FMUs restarted at a beat start, and whether the others can be put back (saved FMU
-    // states; an adaptive run uses the one save slot for its own steps)
+    // states; an adaptive or iterative run uses the one save slot for its own steps)
     let mut restarted: Vec<usize> = probe.states.iter().map(|s| s.fmu).collect();
     restarted.dedup();
     let undoable = !p.restart_all
         && master.options().adaptive.is_none()
+        && master.options().algorithm != super::master::Algorithm::Iterative
         && (0..master.instances.len()).all(|k| restarted.contains(&k) || master.system.fmus[k].md.can_get_and_set_fmu_state);
 
     master.set_open_ended();
@@ -557,7 +558,11 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
                     (t, end)
                 }
                 Err(e) => {
-                    let Some(saved) = undo else { return Err(e) };
+                    let Some(saved) = undo else {
+                        return Err(CosimError::Config(format!(
+                            "--periodic: an accelerated beat (restarted from an extrapolated state) failed and cannot be undone here (an --adaptive or --algorithm iterative run, --periodic-restart-all, or an FMU without canGetAndSetFMUstate); --periodic-depth 0 takes plain beats: {e}"
+                        )));
+                    };
                     log::warn!(target: "cosim", "periodic: the accelerated beat failed ({e}); the plain beat instead");
                     failed += 1;
                     acc.reset();
