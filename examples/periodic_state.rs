@@ -1,6 +1,7 @@
 //! How many beats (and how much wall time) `cosim run --periodic` needs to reach the periodic
 //! steady state, by method: plain beats (depth 0), Anderson acceleration of the 0D state with the
-//! segment going on (depth 4), and the beat map that restarts every FMU (the segment at its static
+//! segment going on (depth 4), the same on the whole state (the segment's serialised state too,
+//! `--periodic-whole-state`), and the beat map that restarts every FMU (the segment at its static
 //! equilibrium) with Anderson (depth 4); for the coupled system at the grids given, and for the 0D
 //! model alone from a perturbed state. Prints a markdown table (docs/cosim.md, "The periodic state").
 //!
@@ -55,6 +56,11 @@ fn main() {
             &format!("coupled n = {n}, Anderson(4) on the 0D state, segment goes on"),
             &system,
             &PeriodicOptions { depth: 4, ..base.clone() },
+        );
+        row(
+            &format!("coupled n = {n}, Anderson(4) on the whole state (--periodic-whole-state)"),
+            &system,
+            &PeriodicOptions { depth: 4, whole_state: true, ..base.clone() },
         );
         row(
             &format!("coupled n = {n}, Anderson(4), every FMU restarted (segment re-equilibrated)"),

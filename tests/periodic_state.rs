@@ -65,9 +65,9 @@ fn scaled_distance(a: &[f64], b: &[f64], scales: &[f64]) -> f64 {
     a.iter().zip(b).zip(scales).map(|((x, y), s)| ((x - y) / s).abs()).fold(0.0, f64::max)
 }
 
-fn periodic(n_cells: u32, tolerance: f64, depth: usize) -> (Master, PeriodicReport) {
+fn periodic(n_cells: u32, tolerance: f64, depth: usize, whole_state: bool) -> (Master, PeriodicReport) {
     let mut m = master(coupled(n_cells));
-    let p = PeriodicOptions { tolerance, depth, monitor: Some(vec![MONITOR.into()]), ..PeriodicOptions::default() };
+    let p = PeriodicOptions { tolerance, depth, whole_state, monitor: Some(vec![MONITOR.into()]), ..PeriodicOptions::default() };
     let r = find_periodic(&mut m, &p).unwrap();
     (m, r)
 }
@@ -75,8 +75,8 @@ fn periodic(n_cells: u32, tolerance: f64, depth: usize) -> (Master, PeriodicRepo
 #[test]
 fn the_periodic_state_is_a_fixed_point_of_the_beat_map() {
     let tol = 1e-4;
-    for depth in [0, 4] {
-        let (mut m, r) = periodic(50, tol, depth);
+    for (depth, whole) in [(0, false), (4, false), (4, true)] {
+        let (mut m, r) = periodic(50, tol, depth, whole);
         assert!(r.residual < tol && r.beat_change < tol, "depth {depth}: {r}");
         // one more plain beat from where the run goes on: the states come back, the signals repeat
         let x0 = states(&mut m);
@@ -102,13 +102,13 @@ fn the_periodic_state_agrees_with_many_plain_beats_accelerated_or_not() {
     plain.advance_to(39.0 * T, |_| Ok(())).unwrap();
     let b_plain = beat(&mut plain);
     let x_plain = states(&mut plain);
-    for depth in [0, 4] {
-        let (mut m, r) = periodic(50, 1e-5, depth);
+    for (depth, whole) in [(0, false), (4, false), (4, true)] {
+        let (mut m, r) = periodic(50, 1e-5, depth, whole);
         let x = states(&mut m);
         let d = scaled_distance(&x, &x_plain, &r.scales);
         let b = beat(&mut m);
         let c = change(&b, &b_plain);
-        eprintln!("depth {depth}: {} evaluations; state {d:.2e}, signals {c:.2e} from the 40th plain beat", r.evaluations);
+        eprintln!("depth {depth} whole {whole}: {} evaluations; state {d:.2e}, signals {c:.2e} from the 40th plain beat", r.evaluations);
         // stated tolerances: 1e-4 of each state's range, 2e-4 of each signal's peak-to-peak
         assert!(d < 1e-4, "depth {depth}: the 0D state differs from 40 plain beats' by {d:.2e} (scaled); {r}");
         assert!(c < 2e-4, "depth {depth}: {MONITOR} differ from the 40th plain beat's by {c:.2e}; {r}");
@@ -209,4 +209,30 @@ fn bad_periodic_input_is_refused_with_the_reason() {
     );
     let o = cosim(&[&alone, "--set", "artery.n_cells=20", "--stop", "0.01", "--out", "-", "-q", "--periodic", "1e-5"]);
     assert!(!o.ok && o.stderr.contains("--periodic needs the period: no FMU of the system has a Real parameter t_c"), "{}", o.stderr);
+}
+
+#[test]
+fn the_segment_state_numbers_round_trip_through_the_serialised_fmu_state() {
+    // --periodic-whole-state reads and writes the f64 numbers of Artery1D's serialised state
+    let mut m = master(coupled(20));
+    m.initialize().unwrap();
+    m.advance_to(0.01, |_| Ok(())).unwrap();
+    let k = m.system.names.iter().position(|n| n == "artery").unwrap();
+    let bytes = m.instances[k].serialized_state().unwrap();
+    let md = m.system.fmus[k].md.clone();
+    let layout = artery_cosim::cosim::statevec::decode(&md.model_identifier, &md.guid, &bytes).expect("an FMU of this crate").unwrap();
+    let v = layout.values();
+    assert!(v.len() > 20 * 4, "{} numbers", v.len());
+    assert_eq!(layout.encode(&v).unwrap(), bytes, "unchanged numbers give the same buffer");
+    // an edited state is taken by the FMU and shows in its outputs
+    let p_mid = m.system.fmus[k].md.variable("p_mid").unwrap().value_reference;
+    let mut before = [0.0];
+    m.instances[k].get_real(&[p_mid], &mut before).unwrap();
+    let edited: Vec<f64> = v.iter().map(|x| x * 1.001).collect();
+    m.instances[k].set_serialized_state(&layout.encode(&edited).unwrap()).unwrap();
+    let mut after = [0.0];
+    m.instances[k].get_real(&[p_mid], &mut after).unwrap();
+    assert!(after[0] != before[0] && after[0].is_finite(), "{} -> {}", before[0], after[0]);
+    // another FMU: not known
+    assert!(artery_cosim::cosim::statevec::decode("Other", &md.guid, &bytes).is_none());
 }

@@ -9,7 +9,7 @@
 //!           [--write-ssp FILE.ssp]
 //!           [--periodic TOL [--period T] [--periodic-depth M] [--periodic-max-beats N]
 //!            [--periodic-state FMU.param=FMU.var ...] [--periodic-monitor NAME.var,...]
-//!            [--periodic-restart-all]]
+//!            [--periodic-restart-all] [--periodic-whole-state]]
 //! cosim info PATH.fmu
 //! ```
 //! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
@@ -140,6 +140,10 @@ struct RunArgs {
     /// again), not only those holding the restartable states.
     #[arg(long)]
     periodic_restart_all: bool,
+    /// With --periodic and --periodic-depth > 0: extrapolate the whole state of the FMUs that go on
+    /// too (their serialised FMU state; only this crate's FMUs, whose layout the master knows).
+    #[arg(long)]
+    periodic_whole_state: bool,
     /// Turn the FMUs' debug logging on and print all their messages.
     #[arg(short, long)]
     verbose: bool,
@@ -228,6 +232,7 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
             states: a.periodic_state.clone(),
             monitor: if a.periodic_monitor.is_empty() { None } else { Some(a.periodic_monitor.clone()) },
             restart_all: a.periodic_restart_all,
+            whole_state: a.periodic_whole_state,
         };
         let report = find_periodic(&mut master, &p)?;
         if !a.quiet {

@@ -486,6 +486,56 @@ impl Instance {
     }
 }
 
+impl Instance {
+    /// The FMU's current state as bytes (fmi2GetFMUstate into a state of its own, then
+    /// fmi2SerializedFMUstateSize and fmi2SerializeFMUstate; that state is freed). The saved state
+    /// of [`Instance::save_state`] is not touched.
+    pub fn serialized_state(&mut self) -> Result<Vec<u8>> {
+        let b = &self.fmu.binding;
+        let missing = |f: &str| CosimError::Config(format!("{}: the FMU does not export {f}", self.name));
+        let get = *b.fmi2GetFMUstate.as_ref().map_err(|_| missing("fmi2GetFMUstate"))?;
+        let size_of = *b.fmi2SerializedFMUstateSize.as_ref().map_err(|_| missing("fmi2SerializedFMUstateSize"))?;
+        let ser = *b.fmi2SerializeFMUstate.as_ref().map_err(|_| missing("fmi2SerializeFMUstate"))?;
+        let free = *b.fmi2FreeFMUstate.as_ref().map_err(|_| missing("fmi2FreeFMUstate"))?;
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: the functions were checked to exist; `st` is a fresh state of this instance, freed below.
+        let s = self.timed(|_, c| unsafe { get(c, &mut st) });
+        self.check("fmi2GetFMUstate", s)?;
+        let mut n = 0usize;
+        // SAFETY: `st` is a live state of this instance; `n` outlives the call.
+        let s = self.timed(|_, c| unsafe { size_of(c, st, &mut n) });
+        let mut buf = vec![0u8; n];
+        let r = self.check("fmi2SerializedFMUstateSize", s).and_then(|()| {
+            // SAFETY: `buf` holds `n` bytes, as the FMU asked.
+            let s = self.timed(|_, c| unsafe { ser(c, st, buf.as_mut_ptr() as *mut fmi2Byte, n) });
+            self.check("fmi2SerializeFMUstate", s)
+        });
+        // SAFETY: `st` came from fmi2GetFMUstate of this instance and is freed once.
+        self.timed(|_, c| unsafe { free(c, &mut st) });
+        r.map(|()| buf)
+    }
+
+    /// Puts the FMU into the state `bytes` (from [`Instance::serialized_state`], possibly edited):
+    /// fmi2DeSerializeFMUstate, fmi2SetFMUstate, and that state freed.
+    pub fn set_serialized_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let b = &self.fmu.binding;
+        let missing = |f: &str| CosimError::Config(format!("{}: the FMU does not export {f}", self.name));
+        let de = *b.fmi2DeSerializeFMUstate.as_ref().map_err(|_| missing("fmi2DeSerializeFMUstate"))?;
+        let set = *b.fmi2SetFMUstate.as_ref().map_err(|_| missing("fmi2SetFMUstate"))?;
+        let free = *b.fmi2FreeFMUstate.as_ref().map_err(|_| missing("fmi2FreeFMUstate"))?;
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: the functions were checked to exist; `bytes` outlives the call.
+        let s = self.timed(|_, c| unsafe { de(c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut st) });
+        self.check("fmi2DeSerializeFMUstate", s)?;
+        // SAFETY: `st` is the state just made by this instance.
+        let s = self.timed(|_, c| unsafe { set(c, st) });
+        let r = self.check("fmi2SetFMUstate", s);
+        // SAFETY: freed once.
+        self.timed(|_, c| unsafe { free(c, &mut st) });
+        r
+    }
+}
+
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: the component came from fmi2Instantiate of this library and is freed once; the

@@ -793,6 +793,21 @@ impl Master {
         self.update_slopes(0.0)
     }
 
+    /// Reads every FMU's outputs again and hands them to the inputs (held), with the slopes at the
+    /// current time: after an FMU's state was replaced between steps (fmi2SetFMUstate).
+    pub fn refresh(&mut self) -> Result<()> {
+        for k in 0..self.instances.len() {
+            self.get_outputs(k)?;
+        }
+        let values = std::mem::take(&mut self.values);
+        let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
+        self.values = values;
+        r?;
+        self.start.copy_from_slice(&self.values);
+        self.back = None;
+        self.update_slopes(0.0)
+    }
+
     /// One sweep over the FMUs from `t` by `h`: Gauss-Seidel (each FMU with the newest values of
     /// those stepped before it) or Jacobi (every FMU with the values at `t`); see
     /// [`Master::set_inputs_for_step`] for what each input gets.

@@ -25,6 +25,7 @@ pub mod md;
 pub mod periodic;
 pub mod python;
 pub mod ssd;
+pub mod statevec;
 pub mod system;
 pub mod xmltree;
 

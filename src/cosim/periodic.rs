@@ -58,7 +58,11 @@ impl Anderson {
         let g = DVector::from_column_slice(g);
         let f = &g - DVector::from_column_slice(x);
         let norm = f.amax();
-        if norm > self.last_norm && self.depth > 0 {
+        if self.f.front().is_some_and(|h| h.len() != f.len()) {
+            // another dimension (a state that grew a field): a new history
+            self.reset();
+        }
+        if norm > SAFEGUARD_GROWTH * self.last_norm && self.depth > 0 {
             self.reset();
             self.restarts += 1;
         }
@@ -96,6 +100,9 @@ impl Anderson {
         }
     }
 }
+
+/// The safeguard of [`Anderson`]: a residual this many times the one before drops the history.
+const SAFEGUARD_GROWTH: f64 = 2.0;
 
 /// A restartable state: the parameter `param` of FMU `fmu` sets it, the variable `var` reads it.
 #[derive(Clone, Debug)]
@@ -220,6 +227,10 @@ pub struct PeriodicOptions {
     /// others then take their initial state again: the segment its static equilibrium). Measured
     /// worse for the artery system (docs/cosim.md); for FMUs whose whole state is restartable.
     pub restart_all: bool,
+    /// Extrapolate the whole state of the FMUs that go on too (their serialised FMU state, read
+    /// and edited by the master: only for this crate's FMUs, [`super::statevec`]), not only the
+    /// restartable states.
+    pub whole_state: bool,
 }
 
 impl Default for PeriodicOptions {
@@ -232,6 +243,7 @@ impl Default for PeriodicOptions {
             states: Vec::new(),
             monitor: None,
             restart_all: false,
+            whole_state: false,
         }
     }
 }
@@ -425,6 +437,31 @@ fn restart_from(m: &mut Master, states: &[RestartState], x: &[f64], all: bool) -
     Ok(())
 }
 
+/// The numbers of the serialised states of the FMUs `which` (`--periodic-whole-state`), one layout each.
+fn snapshot(m: &mut Master, which: &[usize]) -> Result<Vec<super::statevec::Layout>> {
+    which
+        .iter()
+        .map(|&k| {
+            let bytes = m.instances[k].serialized_state()?;
+            let md = &m.system.fmus[k].md;
+            match super::statevec::decode(&md.model_identifier, &md.guid, &bytes) {
+                Some(Ok(l)) => Ok(l),
+                Some(Err(e)) => {
+                    Err(CosimError::Config(format!("--periodic-whole-state: the state of {} cannot be read: {e}", m.system.names[k])))
+                }
+                None => Err(CosimError::Config(format!(
+                    "--periodic-whole-state: {} ({}) is not an FMU of this crate: the master cannot read its state",
+                    m.system.names[k], md.model_identifier
+                ))),
+            }
+        })
+        .collect()
+}
+
+fn numbers(layouts: &[super::statevec::Layout]) -> Vec<f64> {
+    layouts.iter().flat_map(|l| l.values()).collect()
+}
+
 /// Runs `master` (not initialised yet) into its periodic steady state and leaves it there, marked
 /// so that [`Master::run`] goes on from it (its rows count time from there).
 ///
@@ -485,10 +522,16 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     master.initialize()?;
     let mut x = vec![0.0; n];
     probe.read_states(master, &mut x)?;
+    // --periodic-whole-state: the FMUs that go on, their numbers at the beat start
+    let others: Vec<usize> =
+        if p.whole_state { (0..master.instances.len()).filter(|k| !restarted.contains(k)).collect() } else { Vec::new() };
+    let mut y = numbers(&snapshot(master, &others)?);
     let mut acc = Anderson::new(p.depth);
     let (mut history, mut changes) = (Vec::new(), Vec::new());
     let mut failed = 0usize;
     let BeatRun { mut trace, lo, hi, end: mut g } = probe.beat(master, period)?;
+    let mut layouts = snapshot(master, &others)?;
+    let mut gy = numbers(&layouts);
     changes.push(f64::NAN);
     let mut evaluations = 1usize;
     let scales: Vec<f64> = (0..n)
@@ -497,6 +540,19 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
             if s > 0.0 && s.is_finite() { s } else { 1.0 }
         })
         .collect();
+    // the whole-state numbers: scaled by the largest magnitude of their run of adjacent numbers (a vector)
+    let ny = gy.len();
+    let mut yscale = vec![1.0; ny];
+    let mut base = 0;
+    for l in &layouts {
+        for (s0, c) in l.groups() {
+            let m = gy[base + s0..base + s0 + c].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let m = if m > 0.0 && m.is_finite() { m } else { 1.0 };
+            yscale[base + s0..base + s0 + c].iter_mut().for_each(|v| *v = m);
+        }
+        base += l.offsets.len();
+    }
+
     loop {
         let mut worst = (0.0f64, 0usize);
         for i in 0..n {
@@ -542,19 +598,53 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
                 changes.iter().skip(1).map(|r| format!("{r:.2e}")).collect::<Vec<_>>().join(", ")
             )));
         }
-        let z: Vec<f64> = x.iter().zip(&scales).map(|(v, s)| v / s).collect();
-        let gz: Vec<f64> = g.iter().zip(&scales).map(|(v, s)| v / s).collect();
-        let next: Vec<f64> = acc.next(&z, &gz).iter().zip(&scales).map(|(v, s)| v * s).collect();
+        let same = gy.len() == ny && y.len() == ny;
+        if !same {
+            acc.reset();
+        }
+        // the numbers that moved by one period over the beat are clocks: not extrapolated
+        let clock: Vec<bool> =
+            if same { y.iter().zip(&gy).map(|(a, b)| ((b - a) - period).abs() <= 1e-9 * b.abs().max(1.0)).collect() } else { Vec::new() };
+        let mut z: Vec<f64> = x.iter().zip(&scales).map(|(v, s)| v / s).collect();
+        let mut gz: Vec<f64> = g.iter().zip(&scales).map(|(v, s)| v / s).collect();
+        if same {
+            z.extend(y.iter().zip(&yscale).zip(&clock).map(|((v, s), &c)| if c { 0.0 } else { v / s }));
+            gz.extend(gy.iter().zip(&yscale).zip(&clock).map(|((v, s), &c)| if c { 0.0 } else { v / s }));
+        }
+        let all = acc.next(&z, &gz);
+        let next: Vec<f64> = all[..n].iter().zip(&scales).map(|(v, s)| v * s).collect();
+        let next_y: Vec<f64> = if same && all.len() > n {
+            all[n..].iter().zip(&yscale).zip(gy.iter().zip(&clock)).map(|((v, s), (&gv, &c))| if c { gv } else { v * s }).collect()
+        } else {
+            gy.clone()
+        };
+        let moved_y = next_y.iter().zip(&gy).any(|(a, b)| (a - b).abs() > 1e-15 * b.abs());
         // the plain step continues as it is (plain time stepping); an accelerated one restarts.
         // An accelerated beat the system cannot take (a state the FMU refuses, a step it discards,
         // the coupling check) is undone when the FMUs that go on can save their state: the plain
         // beat instead, from where they were.
-        let accelerate = p.restart_all || next.iter().zip(&g).any(|(a, b)| (a - b).abs() > 1e-15 * b.abs());
+        let accelerate = p.restart_all || moved_y || next.iter().zip(&g).any(|(a, b)| (a - b).abs() > 1e-15 * b.abs());
         let (t, end) = if accelerate {
             let undo = if undoable { Some(master.save_except(&restarted)?) } else { None };
-            match restart_from(master, &probe.states, &next, p.restart_all).and_then(|()| probe.beat(master, period)) {
+            let set_others = |master: &mut Master| -> Result<()> {
+                if !moved_y {
+                    return Ok(());
+                }
+                let mut base = 0;
+                for (l, &k) in layouts.iter().zip(&others) {
+                    let bytes = l.encode(&next_y[base..base + l.offsets.len()]).map_err(CosimError::Config)?;
+                    master.instances[k].set_serialized_state(&bytes)?;
+                    base += l.offsets.len();
+                }
+                master.refresh()
+            };
+            match set_others(master)
+                .and_then(|()| restart_from(master, &probe.states, &next, p.restart_all))
+                .and_then(|()| probe.beat(master, period))
+            {
                 Ok(BeatRun { trace: t, end, .. }) => {
                     x = next;
+                    y = next_y;
                     (t, end)
                 }
                 Err(e) => {
@@ -569,18 +659,22 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
                     master.restore_except(&saved, &restarted)?;
                     restart_from(master, &probe.states, &g, p.restart_all)?;
                     x = g.clone();
+                    y = gy.clone();
                     let b = probe.beat(master, period)?;
                     (b.trace, b.end)
                 }
             }
         } else {
             x = g.clone();
+            y = gy.clone();
             let b = probe.beat(master, period)?;
             (b.trace, b.end)
         };
         changes.push(beat_change(&trace, &t).0);
         trace = t;
         g = end;
+        layouts = snapshot(master, &others)?;
+        gy = numbers(&layouts);
         evaluations += 1;
     }
 }
