@@ -986,7 +986,8 @@ impl Master {
         self.recent.push_back(est);
         if est > self.coupling.worst || self.coupling.connection.is_empty() && worst != usize::MAX {
             self.coupling.worst = self.coupling.worst.max(est);
-            self.coupling.time = self.time - self.continued.unwrap_or(0.0);
+            // (a continued run counts from its own start: the time of the row the step starts at)
+            self.coupling.time = if self.continued.is_some() { self.row_time } else { self.time };
             self.coupling.connection = self.slot_names.get(worst).cloned().unwrap_or_default();
         }
         self.time = t_end;

@@ -524,7 +524,7 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     probe.read_states(master, &mut x)?;
     // --periodic-whole-state: the FMUs that go on, their numbers at the beat start
     let others: Vec<usize> =
-        if p.whole_state { (0..master.instances.len()).filter(|k| !restarted.contains(k)).collect() } else { Vec::new() };
+        if p.whole_state && !p.restart_all { (0..master.instances.len()).filter(|k| !restarted.contains(k)).collect() } else { Vec::new() };
     let mut y = numbers(&snapshot(master, &others)?);
     let mut acc = Anderson::new(p.depth);
     let (mut history, mut changes) = (Vec::new(), Vec::new());
