@@ -163,6 +163,21 @@ fn beat_change(o: &Outcome) -> f64 {
     beat_error(o, t - PERIOD, o, t).into_iter().fold(0.0, f64::max)
 }
 
+/// The last beat-to-beat change and the estimated distance of the last beat to the periodic state:
+/// with changes decaying by a factor rho a beat (the last two changes), the distance is
+/// change rho/(1 - rho); infinite when the changes do not decay, NaN with fewer than three beats.
+fn periodicity(o: &Outcome) -> (f64, f64) {
+    let t = last_beat_start(o);
+    let change = |back: f64| beat_error(o, t - (back + 1.0) * PERIOD, o, t - back * PERIOD).into_iter().fold(0.0, f64::max);
+    let c0 = change(0.0);
+    if o.time.first().copied().unwrap_or(0.0) > t - 2.0 * PERIOD + 1e-6 {
+        return (c0, f64::NAN);
+    }
+    let rho = c0 / change(1.0);
+    println!("  (beat-to-beat changes of the last beats: {:.2e}, {:.2e}, {:.2e}; rho = {rho:.3})", change(2.0), change(1.0), c0);
+    (c0, if rho < 1.0 { c0 * rho / (1.0 - rho) } else { f64::INFINITY })
+}
+
 fn reference() -> Outcome {
     let n = env_f64("WP_REF_N").unwrap_or(1600.0) as i64;
     let dt = env_f64("WP_REF_DT").unwrap_or(2.5e-5);
@@ -181,8 +196,8 @@ fn reference() -> Outcome {
             panic!("reference run failed: {f}");
         }
         println!("reference: {:.1} s wall", o.wall);
-        // keep the last two beats only
-        let t0 = last_beat_start(&o) - PERIOD - 1e-9;
+        // keep the last four beats (three beat-to-beat changes: the decay rate per beat)
+        let t0 = last_beat_start(&o) - 3.0 * PERIOD - 1e-9;
         let keep: Vec<usize> = (0..o.time.len()).filter(|&i| o.time[i] >= t0).collect();
         let cut = Outcome {
             time: keep.iter().map(|&i| o.time[i]).collect(),
@@ -193,10 +208,10 @@ fn reference() -> Outcome {
         write_csv(&cut, &path);
         cut
     };
-    let change = beat_change(&o);
+    let (change, distance) = periodicity(&o);
     println!(
-        "reference beat-to-beat change (max over p_mid, R_mid, u_mid, Q_u): {change:.2e}{}",
-        if change > 1e-6 { "  ** not periodic to 1e-6 **" } else { "" }
+        "reference beat-to-beat change (max over p_mid, R_mid, u_mid, Q_u): {change:.2e}; estimated distance to the periodic state {distance:.2e}{}",
+        if distance > 1e-6 { "  ** not periodic to 1e-6 **" } else { "" }
     );
     o
 }
