@@ -21,7 +21,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use artery_cosim::cosim::{Master, RunOptions, System, SystemSpec, logging};
+use artery_cosim::cosim::accuracy;
+use artery_cosim::cosim::{Master, PeriodicOptions, RunOptions, System, SystemSpec, find_periodic, logging};
 
 const PERIOD: f64 = 0.8;
 const SIGNALS: [&str; 4] = ["artery.p_mid", "artery.R_mid", "artery.u_mid", "artery.Q_u"];
@@ -44,11 +45,25 @@ struct Case {
     dt_max: f64,
     /// the segment's rtol (0: fixed internal steps of dt_max)
     rtol: f64,
+    /// plain beats (when `periodic` is None), or the beats recorded after the periodic search
     beats: usize,
+    /// run to the periodic state first (`--periodic TOL` on p_mid, R_mid, u_mid, Q_u)
+    periodic: Option<f64>,
+    /// `cosim run --accuracy TOL` (the setting, periodic search on p_mid and R_mid to TOL/3)
+    accuracy: Option<f64>,
 }
 
 impl Case {
     fn label(&self) -> String {
+        if let Some(t) = self.accuracy {
+            return format!(
+                "--accuracy {t:.0e} (n = {}, dt = {:.1e} s, H = {:.1e} s{})",
+                self.n,
+                self.dt_max,
+                self.h,
+                if self.rtol > 0.0 { format!(", rtol = {:.0e}", self.rtol) } else { String::new() }
+            );
+        }
         if self.rtol > 0.0 {
             format!("n = {}, rtol = {:.0e}, H = {:.0e} s", self.n, self.rtol, self.h)
         } else {
@@ -63,6 +78,10 @@ struct Outcome {
     y: [Vec<f64>; 4],
     wall: f64,
     failure: Option<String>,
+    /// beats run in all (the periodic search's included)
+    beats_run: usize,
+    /// the periodic search's estimated distance to the periodic state
+    distance: Option<f64>,
 }
 
 fn run(c: &Case) -> Outcome {
@@ -76,7 +95,7 @@ fn run(c: &Case) -> Outcome {
         sets: sets.into_iter().map(|s| (s, "bench".to_string())).collect(),
         ..SystemSpec::default()
     };
-    let fail = |e: String| Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: Some(e) };
+    let fail = |e: String| Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: Some(e), beats_run: 0, distance: None };
     let system = match System::build(&spec) {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
@@ -87,11 +106,30 @@ fn run(c: &Case) -> Outcome {
         Ok(m) => m,
         Err(e) => return fail(e.to_string()),
     };
+    let mut extra = (0, None);
+    if let Some(tol) = c.periodic {
+        let p = PeriodicOptions {
+            tolerance: tol,
+            max_beats: 200,
+            monitor: Some(if c.accuracy.is_some() {
+                SIGNALS[..2].iter().map(|s| s.to_string()).collect()
+            } else {
+                SIGNALS.iter().map(|s| s.to_string()).collect()
+            }),
+            ..PeriodicOptions::default()
+        };
+        match find_periodic(&mut m, &p) {
+            Ok(r) => extra = (r.evaluations + 1, Some(r.distance)),
+            Err(e) => return fail(e.to_string().chars().take(100).collect()),
+        }
+    }
     let mut csv: Vec<u8> = Vec::new();
     let r = m.run(&mut csv, "memory");
     let wall = t0.elapsed().as_secs_f64();
     let mut o = parse(&String::from_utf8_lossy(&csv));
     o.wall = wall;
+    o.beats_run = c.beats + extra.0;
+    o.distance = extra.1;
     if let Err(e) = r {
         o.failure = Some(e.to_string().chars().take(100).collect());
     }
@@ -99,7 +137,7 @@ fn run(c: &Case) -> Outcome {
 }
 
 fn parse(text: &str) -> Outcome {
-    let mut o = Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: None };
+    let mut o = Outcome { time: vec![], y: Default::default(), wall: 0.0, failure: None, beats_run: 0, distance: None };
     for line in text.lines().skip(1) {
         let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
         if f.len() == 5 {
@@ -185,7 +223,7 @@ fn reference() -> Outcome {
     let dir = target_dir().join("work-precision");
     std::fs::create_dir_all(&dir).expect("target/work-precision");
     let path = dir.join(format!("reference-n{n}-dt{dt:e}-beats{beats}.csv"));
-    let case = Case { n, h: dt, dt_max: dt, rtol: 0.0, beats };
+    let case = Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic: None, accuracy: None };
     let o = if let Ok(text) = std::fs::read_to_string(&path) {
         println!("reference {} ({beats} beats): cached in {}", case.label(), path.display());
         parse(&text)
@@ -204,6 +242,8 @@ fn reference() -> Outcome {
             y: std::array::from_fn(|k| keep.iter().map(|&i| o.y[k][i]).collect()),
             wall: o.wall,
             failure: None,
+            beats_run: o.beats_run,
+            distance: None,
         };
         write_csv(&cut, &path);
         cut
@@ -229,55 +269,98 @@ fn main() {
         std::process::exit(1);
     }
     let quick = std::env::var("WP_QUICK").is_ok_and(|v| v == "1");
-    let beats = env_f64("WP_BEATS").unwrap_or(10.0) as usize;
+    // WP_PERIODIC = TOL: every run goes to its periodic state first (estimated distance < TOL),
+    // then records one beat; else WP_BEATS plain beats
+    let periodic = env_f64("WP_PERIODIC");
+    let beats = if periodic.is_some() { 1 } else { env_f64("WP_BEATS").unwrap_or(10.0) as usize };
     let reference = reference();
     let t_ref = last_beat_start(&reference);
     let mut cases = Vec::new();
     match parse_list("WP_FIXED") {
-        Some(l) => cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: 0.0, beats })),
+        Some(l) => {
+            cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: 0.0, beats, periodic, accuracy: None }))
+        }
         None => {
             let ns: &[i64] = if quick { &[50, 100, 200] } else { &[50, 100, 200, 400, 800, 1600] };
             let dts: &[f64] = if quick { &[1e-4, 4e-4] } else { &[5e-5, 1e-4, 2e-4, 4e-4, 8e-4] };
             for &n in ns {
                 for &dt in dts {
-                    cases.push(Case { n, h: dt, dt_max: dt, rtol: 0.0, beats });
+                    cases.push(Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic, accuracy: None });
                 }
             }
         }
     }
     match parse_list("WP_RTOL") {
-        Some(l) => cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: v[2], beats })),
+        Some(l) => {
+            cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: v[2], beats, periodic, accuracy: None }))
+        }
         None => {
             let ns: &[i64] = if quick { &[100] } else { &[100, 400] };
             let tols: &[f64] = if quick { &[1e-6, 1e-8] } else { &[1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9] };
             for &n in ns {
                 for &rtol in tols {
-                    cases.push(Case { n, h: 1e-3, dt_max: 1e-3, rtol, beats });
+                    cases.push(Case { n, h: 1e-3, dt_max: 1e-3, rtol, beats, periodic, accuracy: None });
                 }
             }
         }
     }
-    println!("# work-precision: Circulation0D + Artery1D, default parameters, {beats} beats a run (gauss-seidel, extrapolated inputs)");
+    // `cosim run --accuracy TOL`: the chosen setting, end to end (WP_ACCURACY=0: none)
+    if std::env::var("WP_ACCURACY").map(|v| v != "0").unwrap_or(true) {
+        for tol in [1e-2, 1e-3, 3e-4, 1e-4, 3e-5] {
+            let s = accuracy::choose(tol).expect("a measured setting");
+            cases.push(Case {
+                n: s.n_cells,
+                h: s.step,
+                dt_max: s.dt_max,
+                rtol: s.rtol,
+                beats: 2,
+                periodic: Some(tol * accuracy::PERIODIC_SHARE),
+                accuracy: Some(tol),
+            });
+        }
+    }
+    match periodic {
+        Some(t) => println!(
+            "# work-precision: Circulation0D + Artery1D, default parameters, each run to its periodic state (--periodic {t:e}) and one beat more (gauss-seidel, extrapolated inputs)"
+        ),
+        None => println!(
+            "# work-precision: Circulation0D + Artery1D, default parameters, {beats} beats a run (gauss-seidel, extrapolated inputs)"
+        ),
+    }
     println!("# error: max |y - y_ref| over the last beat / peak-to-peak of y_ref; x real time = simulated s / wall s; 0D side included");
-    println!("| setting | p_mid | R_mid | u_mid | Q_u | own beat-to-beat change | wall (s) | x real time |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| setting | p_mid | R_mid | u_mid | Q_u | own beat-to-beat change | beats | wall (s) | x real time | wall a beat (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for c in &cases {
         let o = run(c);
         if let Some(f) = &o.failure {
-            println!("| {} | - | - | - | - | - | {:.2} | failed: {f} |", c.label(), o.wall);
+            println!("| {} | - | - | - | - | - | - | {:.2} | failed: {f} | |", c.label(), o.wall);
             continue;
         }
         let e = beat_error(&o, last_beat_start(&o), &reference, t_ref);
+        if let Some(t) = c.accuracy {
+            let ok = e[0] <= t && e[1] <= t && e[2] <= 10.0 * t && e[3] <= 10.0 * t;
+            println!(
+                "  --accuracy {t:e}: {} (p_mid, R_mid <= {t:e}; u_mid, Q_u <= {:e})",
+                if ok { "met" } else { "** NOT MET **" },
+                10.0 * t
+            );
+        }
+        let beats_run = o.beats_run.max(1) as f64;
         println!(
-            "| {} | {:.1e} | {:.1e} | {:.1e} | {:.1e} | {:.1e} | {:.2} | {:.1} |",
+            "| {} | {:.1e} | {:.1e} | {:.1e} | {:.1e} | {} | {} | {:.2} | {:.1} | {:.3} |",
             c.label(),
             e[0],
             e[1],
             e[2],
             e[3],
-            beat_change(&o),
+            match o.distance {
+                Some(d) => format!("periodic, distance {d:.1e}"),
+                None => format!("{:.1e}", beat_change(&o)),
+            },
+            o.beats_run,
             o.wall,
-            c.beats as f64 * PERIOD / o.wall
+            beats_run * PERIOD / o.wall,
+            o.wall / beats_run
         );
     }
 }

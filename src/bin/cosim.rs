@@ -19,6 +19,7 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use artery_cosim::cosim::accuracy;
 use artery_cosim::cosim::periodic::{DEFAULT_DEPTH, DEFAULT_MAX_BEATS};
 use artery_cosim::cosim::{
     Acceleration, Algorithm, CosimError, DEFAULT_MAX_COUPLING_ERROR, Master, PeriodicOptions, RunOptions, System, SystemSpec,
@@ -63,12 +64,18 @@ struct RunArgs {
     /// Set a parameter or start value before initialisation, NAME.var=value (SI units).
     #[arg(long = "set", value_name = "NAME.var=value")]
     set: Vec<String>,
-    /// Stop time in s (default: 10 beats of 0.8 s).
-    #[arg(long, default_value_t = 8.0)]
-    stop: f64,
+    /// Stop time in s (default: 10 beats of 0.8 s; with --accuracy 2 beats of the periodic state).
+    #[arg(long)]
+    stop: Option<f64>,
     /// Communication step in s (default: the paper's 1e-4 s); with --adaptive the largest step.
-    #[arg(long, default_value_t = 1e-4)]
-    step: f64,
+    #[arg(long)]
+    step: Option<f64>,
+    /// Choose the segment's grid and stepping, the communication step and the periodic-state search
+    /// for this accuracy of the last beats' mid-length waveforms against the periodic steady state
+    /// (max |error| / peak-to-peak of p_mid and R_mid; 10 TOL for u_mid and Q_u), from the
+    /// work-precision measurements of the default system (docs/results.md); TOL >= 3e-5.
+    #[arg(long, value_name = "TOL")]
+    accuracy: Option<f64>,
     /// Coupling algorithm.
     #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
     algorithm: Algorithm,
@@ -113,9 +120,10 @@ struct RunArgs {
     #[arg(long, value_enum, default_value_t = Algorithm::GaussSeidel)]
     sweep: Algorithm,
     /// Start the run from the periodic steady state: beats until the restartable states (x = G(x),
-    /// G the beat map) and the monitored variables repeat to TOL (relative to their ranges), plain
-    /// or with Anderson acceleration (--periodic-depth); then the run goes from there to --stop as
-    /// usual, its time counted from 0.
+    /// G the beat map) repeat to TOL (relative to their ranges) and the monitored variables are
+    /// within TOL of their periodic state (the distance estimated from the decay of their
+    /// beat-to-beat changes), plain or with Anderson acceleration (--periodic-depth); then the run
+    /// goes from there to --stop as usual, its time counted from 0.
     #[arg(long, value_name = "TOL")]
     periodic: Option<f64>,
     /// With --periodic: the period, s (default: the parameter t_c of an FMU of the system).
@@ -132,8 +140,8 @@ struct RunArgs {
     /// parameter NAME_0 with a Real output or local NAME of the same FMU).
     #[arg(long, value_name = "FMU.param=FMU.var")]
     periodic_state: Vec<String>,
-    /// With --periodic: the variables whose beat-to-beat change must be below TOL (default: the
-    /// recorded Real ones).
+    /// With --periodic: the variables whose estimated distance to their periodic state must be
+    /// below TOL (default: the recorded Real ones).
     #[arg(long, value_name = "NAME.var,...")]
     periodic_monitor: Vec<String>,
     /// With --periodic: restart every FMU at each beat start (the others take their initial state
@@ -180,6 +188,11 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
         spec.sets.push((s.clone(), "--set".into()));
     }
     spec.order = a.order.clone();
+    let mut a = a;
+    if let Some(tol) = a.accuracy {
+        apply_accuracy(&mut a, &mut spec, tol)?;
+    }
+    let (stop, step) = (a.stop.unwrap_or(8.0), a.step.unwrap_or(1e-4));
 
     let system = System::build(&spec)?;
     if !a.quiet {
@@ -189,8 +202,8 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
     }
     let opts = RunOptions {
         start: 0.0,
-        stop: a.stop,
-        step: a.step,
+        stop,
+        step,
         algorithm: a.algorithm,
         sweep: a.sweep,
         tolerance: a.tolerance,
@@ -217,7 +230,7 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
         }
     }
     if let Some(p) = &a.write_ssp {
-        artery_cosim::cosim::ssd::write_ssp(&system, 0.0, a.stop, a.step, p)?;
+        artery_cosim::cosim::ssd::write_ssp(&system, 0.0, stop, step, p)?;
         if !a.quiet {
             eprintln!("cosim: wrote the system to {}", p.display());
         }
@@ -252,6 +265,66 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
     if !a.quiet {
         let line = format!("cosim: {summary}");
         if to_stdout { eprintln!("{line}") } else { println!("{line}; results in {}", a.out) }
+    }
+    Ok(())
+}
+
+/// `--accuracy TOL`: the setting of [`accuracy::choose`] applied to the run's arguments (refusing
+/// what would contradict it), reported on standard error.
+fn apply_accuracy(a: &mut RunArgs, spec: &mut SystemSpec, tol: f64) -> Result<(), CosimError> {
+    let conflict = |what: &str| CosimError::Config(format!("--accuracy chooses {what} itself: give one or the other"));
+    if !a.fmus.is_empty() || a.ssd.is_some() {
+        return Err(CosimError::Config(
+            "--accuracy is measured for the default system (Circulation0D + Artery1D): it takes no FMU arguments and no --ssd".into(),
+        ));
+    }
+    if a.step.is_some() {
+        return Err(conflict("the communication step (--step)"));
+    }
+    if a.periodic.is_some() {
+        return Err(conflict("the periodic-state search (--periodic)"));
+    }
+    if a.adaptive.is_some() {
+        return Err(conflict("the communication step (--adaptive)"));
+    }
+    for s in &a.set {
+        let name = s.split('=').next().unwrap_or("").trim();
+        if ["artery.n_cells", "artery.dt_max", "artery.rtol", "artery.atol"].contains(&name) {
+            return Err(conflict(&format!("the segment's grid and stepping ({name})")));
+        }
+    }
+    let s = accuracy::choose(tol).map_err(CosimError::Config)?;
+    spec.sets.push((format!("artery.n_cells={}", s.n_cells), "--accuracy".into()));
+    spec.sets.push((format!("artery.dt_max={:e}", s.dt_max), "--accuracy".into()));
+    if s.rtol > 0.0 {
+        spec.sets.push((format!("artery.rtol={:e}", s.rtol), "--accuracy".into()));
+    }
+    a.step = Some(s.step);
+    let periodic = tol * accuracy::PERIODIC_SHARE;
+    a.periodic = Some(periodic);
+    if a.periodic_monitor.is_empty() {
+        a.periodic_monitor = vec!["artery.p_mid,artery.R_mid".into()];
+    }
+    if a.stop.is_none() {
+        a.stop = Some(2.0 * 0.8);
+    }
+    if !a.quiet {
+        let e = s.expected(tol);
+        let stepping = if s.rtol > 0.0 {
+            format!("error-controlled internal steps, rtol = {:e}, dt_max = {:e} s", s.rtol, s.dt_max)
+        } else {
+            format!("fixed internal steps of {:e} s", s.dt_max)
+        };
+        eprintln!(
+            "cosim: --accuracy {tol:e}: n_cells = {}, {stepping}, communication step {:e} s, the periodic state to {periodic:.1e} (p_mid, R_mid); measured for this setting: p_mid {:.1e}, R_mid {:.1e}, u_mid {:.1e}, Q_u {:.1e} of their peak-to-peak (docs/results.md)",
+            s.n_cells, s.step, e[0], e[1], e[2], e[3]
+        );
+        if !a.set.is_empty() {
+            eprintln!(
+                "cosim: warning: --accuracy was measured for the default parameters; with --set {} it is not guaranteed",
+                a.set.join(" --set ")
+            );
+        }
     }
     Ok(())
 }

@@ -16,6 +16,7 @@
 //! Built with the cargo feature `master` (default on); the FMU cdylibs build the library without it,
 //! so they do not link the master's crates (clap, indicatif, zip, libloading, tempfile, log).
 
+pub mod accuracy;
 pub mod coupling;
 pub mod error;
 pub mod fmu;

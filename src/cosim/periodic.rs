@@ -209,8 +209,10 @@ pub fn period_of(system: &System) -> Option<f64> {
 /// Options of the periodic-state search.
 #[derive(Clone, Debug)]
 pub struct PeriodicOptions {
-    /// Converged when max |G(x) - x| / scale < tolerance and the monitored variables changed by
-    /// less than it (max |difference| / peak-to-peak) against the beat before.
+    /// Converged when max |G(x) - x| / scale < tolerance and the estimated distance of the
+    /// monitored variables to their periodic state ([`distance_to_periodic`], from their changes,
+    /// max |difference| / peak-to-peak, against the beat before) is below it (or a change is below
+    /// a hundredth of it).
     pub tolerance: f64,
     /// The period, s; `None`: a parameter `t_c` of the system.
     pub period: Option<f64>,
@@ -285,13 +287,32 @@ pub struct PeriodicReport {
     /// largest for.
     pub beat_change: f64,
     pub beat_change_var: String,
+    /// The estimated distance of the last evaluated beat to the periodic state (max over the
+    /// monitored variables, relative to their peak-to-peak): [`distance_to_periodic`].
+    pub distance: f64,
+}
+
+/// The distance of the last beat to the periodic state estimated from the beat-to-beat changes
+/// c_k (relative, max over the monitored variables): when they decay geometrically, c_k = rho
+/// c_{k-1}, the remaining changes add up to c_k rho/(1 - rho). rho is the larger of the last two
+/// ratios (at least three changes needed); infinite while the changes do not decay. The check
+/// against this rather than against c_k itself matters when rho is near 1: at rho = 0.92 (the
+/// default case at n = 1600, dt = 2.5e-5 s) a change of 1e-6 means 1.1e-5 from the periodic state.
+pub fn distance_to_periodic(changes: &[f64]) -> f64 {
+    let c: Vec<f64> = changes.iter().copied().filter(|v| v.is_finite()).collect();
+    if c.len() < 3 {
+        return f64::INFINITY;
+    }
+    let k = c.len() - 1;
+    let rho = (c[k] / c[k - 1]).max(c[k - 1] / c[k - 2]);
+    if rho < 1.0 { c[k] * rho / (1.0 - rho) } else { f64::INFINITY }
 }
 
 impl fmt::Display for PeriodicReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "periodic state (period {} s): {} beat-map evaluations ({} accelerated, {} restarts{}) and a check beat in {:.3} s wall; residual {:.2e} ({}); the check beat changed by {:.2e} ({})",
+            "periodic state (period {} s): {} beat-map evaluations ({} accelerated, {} restarts{}) and a check beat in {:.3} s wall; residual {:.2e} ({}); estimated distance to the periodic state {:.2e}; the check beat changed by {:.2e} ({})",
             self.period,
             self.evaluations,
             self.accelerated,
@@ -300,6 +321,7 @@ impl fmt::Display for PeriodicReport {
             self.wall.as_secs_f64(),
             self.residual,
             self.worst_state,
+            self.distance,
             self.beat_change,
             self.beat_change_var
         )
@@ -568,7 +590,8 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
         // converged: the states repeat, and so do the monitored variables (the segment's own slow
         // modes show only in these)
         let change = changes.last().copied().unwrap_or(f64::NAN);
-        if res < p.tolerance && change < p.tolerance {
+        let distance = distance_to_periodic(&changes);
+        if res < p.tolerance && (distance < p.tolerance || change < 1e-2 * p.tolerance) {
             let BeatRun { trace: check, end, .. } = probe.beat(master, period)?;
             let (change, j) = beat_change(&trace, &check);
             master.continue_from_here();
@@ -587,6 +610,7 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
                 scales,
                 beat_change: change,
                 beat_change_var: probe.monitor_names.get(j).cloned().unwrap_or_else(|| "-".into()),
+                distance,
             });
         }
         if evaluations >= p.max_beats {
@@ -715,6 +739,18 @@ mod tests {
         // measured: 437 and 51 (depth 4 < the 12 distinct eigenvalues: not the n + 1 of depth n)
         assert!(anderson * 5 < plain, "Anderson(4) took {anderson} iterations, plain {plain}");
         assert!(e_plain < 1e-8 && e_anderson < 1e-8, "errors {e_plain:e} {e_anderson:e}");
+    }
+
+    #[test]
+    fn the_distance_to_the_periodic_state_is_the_sum_of_the_remaining_changes() {
+        // c_k = 0.9^k: the remaining changes 0.9^(k+1) + ... = c_k 0.9/0.1
+        let c: Vec<f64> = (0..6).map(|k| 0.9f64.powi(k)).collect();
+        let d = distance_to_periodic(&c);
+        assert!((d - c[5] * 9.0).abs() < 1e-12 * d, "{d}");
+        // not decaying, too few changes, NaN first entry skipped
+        assert_eq!(distance_to_periodic(&[1.0, 0.5, 0.6]), f64::INFINITY);
+        assert_eq!(distance_to_periodic(&[f64::NAN, 1.0, 0.5]), f64::INFINITY);
+        assert!(distance_to_periodic(&[f64::NAN, 1.0, 0.5, 0.25]).is_finite());
     }
 
     #[test]
