@@ -258,7 +258,7 @@ fn reference() -> Outcome {
 
 fn parse_list(var: &str) -> Option<Vec<Vec<f64>>> {
     let v = std::env::var(var).ok()?;
-    Some(v.split(',').map(|item| item.split(':').filter_map(|x| x.parse().ok()).collect()).collect())
+    Some(v.split(',').map(|item| item.split(':').filter_map(|x| x.parse().ok()).collect::<Vec<f64>>()).filter(|v| !v.is_empty()).collect())
 }
 
 fn main() {
