@@ -25,6 +25,7 @@ import itertools
 import json
 import pathlib
 import re
+import subprocess
 import sys
 
 import matplotlib
@@ -32,7 +33,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from common import DYN_PER_CM, FMU_DIR, MMHG, RECORD, ROOT, T_C, foot_time, gamma_linear, last_beats
+from common import COSIM, DYN_PER_CM, FMU_DIR, MMHG, RECORD, ROOT, T_C, foot_time, gamma_linear, last_beats
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import sweep
@@ -55,6 +56,7 @@ class Config:
         retry_failed=False,
         progress=True,
         periodic=None,
+        accuracy=None,
     ):
         self.small = small
         self.out = out
@@ -69,7 +71,14 @@ class Config:
         # --periodic TOL: every run starts from the periodic state (cosim run --periodic), and two
         # beats of it are recorded unless a figure asks for more; None: the runs as before
         self.periodic = periodic
-        if periodic is not None:
+        # --accuracy TOL: the grid, step and periodic search `cosim run --accuracy TOL` chooses for
+        # the default case (`cosim accuracy TOL`), applied to every run
+        if accuracy is not None:
+            chosen = json.loads(subprocess.run([str(COSIM), "accuracy", repr(accuracy)], check=True, capture_output=True, text=True).stdout)
+            self.n, self.step, self.periodic = chosen["n_cells"], chosen["dt_max"], chosen["periodic"]
+            if chosen["rtol"] > 0:
+                raise ValueError(f"--accuracy {accuracy}: the chosen setting uses error control, which the experiments do not pass on")
+        if self.periodic is not None:
             self.beats = 2
         # wall times differ from run to run: only the full-resolution JSONs carry them
         self.timings = not small
@@ -781,7 +790,15 @@ def main():
         metavar="TOL",
         help="start every run from the periodic state to TOL (cosim run --periodic) and record 2 beats (default: off)",
     )
+    ap.add_argument(
+        "--accuracy",
+        type=float,
+        metavar="TOL",
+        help="every run at the grid, step and periodic search cosim run --accuracy TOL picks for the default case (measured there only; default: the paper's resolution)",
+    )
     a = ap.parse_args()
+    if a.accuracy is not None and a.periodic is not None:
+        ap.error("--accuracy chooses the periodic search itself: give --accuracy or --periodic")
     out = pathlib.Path(a.out) if a.out else (ROOT / "results" / "small" if a.small else ROOT / "docs" / "figures")
     which = ["fig3", "fig4", "fig5", "fig6", "fig7", "grid"] if "all" in a.which else a.which
     unknown = [w for w in which if w not in FIGURES]
@@ -790,7 +807,7 @@ def main():
     remedy = STENT_REMEDY
     failed = []
     with sweep.sweep_client(a.serial, a.scheduler, a.workers) as client:
-        cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed, periodic=a.periodic)
+        cfg = Config(a.small, out, client, a.serial, a.store, a.retry_failed, periodic=a.periodic, accuracy=a.accuracy)
         for w in which:
             try:
                 if w in ("fig6", "fig7"):

@@ -43,6 +43,12 @@ enum Command {
         /// The .fmu file.
         fmu: PathBuf,
     },
+    /// Print, as one JSON object, the setting `run --accuracy TOL` uses (n_cells, dt_max, step,
+    /// rtol, periodic tolerance, the measured errors): for scripts that build their own runs.
+    Accuracy {
+        /// The accuracy (>= 3e-5).
+        tol: f64,
+    },
 }
 
 #[derive(clap::Args)]
@@ -329,6 +335,24 @@ fn apply_accuracy(a: &mut RunArgs, spec: &mut SystemSpec, tol: f64) -> Result<()
     Ok(())
 }
 
+fn accuracy_json(tol: f64) -> Result<(), CosimError> {
+    let s = accuracy::choose(tol).map_err(CosimError::Config)?;
+    let e = s.expected(tol);
+    println!(
+        "{{\"accuracy\": {tol:e}, \"n_cells\": {}, \"dt_max\": {:e}, \"step\": {:e}, \"rtol\": {:e}, \"periodic\": {:e}, \"periodic_monitor\": [\"artery.p_mid\", \"artery.R_mid\"], \"expected\": {{\"p_mid\": {:e}, \"R_mid\": {:e}, \"u_mid\": {:e}, \"Q_u\": {:e}}}}}",
+        s.n_cells,
+        s.dt_max,
+        s.step,
+        s.rtol,
+        tol * accuracy::PERIODIC_SHARE,
+        e[0],
+        e[1],
+        e[2],
+        e[3]
+    );
+    Ok(())
+}
+
 fn info(path: PathBuf) -> Result<(), CosimError> {
     let fmu = artery_cosim::cosim::fmu::Fmu::load(&path)?;
     let md = &fmu.md;
@@ -351,6 +375,7 @@ fn main() -> ExitCode {
     let r = match cli.command {
         Command::Run(a) => run(*a),
         Command::Info { fmu } => info(fmu),
+        Command::Accuracy { tol } => accuracy_json(tol),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
