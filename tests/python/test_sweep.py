@@ -432,3 +432,18 @@ def test_periodic_option_starts_each_case_from_the_periodic_state(tmp_path):
     assert "options" not in sweep.normalize(plain[0])
     s = sweep.run_sweep(cases, tmp_path, client=None, serial=True, progress=False)
     assert s.records[0]["status"] == "ok", s.records[0].get("error")
+
+
+def test_experiments_take_the_setting_of_cosim_accuracy(tmp_path):
+    """experiments.py --accuracy TOL: every case at the grid, step and periodic search that
+    `cosim run --accuracy TOL` picks (`cosim accuracy TOL`), not the paper's resolution."""
+    import experiments
+
+    cfg = experiments.Config(False, tmp_path, serial=True, store=tmp_path / "store", accuracy=1e-3)
+    assert (cfg.n, cfg.step, cfg.beats) == (50, 8e-4, 2)
+    assert cfg.periodic == pytest.approx(1e-3 / 3)
+    case = cfg.case()
+    assert case["set"]["artery.n_cells"] == 50 and case["step"] == 8e-4
+    assert case["options"][-2:] == ["--periodic", repr(cfg.periodic)]
+    with pytest.raises(subprocess.CalledProcessError):
+        experiments.Config(False, tmp_path, serial=True, accuracy=1e-7)  # below what was measured
