@@ -20,7 +20,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use artery_cosim::cosim::accuracy;
-use artery_cosim::cosim::periodic::{DEFAULT_DEPTH, DEFAULT_MAX_BEATS};
+use artery_cosim::cosim::periodic::{CLI_DEFAULT_DEPTH, DEFAULT_MAX_BEATS};
 use artery_cosim::cosim::{
     Acceleration, Algorithm, CosimError, DEFAULT_MAX_COUPLING_ERROR, Master, PeriodicOptions, RunOptions, System, SystemSpec,
     find_periodic, logging,
@@ -32,6 +32,13 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum WholeState {
+    Off,
+    Auto,
+    On,
 }
 
 #[derive(Subcommand)]
@@ -135,10 +142,12 @@ struct RunArgs {
     /// With --periodic: the period, s (default: the parameter t_c of an FMU of the system).
     #[arg(long, value_name = "T")]
     period: Option<f64>,
-    /// With --periodic: Anderson depth on the restartable states (0: plain beats; measured faster
-    /// for the artery system, docs/cosim.md).
-    #[arg(long, default_value_t = DEFAULT_DEPTH, value_name = "M")]
-    periodic_depth: usize,
+    /// With --periodic: Anderson depth on the restartable states and, by --periodic-whole-state,
+    /// the whole state of the FMUs that go on (0: plain beats; the default 4 with the whole state
+    /// measured 21-75 % faster for the artery system than plain beats, docs/cosim.md).
+    /// [default: 4; with --accuracy 0, measured faster for its coarse grids and loose tolerances]
+    #[arg(long, value_name = "M")]
+    periodic_depth: Option<usize>,
     /// With --periodic: the most beats of the search (then an error).
     #[arg(long, default_value_t = DEFAULT_MAX_BEATS, value_name = "N")]
     periodic_max_beats: usize,
@@ -155,9 +164,10 @@ struct RunArgs {
     #[arg(long)]
     periodic_restart_all: bool,
     /// With --periodic and --periodic-depth > 0: extrapolate the whole state of the FMUs that go on
-    /// too (their serialised FMU state; only this crate's FMUs, whose layout the master knows).
-    #[arg(long)]
-    periodic_whole_state: bool,
+    /// too (their serialised FMU state; only this crate's FMUs, whose layout the master knows):
+    /// `auto` those it can read, `on` all (an error for another FMU), `off` none.
+    #[arg(long, value_enum, default_value_t = WholeState::Auto)]
+    periodic_whole_state: WholeState,
     /// Turn the FMUs' debug logging on and print all their messages.
     #[arg(short, long)]
     verbose: bool,
@@ -247,11 +257,12 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
             tolerance,
             period: a.period,
             max_beats: a.periodic_max_beats,
-            depth: a.periodic_depth,
+            depth: a.periodic_depth.unwrap_or(CLI_DEFAULT_DEPTH),
             states: a.periodic_state.clone(),
             monitor: if a.periodic_monitor.is_empty() { None } else { Some(a.periodic_monitor.clone()) },
             restart_all: a.periodic_restart_all,
-            whole_state: a.periodic_whole_state,
+            whole_state: a.periodic_whole_state == WholeState::On,
+            whole_state_auto: a.periodic_whole_state == WholeState::Auto,
         };
         let report = find_periodic(&mut master, &p)?;
         if !a.quiet {
@@ -310,6 +321,11 @@ fn apply_accuracy(a: &mut RunArgs, spec: &mut SystemSpec, tol: f64) -> Result<()
     a.periodic = Some(periodic);
     if a.periodic_monitor.is_empty() {
         a.periodic_monitor = vec!["artery.p_mid,artery.R_mid".into()];
+    }
+    // plain beats: on these coarse grids (heavily damped) and loose tolerances Anderson takes more
+    // beats (--accuracy 1e-4: 18 against 12, 1e-3: 11 against 10)
+    if a.periodic_depth.is_none() {
+        a.periodic_depth = Some(0);
     }
     if a.stop.is_none() {
         a.stop = Some(2.0 * 0.8);

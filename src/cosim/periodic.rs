@@ -233,6 +233,10 @@ pub struct PeriodicOptions {
     /// and edited by the master: only for this crate's FMUs, [`super::statevec`]), not only the
     /// restartable states.
     pub whole_state: bool,
+    /// With `depth` > 0 and not `whole_state`: extrapolate the whole state of those FMUs that go
+    /// on whose state the master can read ([`super::statevec::readable`]), the others go on
+    /// unextrapolated (the CLI's default: measured faster for the artery system, docs/cosim.md).
+    pub whole_state_auto: bool,
 }
 
 impl Default for PeriodicOptions {
@@ -246,15 +250,21 @@ impl Default for PeriodicOptions {
             monitor: None,
             restart_all: false,
             whole_state: false,
+            whole_state_auto: false,
         }
     }
 }
 
 /// Defaults of [`PeriodicOptions`].
 pub const DEFAULT_MAX_BEATS: usize = 60;
-/// 0: plain beats (Anderson on the 0D state excites the segment's slow modes, which it cannot
-/// reach, and is slower for the artery system: docs/cosim.md, "The periodic state").
+/// 0: plain beats, the library's default (Anderson on the 0D state alone excites the segment's
+/// slow modes, which it cannot reach, and is slower for the artery system: docs/cosim.md, "The
+/// periodic state").
 pub const DEFAULT_DEPTH: usize = 0;
+/// The depth of `cosim run --periodic`, with the whole state of the FMUs whose state the master can
+/// read ([`PeriodicOptions::whole_state_auto`]): measured faster than plain beats at every grid
+/// tried (docs/cosim.md).
+pub const CLI_DEFAULT_DEPTH: usize = 4;
 
 /// The result of the search.
 #[derive(Clone, Debug)]
@@ -545,8 +555,16 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     let mut x = vec![0.0; n];
     probe.read_states(master, &mut x)?;
     // --periodic-whole-state: the FMUs that go on, their numbers at the beat start
-    let others: Vec<usize> =
-        if p.whole_state && !p.restart_all { (0..master.instances.len()).filter(|k| !restarted.contains(k)).collect() } else { Vec::new() };
+    let going_on = (0..master.instances.len()).filter(|k| !restarted.contains(k));
+    let others: Vec<usize> = if p.restart_all || p.depth == 0 {
+        Vec::new()
+    } else if p.whole_state {
+        going_on.collect()
+    } else if p.whole_state_auto {
+        going_on.filter(|&k| super::statevec::readable(&master.system.fmus[k].md.model_identifier, &master.system.fmus[k].md.guid)).collect()
+    } else {
+        Vec::new()
+    };
     let mut y = numbers(&snapshot(master, &others)?);
     let mut acc = Anderson::new(p.depth);
     let (mut history, mut changes) = (Vec::new(), Vec::new());

@@ -68,6 +68,16 @@ fn layout_of<M: CoSimModel + Serialize + DeserializeOwned>(guid: &str, bytes: &[
     Ok(Layout { payload: w.out, offsets: w.f64s, guid: guid.to_string(), reencode: reencode::<M> })
 }
 
+/// Can [`decode`] read the states of this FMU (an FMU of this crate, of this build)?
+pub fn readable(model_identifier: &str, guid: &str) -> bool {
+    use crate::fmus::{artery1d, circulation0d, windkessel};
+    matches!(
+        (model_identifier, guid),
+        ("Artery1D", g) if g == artery1d::GUID
+    ) || matches!((model_identifier, guid), ("Circulation0D", g) if g == circulation0d::GUID)
+        || matches!((model_identifier, guid), ("Windkessel", g) if g == windkessel::GUID)
+}
+
 /// The layout of a state of an FMU of this crate (`None`: another FMU, or another build of it).
 pub fn decode(model_identifier: &str, guid: &str, bytes: &[u8]) -> Option<Result<Layout, String>> {
     use crate::fmus::{artery1d, circulation0d, windkessel};
