@@ -51,6 +51,8 @@ struct Case {
     periodic: Option<f64>,
     /// `cosim run --accuracy TOL` (the setting, periodic search on p_mid and R_mid to TOL/3)
     accuracy: Option<f64>,
+    /// the periodic search with Anderson(4) on the whole state (cosim run --periodic's default)
+    accelerate: bool,
 }
 
 impl Case {
@@ -116,6 +118,8 @@ fn run(c: &Case) -> Outcome {
             } else {
                 SIGNALS.iter().map(|s| s.to_string()).collect()
             }),
+            depth: if c.accelerate { artery_cosim::cosim::periodic::CLI_DEFAULT_DEPTH } else { 0 },
+            whole_state_auto: c.accelerate,
             ..PeriodicOptions::default()
         };
         match find_periodic(&mut m, &p) {
@@ -219,11 +223,17 @@ fn periodicity(o: &Outcome) -> (f64, f64) {
 fn reference() -> Outcome {
     let n = env_f64("WP_REF_N").unwrap_or(1600.0) as i64;
     let dt = env_f64("WP_REF_DT").unwrap_or(2.5e-5);
-    let beats = env_f64("WP_REF_BEATS").unwrap_or(60.0) as usize;
+    // WP_REF_PERIODIC = TOL (default 1e-6): the periodic search (Anderson(4) on the whole state)
+    // to an estimated distance TOL, then 4 beats recorded; 0: WP_REF_BEATS plain beats
+    let periodic = env_f64("WP_REF_PERIODIC").unwrap_or(1e-6);
+    let (periodic, beats) = if periodic > 0.0 { (Some(periodic), 4) } else { (None, env_f64("WP_REF_BEATS").unwrap_or(60.0) as usize) };
     let dir = target_dir().join("work-precision");
     std::fs::create_dir_all(&dir).expect("target/work-precision");
-    let path = dir.join(format!("reference-n{n}-dt{dt:e}-beats{beats}.csv"));
-    let case = Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic: None, accuracy: None };
+    let path = match periodic {
+        Some(t) => dir.join(format!("reference-n{n}-dt{dt:e}-periodic{t:e}.csv")),
+        None => dir.join(format!("reference-n{n}-dt{dt:e}-beats{beats}.csv")),
+    };
+    let case = Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic, accuracy: None, accelerate: true };
     let o = if let Ok(text) = std::fs::read_to_string(&path) {
         println!("reference {} ({beats} beats): cached in {}", case.label(), path.display());
         parse(&text)
@@ -233,7 +243,12 @@ fn reference() -> Outcome {
         if let Some(f) = &o.failure {
             panic!("reference run failed: {f}");
         }
-        println!("reference: {:.1} s wall", o.wall);
+        println!(
+            "reference: {:.1} s wall, {} beats{}",
+            o.wall,
+            o.beats_run,
+            o.distance.map(|d| format!(", periodic search's distance estimate {d:.2e}")).unwrap_or_default()
+        );
         // keep the last four beats (three beat-to-beat changes: the decay rate per beat)
         let t0 = last_beat_start(&o) - 3.0 * PERIOD - 1e-9;
         let keep: Vec<usize> = (0..o.time.len()).filter(|&i| o.time[i] >= t0).collect();
@@ -277,29 +292,43 @@ fn main() {
     let t_ref = last_beat_start(&reference);
     let mut cases = Vec::new();
     match parse_list("WP_FIXED") {
-        Some(l) => {
-            cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: 0.0, beats, periodic, accuracy: None }))
-        }
+        Some(l) => cases.extend(l.iter().map(|v| Case {
+            n: v[0] as i64,
+            h: v[1],
+            dt_max: v[1],
+            rtol: 0.0,
+            beats,
+            periodic,
+            accuracy: None,
+            accelerate: false,
+        })),
         None => {
             let ns: &[i64] = if quick { &[50, 100, 200] } else { &[50, 100, 200, 400, 800, 1600] };
             let dts: &[f64] = if quick { &[1e-4, 4e-4] } else { &[5e-5, 1e-4, 2e-4, 4e-4, 8e-4] };
             for &n in ns {
                 for &dt in dts {
-                    cases.push(Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic, accuracy: None });
+                    cases.push(Case { n, h: dt, dt_max: dt, rtol: 0.0, beats, periodic, accuracy: None, accelerate: false });
                 }
             }
         }
     }
     match parse_list("WP_RTOL") {
-        Some(l) => {
-            cases.extend(l.iter().map(|v| Case { n: v[0] as i64, h: v[1], dt_max: v[1], rtol: v[2], beats, periodic, accuracy: None }))
-        }
+        Some(l) => cases.extend(l.iter().map(|v| Case {
+            n: v[0] as i64,
+            h: v[1],
+            dt_max: v[1],
+            rtol: v[2],
+            beats,
+            periodic,
+            accuracy: None,
+            accelerate: false,
+        })),
         None => {
             let ns: &[i64] = if quick { &[100] } else { &[100, 400] };
             let tols: &[f64] = if quick { &[1e-6, 1e-8] } else { &[1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9] };
             for &n in ns {
                 for &rtol in tols {
-                    cases.push(Case { n, h: 1e-3, dt_max: 1e-3, rtol, beats, periodic, accuracy: None });
+                    cases.push(Case { n, h: 1e-3, dt_max: 1e-3, rtol, beats, periodic, accuracy: None, accelerate: false });
                 }
             }
         }
@@ -316,6 +345,7 @@ fn main() {
                 beats: 2,
                 periodic: Some(tol * accuracy::PERIODIC_SHARE),
                 accuracy: Some(tol),
+                accelerate: false,
             });
         }
     }

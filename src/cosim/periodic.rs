@@ -561,7 +561,9 @@ pub fn find_periodic(master: &mut Master, p: &PeriodicOptions) -> Result<Periodi
     } else if p.whole_state {
         going_on.collect()
     } else if p.whole_state_auto {
-        going_on.filter(|&k| super::statevec::readable(&master.system.fmus[k].md.model_identifier, &master.system.fmus[k].md.guid)).collect()
+        going_on
+            .filter(|&k| super::statevec::readable(&master.system.fmus[k].md.model_identifier, &master.system.fmus[k].md.guid))
+            .collect()
     } else {
         Vec::new()
     };
