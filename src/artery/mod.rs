@@ -300,6 +300,17 @@ impl Artery {
                 check_input(name, d)?;
             }
         }
+        // a state set from outside (a deserialised FMU state, or one the master extrapolated,
+        // `cosim run --periodic`) may carry step sizes that are no step sizes: restart the BDF
+        // history (BDF1, then BDF2) rather than form coefficients from them
+        let bad = |h: Option<f64>| h.is_some_and(|h| !(h.is_finite() && h > 0.0));
+        if bad(self.last_h) || bad(self.prev_h) || bad(self.h_next) {
+            self.prev = None;
+            self.prev2 = None;
+            self.prev_h = None;
+            self.last_h = None;
+            self.h_next = None;
+        }
         let t0 = self.time;
         let dt_max = self.params.dt_max;
         let controlled = self.params.rtol > 0.0;
@@ -748,6 +759,25 @@ mod error_control_tests {
         c.stats = SolverStats::default();
         c.work = None;
         postcard::to_stdvec(&c).unwrap()
+    }
+
+    #[test]
+    fn a_history_with_step_sizes_that_are_none_restarts_the_bdf_history() {
+        let p = ArteryParams { n_cells: 20, rtol: 1e-6, dt_max: 1e-3, ..ArteryParams::default() };
+        let mut a = Artery::new(p).unwrap();
+        a.equilibrate(90.0 * MMHG, 5e-5).unwrap();
+        for k in 0..5 {
+            a.advance(1e-3, (90.0 + k as f64) * MMHG, 5e-5).unwrap();
+        }
+        let mut b = a.clone();
+        b.last_h = Some(-2e-4);
+        b.h_next = Some(f64::NAN);
+        b.advance(1e-3, 95.0 * MMHG, 5e-5).unwrap();
+        // restarted: BDF1 at dt_max/16, then on; the state stays finite and near the intact run's
+        a.advance(1e-3, 95.0 * MMHG, 5e-5).unwrap();
+        assert!(b.last_h.unwrap() > 0.0 && b.h_next.unwrap() > 0.0);
+        assert!(b.p().iter().all(|v| v.is_finite()));
+        assert!((b.p_mid() - a.p_mid()).abs() < 1e-2 * a.p_mid());
     }
 
     #[test]
