@@ -9,6 +9,9 @@
 //! COSIM_BENCH_N (cells, default 200), COSIM_BENCH_STOP (s, default 4), COSIM_BENCH_QUICK=1 (only
 //! H = 1e-3 s and the adaptive runs). The table is in docs/cosim.md.
 
+mod support;
+use support::interp;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -98,18 +101,6 @@ fn run(n: i64, stop: f64, h: f64, v: &Variant, adaptive: Option<f64>) -> Result<
             Outcome { time, p_mid, q_u, steps, sweeps: None, wall, failure: Some(short), adaptive: None }
         }
     })
-}
-
-fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
-    let i = t.partition_point(|&v| v < x);
-    if i == 0 {
-        return y[0];
-    }
-    if i >= t.len() {
-        return y[t.len() - 1];
-    }
-    let w = (x - t[i - 1]) / (t[i] - t[i - 1]);
-    y[i - 1] + w * (y[i] - y[i - 1])
 }
 
 /// max |a - ref| over the last beat / peak-to-peak of ref there, on the reference's time points.

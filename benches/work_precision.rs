@@ -18,6 +18,9 @@
 //! WP_REF_N, WP_REF_DT, WP_REF_BEATS (the reference), WP_FIXED (n:dt,n:dt,... instead of the grid),
 //! WP_RTOL (n:H:rtol,... instead of the tolerance rows). The table and the figure: docs/results.md.
 
+mod support;
+use support::interp;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -160,18 +163,6 @@ fn write_csv(o: &Outcome, path: &Path) {
         s.push_str(&format!("{:e},{:e},{:e},{:e},{:e}\n", o.time[i], o.y[0][i], o.y[1][i], o.y[2][i], o.y[3][i]));
     }
     std::fs::write(path, s).expect("write the reference");
-}
-
-fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
-    let i = t.partition_point(|&v| v < x);
-    if i == 0 {
-        return y[0];
-    }
-    if i >= t.len() {
-        return y[t.len() - 1];
-    }
-    let w = (x - t[i - 1]) / (t[i] - t[i - 1]);
-    y[i - 1] + w * (y[i] - y[i - 1])
 }
 
 /// max |a - b| / peak-to-peak of b over b's beat [t_b, t_b + PERIOD], a's beat starting at t_a

@@ -69,15 +69,7 @@ pub struct Tensions {
 /// dT1/dl1 = 2c e^Q [a/l2 + (l1/l2)(c1 l1 + 2 a^2 l1)],   dT1/dl2 = 2c e^Q [-a l1/l2^2 + (l1/l2)(c3 l2 + 2 a b l2)],
 /// dT2/dl1 = 2c e^Q [-b l2/l1^2 + (l2/l1)(c3 l1 + 2 a b l1)], dT2/dl2 = 2c e^Q [b/l1 + (l2/l1)(c2 l2 + 2 b^2 l2)].
 pub fn tensions(l1: f64, l2: f64, c: f64, m: &Material) -> Tensions {
-    let e1 = 0.5 * (l1 * l1 - 1.0);
-    let e2 = 0.5 * (l2 * l2 - 1.0);
-    let q = m.c1 * e1 * e1 + m.c2 * e2 * e2 + 2.0 * m.c3 * e1 * e2;
-    let k = 2.0 * c * q.exp();
-    let a = m.c1 * e1 + m.c3 * e2;
-    let b = m.c3 * e1 + m.c2 * e2;
-    let inv = 1.0 / (l1 * l2);
-    let r12 = l1 * l1 * inv;
-    let r21 = l2 * l2 * inv;
+    let TensionParts { k, a, b, r12, r21 } = tension_parts(l1, l2, c, m);
     Tensions {
         t1: k * r12 * a,
         t2: k * r21 * b,
@@ -93,16 +85,27 @@ pub fn tensions(l1: f64, l2: f64, c: f64, m: &Material) -> Tensions {
 /// [`tensions`], so the values are bit for bit the same.
 #[inline]
 pub fn tensions_only(l1: f64, l2: f64, c: f64, m: &Material) -> (f64, f64) {
+    let TensionParts { k, a, b, r12, r21 } = tension_parts(l1, l2, c, m);
+    (k * r12 * a, k * r21 * b)
+}
+
+/// The common factors of [`tensions`] and [`tensions_only`]: k = 2 c e^Q, a = c1 E1 + c3 E2,
+/// b = c3 E1 + c2 E2, r12 = l1/l2, r21 = l2/l1 (as l1^2/(l1 l2) and l2^2/(l1 l2): one division).
+struct TensionParts {
+    k: f64,
+    a: f64,
+    b: f64,
+    r12: f64,
+    r21: f64,
+}
+
+#[inline(always)]
+fn tension_parts(l1: f64, l2: f64, c: f64, m: &Material) -> TensionParts {
     let e1 = 0.5 * (l1 * l1 - 1.0);
     let e2 = 0.5 * (l2 * l2 - 1.0);
     let q = m.c1 * e1 * e1 + m.c2 * e2 * e2 + 2.0 * m.c3 * e1 * e2;
-    let k = 2.0 * c * q.exp();
-    let a = m.c1 * e1 + m.c3 * e2;
-    let b = m.c3 * e1 + m.c2 * e2;
     let inv = 1.0 / (l1 * l2);
-    let r12 = l1 * l1 * inv;
-    let r21 = l2 * l2 * inv;
-    (k * r12 * a, k * r21 * b)
+    TensionParts { k: 2.0 * c * q.exp(), a: m.c1 * e1 + m.c3 * e2, b: m.c3 * e1 + m.c2 * e2, r12: l1 * l1 * inv, r21: l2 * l2 * inv }
 }
 
 /// Stretches (2.6) on a mid-point of the staggered grid: lambda1 = sqrt(1 + R'^2)/S',

@@ -720,16 +720,10 @@ impl Master {
         for &k in &order {
             self.instances[k].exit_initialization_mode()?;
         }
-        for k in 0..self.instances.len() {
-            self.get_outputs(k)?;
-        }
         // the initial exchange: every connected input gets its source's value after initialisation
         // (the FMUs initialised first in the order had only start values), so that the t = 0 row
         // shows what each FMU holds; the first step sets the same values again
-        let values = std::mem::take(&mut self.values);
-        let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
-        self.values = values;
-        r?;
+        self.read_and_hand_over()?;
         for (r, &v) in self.range.iter_mut().zip(&self.values) {
             *r = Range::new(v);
         }
@@ -793,16 +787,21 @@ impl Master {
         self.update_slopes(0.0)
     }
 
-    /// Reads every FMU's outputs again and hands them to the inputs (held), with the slopes at the
-    /// current time: after an FMU's state was replaced between steps (fmi2SetFMUstate).
-    pub fn refresh(&mut self) -> Result<()> {
+    /// Every FMU's outputs read, then every connected input set to its source's value.
+    fn read_and_hand_over(&mut self) -> Result<()> {
         for k in 0..self.instances.len() {
             self.get_outputs(k)?;
         }
         let values = std::mem::take(&mut self.values);
         let r = (0..self.instances.len()).try_for_each(|k| self.set_inputs(k, &values));
         self.values = values;
-        r?;
+        r
+    }
+
+    /// Reads every FMU's outputs again and hands them to the inputs (held), with the slopes at the
+    /// current time: after an FMU's state was replaced between steps (fmi2SetFMUstate).
+    pub fn refresh(&mut self) -> Result<()> {
+        self.read_and_hand_over()?;
         self.start.copy_from_slice(&self.values);
         self.back = None;
         self.update_slopes(0.0)
