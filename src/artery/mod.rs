@@ -350,7 +350,7 @@ impl Artery {
                 (remaining / m, m == 1.0)
             };
             // input ramp (see ArteryParams::input_ramp): weight 1 = the new inputs
-            let w = if (whole) || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
+            let w = if whole || t_ramp <= 0.0 { 1.0 } else { ((done + dt) / t_ramp).min(1.0) };
             let ramp = |from: f64, to: f64| if w == 1.0 { to } else { from + w * (to - from) };
             // with a slope: the input's line at the end of this internal step (exactly h at the last)
             let s_end = if whole { h } else { done + dt };

@@ -9,8 +9,10 @@
 //!           [--write-ssp FILE.ssp]
 //!           [--periodic TOL [--period T] [--periodic-depth M] [--periodic-max-beats N]
 //!            [--periodic-state FMU.param=FMU.var ...] [--periodic-monitor NAME.var,...]
-//!            [--periodic-restart-all] [--periodic-whole-state]]
+//!            [--periodic-restart-all] [--periodic-whole-state off|auto|on]]
+//!           [--accuracy TOL]
 //! cosim info PATH.fmu
+//! cosim accuracy TOL
 //! ```
 //! With no FMU arguments (and no --ssd) `cosim run` runs the multiscale system
 //! `circulation=target/fmu/Circulation0D.fmu artery=target/fmu/Artery1D.fmu`.
