@@ -205,6 +205,28 @@ pub fn prestressed_speed(l1: f64, l2: f64, c: f64, m: &Material) -> (f64, f64, f
 mod tests {
     use super::*;
 
+    /// (7.1) at points where the eighth power is known exactly: the centre (1 + delta), one and
+    /// two half-lengths off (1 + delta e^-1, 1 + delta e^-256), and no stent (exactly 1 however
+    /// far from the centre); both sides alike.
+    #[test]
+    fn stent_profile_matches_7_1_at_known_points() {
+        let (xs, sg, d) = (0.04, 0.01, 4.0);
+        assert_eq!(stent_profile(xs, d, xs, sg), 1.0 + d);
+        for side in [-1.0, 1.0] {
+            let one = stent_profile(xs + side * sg, d, xs, sg);
+            assert!((one - (1.0 + d * (-1.0f64).exp())).abs() < 1e-14, "{one}");
+            let two = stent_profile(xs + side * 2.0 * sg, d, xs, sg);
+            assert!((two - (1.0 + d * (-256.0f64).exp())).abs() < 1e-14, "{two}");
+            // (x - x*)/sigma = 1.2: 1.2^8 = 4.29981696
+            let z = stent_profile(xs + side * 1.2 * sg, d, xs, sg);
+            assert!((z - (1.0 + d * (-4.29981696f64).exp())).abs() < 1e-12, "{z}");
+        }
+        assert_eq!(stent_profile(0.0, 0.0, xs, sg), 1.0);
+        assert_eq!(stent_profile(xs, 0.0, xs, sg), 1.0);
+        // a softer "stent" (delta < 0) lowers the centre
+        assert_eq!(stent_profile(xs, -0.5, xs, sg), 0.5);
+    }
+
     const M: Material = Material { c1: 0.38, c2: 0.26, c3: 0.046 };
 
     #[test]
