@@ -14,6 +14,7 @@ pub mod circulation;
 pub mod cosim;
 pub mod fmi2;
 pub mod fmus;
+pub mod network;
 pub mod units;
 pub mod windkessel;
 

@@ -47,6 +47,37 @@ pub struct Grid {
     /// of the uniform Laplace state at [`ZC_REFERENCE_PRESSURE`]), the scale of the outlet penalty
     #[serde(default)]
     pub zc: f64,
+    /// The wall law: the Zhou-Fung membrane (rows 2, 3 the normal and tangential equilibrium) or the
+    /// standard tube law (rows 2, 3 the algebraic p(R) and S = X).
+    #[serde(default)]
+    pub wall: Wall,
+    /// Friction coefficient 2 (zeta + 2) of the momentum row's -2 (zeta + 2) mu u/(rho R^2)
+    /// (8: Poiseuille, zeta = 2, the membrane's).
+    #[serde(default = "default_fric")]
+    pub fric: f64,
+    /// Momentum-flux coefficient alpha (1: flat profile, the membrane's).
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+}
+
+fn default_fric() -> f64 {
+    8.0
+}
+
+fn default_alpha() -> f64 {
+    1.0
+}
+
+/// The wall law of the discrete equations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Wall {
+    /// The paper's Zhou-Fung membrane (radial and axial wall motion).
+    #[default]
+    Membrane,
+    /// The tube law P = Pd + beta/Ad (sqrt(A) - sqrt(Ad)) of the standard 1D model, which for A = pi R^2
+    /// is linear in R: p = pd + k (R - rd) (solver units; k = (4/3) E h/rd^2 in SI). No axial motion
+    /// (S = X).
+    Tube { k: f64, rd: f64, pd: f64 },
 }
 
 /// The pressure (Pa) of the uniform state whose characteristic impedance scales the outlet penalty.
@@ -66,7 +97,11 @@ pub const OUTLET_SAT: f64 = 16.0;
 pub enum Mode<'a> {
     /// One implicit BDF step of size h: time derivatives (a0 y + hist)/h, where hist = a1 y^n + a2 y^{n-1}
     /// is given for u (`hist_u`) and A = R^2 (`hist_a`).
-    Dynamic { h: f64, a0: f64, hist_u: &'a [f64], hist_a: &'a [f64], p_u: f64, q_d: f64 },
+    /// `q_u`: Some(Q) prescribes the inlet flow (weakly, as the outlet's, and the inlet half-cell mass
+    /// balance with the influx Q; `p_u` is then unused), None the inlet pressure p_u. `wk`: Some((p0, r))
+    /// makes the outflow the affine Q_d = (p_n - p0)/r of the implicit step of a Windkessel
+    /// (`q_d` unused), None the given q_d.
+    Dynamic { h: f64, a0: f64, hist_u: &'a [f64], hist_a: &'a [f64], p_u: f64, q_d: f64, q_u: Option<f64>, wk: Option<(f64, f64)> },
     /// Static equilibrium for inlet pressure p_u and through-flow q_d.
     Steady { p_u: f64, q_d: f64 },
 }
@@ -219,16 +254,26 @@ pub fn inlet_head(u: f64) -> (f64, f64) {
 /// [`assemble_residual_forward`] needs them.
 pub fn assemble(g: &Grid, mode: Mode, y: &[Vector4<f64>], sys: &mut BlockTridiag, mids: &mut Vec<Mid>, jac: bool) -> Result<(), String> {
     debug_assert_eq!(y.len(), g.n + 1);
+    if let Wall::Tube { k, rd, pd } = g.wall {
+        if jac {
+            sys.clear();
+        }
+        inlet_rows(g, mode, y, None, sys, jac)?;
+        for i in 1..g.n {
+            tube_inner_rows(g, mode, y, i, (k, rd, pd), sys, jac)?;
+        }
+        return outlet_rows(g, mode, y, None, sys, jac);
+    }
     mid_tensions(g, mode, y, mids, jac)?;
     let ends = end_cells(g, mode, y, mids, jac);
     if jac {
         sys.clear();
     }
-    inlet_rows(g, mode, y, &ends, sys, jac)?;
+    inlet_rows(g, mode, y, Some(&ends), sys, jac)?;
     for i in 1..g.n {
         inner_rows(g, mode, y, mids, &ends, i, sys, jac)?;
     }
-    outlet_rows(g, mode, y, &ends, sys, jac)
+    outlet_rows(g, mode, y, Some(&ends), sys, jac)
 }
 
 /// [`assemble`] of the residual alone (rhs = -F(y); the blocks of `sys` are not touched), fused with
@@ -247,15 +292,26 @@ pub fn assemble_residual_forward(
     mids: &mut Vec<Mid>,
 ) -> Result<(), String> {
     debug_assert_eq!(y.len(), g.n + 1);
+    if let Wall::Tube { k, rd, pd } = g.wall {
+        inlet_rows(g, mode, y, None, sys, false)?;
+        sys.forward_row(0);
+        for i in 1..g.n {
+            tube_inner_rows(g, mode, y, i, (k, rd, pd), sys, false)?;
+            sys.forward_row(i);
+        }
+        outlet_rows(g, mode, y, None, sys, false)?;
+        sys.forward_row(g.n);
+        return Ok(());
+    }
     mid_tensions(g, mode, y, mids, false)?;
     let ends = end_cells(g, mode, y, mids, false);
-    inlet_rows(g, mode, y, &ends, sys, false)?;
+    inlet_rows(g, mode, y, Some(&ends), sys, false)?;
     sys.forward_row(0);
     for i in 1..g.n {
         inner_rows(g, mode, y, mids, &ends, i, sys, false)?;
         sys.forward_row(i);
     }
-    outlet_rows(g, mode, y, &ends, sys, false)?;
+    outlet_rows(g, mode, y, Some(&ends), sys, false)?;
     sys.forward_row(g.n);
     Ok(())
 }
@@ -325,11 +381,13 @@ fn mid_tensions_only(g: &Grid, y: &[Vector4<f64>], mids: &mut Vec<Mid>) -> Resul
 /// momentum balance, Bernoulli with trapezoidal Poiseuille friction,
 ///   p_b + u_b^2/2 - p_a - u_a^2/2 + 4 mu dx (u_b/R_b^2 + u_a/R_a^2) = 0,
 /// and its gradients with respect to (u, p, R) of node a and of node b.
-fn steady_momentum(mu: f64, dx: f64, ya: &Vector4<f64>, yb: &Vector4<f64>) -> (f64, [f64; 3], [f64; 3]) {
+fn steady_momentum(fric: f64, mu: f64, dx: f64, ya: &Vector4<f64>, yb: &Vector4<f64>) -> (f64, [f64; 3], [f64; 3]) {
+    // fric = 2 (zeta + 2): c = fric/2 (4 for Poiseuille), exact in floating point
+    let (c, c2) = (0.5 * fric, fric);
     let (ub, rb) = (yb[U], yb[R]);
-    let f = yb[P] + 0.5 * ub * ub - ya[P] - 0.5 * ya[U] * ya[U] + 4.0 * mu * dx * (ub / (rb * rb) + ya[U] / (ya[R] * ya[R]));
-    let da = [-ya[U] + 4.0 * mu * dx / (ya[R] * ya[R]), -1.0, -8.0 * mu * dx * ya[U] / (ya[R] * ya[R] * ya[R])];
-    let db = [ub + 4.0 * mu * dx / (rb * rb), 1.0, -8.0 * mu * dx * ub / (rb * rb * rb)];
+    let f = yb[P] + 0.5 * ub * ub - ya[P] - 0.5 * ya[U] * ya[U] + c * mu * dx * (ub / (rb * rb) + ya[U] / (ya[R] * ya[R]));
+    let da = [-ya[U] + c * mu * dx / (ya[R] * ya[R]), -1.0, -c2 * mu * dx * ya[U] / (ya[R] * ya[R] * ya[R])];
+    let db = [ub + c * mu * dx / (rb * rb), 1.0, -c2 * mu * dx * ub / (rb * rb * rb)];
     (f, da, db)
 }
 
@@ -400,7 +458,7 @@ fn inner_rows(
         }
         Mode::Steady { q_d, .. } => {
             f[0] = ri * ri * ui - q_d / PI;
-            let (fm, da, db) = steady_momentum(mu, dx, ym, yi);
+            let (fm, da, db) = steady_momentum(g.fric, mu, dx, ym, yi);
             f[1] = fm;
             steady_grad = Some((da, db));
         }
@@ -475,13 +533,64 @@ fn inner_rows(
     Ok(())
 }
 
-/// The four rows of the inlet, node 0: momentum at the node (dynamic) or the through-flow (steady),
-/// the total-pressure condition, the normal equilibrium with a mirror node ([`mirror_end`]), S_0 = 0.
-fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+/// The wall rows 2 and 3 at an end node `e` (`nb` its neighbour, `x_e` its undeformed position in
+/// solver units): the membrane's normal equilibrium with a mirror node ([`mirror_end`], `end` the
+/// end cell) and S_e = x_e; or the tube law p_e = pd + k (R_e - rd) and S_e = x_e. Writes F into
+/// `f` and, if `jac`, the derivatives into the diagonal block `di` and the neighbour's block `nbk`;
+/// `a_is_e`: the end node is the end cell's node a (the inlet).
+#[allow(clippy::too_many_arguments)]
+fn end_wall_rows(
+    g: &Grid,
+    ye: &Vector4<f64>,
+    ynb: &Vector4<f64>,
+    end: Option<&Mid>,
+    x_e: f64,
+    a_is_e: bool,
+    f: &mut Vector4<f64>,
+    blocks: Option<(&mut Matrix4<f64>, &mut Matrix4<f64>)>,
+) -> Result<(), String> {
+    f[3] = ye[S] - x_e;
+    match (end, g.wall) {
+        (Some(m), _) => {
+            let (lap, dlap, dmid) = mirror_end(ye[P], ye[R], ynb[R], m, g.dx)?;
+            f[2] = lap;
+            if let Some((di, nbk)) = blocks {
+                // the end cell's gradient over (R_a, S_a, R_b, S_b): the end node is a at the inlet
+                let (e, o) = if a_is_e { (0, 2) } else { (2, 0) };
+                di[(2, P)] = dlap[0];
+                di[(2, R)] = dlap[1] + dmid[e];
+                di[(2, S)] = dmid[e + 1];
+                nbk[(2, R)] = dlap[2] + dmid[o];
+                nbk[(2, S)] = dmid[o + 1];
+                di[(3, S)] = 1.0;
+            }
+        }
+        (None, Wall::Tube { k, rd, pd }) => {
+            if !(ye[R] > 0.0) {
+                return Err(format!("wall collapse at an end: R = {:e} R* <= 0", ye[R]));
+            }
+            f[2] = ye[P] - pd - k * (ye[R] - rd);
+            if let Some((di, _)) = blocks {
+                di[(2, P)] = 1.0;
+                di[(2, R)] = -k;
+                di[(3, S)] = 1.0;
+            }
+        }
+        (None, Wall::Membrane) => return Err("internal error: the membrane's end rows need the end cells' tensions".into()),
+    }
+    Ok(())
+}
+
+/// The four rows of the inlet, node 0: momentum at the node (dynamic) or the through-flow (steady);
+/// row 1 the total-pressure condition, or, with a prescribed inflow (`q_u`), the flow imposed weakly
+/// as at the outlet (penalty 2 gamma (R_0^2 u_0 - Q_u/pi)/dx in the momentum row) and the lumped
+/// half-cell mass balance (dx/2) D_t A_0 = Q_u/pi - G_{1/2}; rows 2, 3 the wall ([`end_wall_rows`]).
+/// `ends`: the end cells' tensions (membrane), None for the tube law.
+fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: Option<&[Mid; 4]>, sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
     let dx = g.dx;
     let (y0, y1) = (&y[0], &y[1]);
-    let (lap, dlap, dmid) = mirror_end(y0[P], y0[R], y1[R], &ends[0], dx)?;
     let mut f = Vector4::zeros();
+    end_wall_rows(g, y0, y1, ends.map(|e| &e[0]), 0.0, true, &mut f, None)?;
     let p_u = match mode {
         Mode::Dynamic { p_u, .. } | Mode::Steady { p_u, .. } => p_u,
     };
@@ -489,90 +598,125 @@ fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &m
     //   p_0 + max(u_0, 0)^2/2 = p_u; static pressure p_0 = p_u for an outflow (Borda-Carnot)
     let (head, dhead) = inlet_head(y0[U]);
     f[1] = y0[P] + head - p_u;
-    f[2] = lap;
-    f[3] = y0[S];
+    let gam = OUTLET_SAT * g.zc;
+    let (r0, u0, r1, u1) = (y0[R], y0[U], y1[R], y1[U]);
+    let (g0, g1) = (r0 * r0 * u0, r1 * r1 * u1);
+    let b = g.alpha - 1.0;
+    let mut q_in = None;
     match mode {
-        Mode::Dynamic { h, a0, hist_u, .. } => {
+        Mode::Dynamic { h, a0, hist_u, hist_a, q_u, .. } => {
             // momentum (2.1), (2.2) at node 0 with the one-sided flux difference (the summation-by-
             // parts closure of the centred inner rows, docs/stability.md):
-            //   u_0,t + (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + 8 mu u_0/(rho R_0^2) = 0
-            let r0 = y0[R];
-            f[0] = (a0 * y0[U] + hist_u[0]) / h
-                + (y1[U] * y1[U] - y0[U] * y0[U]) / (2.0 * dx)
-                + (y1[P] - y0[P]) / dx
-                + 8.0 * g.mu * y0[U] / (r0 * r0);
+            //   u_0,t + alpha (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + fric mu u_0/(rho R_0^2) = 0
+            // (+ (alpha - 1) u_0 (G_1 - G_0)/(dx R_0^2) for alpha != 1)
+            f[0] = (a0 * u0 + hist_u[0]) / h + g.alpha * (u1 * u1 - u0 * u0) / (2.0 * dx) + (y1[P] - y0[P]) / dx + g.fric * g.mu * u0 / (r0 * r0);
+            if b != 0.0 {
+                f[0] += b * u0 * (g1 - g0) / (dx * r0 * r0);
+            }
+            if let Some(q) = q_u {
+                f[0] += 2.0 * gam * (g0 - q / PI) / dx;
+                // half cell [0, dx/2], divided by dx/2: D_t A_0 + (G_0 + G_1 - 2 Q_u/pi)/dx = 0
+                f[1] = (a0 * r0 * r0 + hist_a[0]) / h + (g0 + g1 - 2.0 * q / PI) / dx;
+                q_in = Some(q);
+            }
         }
         Mode::Steady { q_d, .. } => {
-            f[0] = y0[R] * y0[R] * y0[U] - q_d / PI;
+            f[0] = r0 * r0 * u0 - q_d / PI;
         }
     }
     sys.rhs[0] = -f;
     if !jac {
         return Ok(());
     }
+    {
+        let (di, up) = (&mut sys.diag[0], &mut sys.upper[0]);
+        end_wall_rows(g, y0, y1, ends.map(|e| &e[0]), 0.0, true, &mut f, Some((di, up)))?;
+    }
     let di = &mut sys.diag[0];
-    di[(1, P)] = 1.0;
-    di[(1, U)] = dhead;
-    // mirror-node end row: the end cell is mid 0, a = node 0, b = node 1
-    di[(2, P)] = dlap[0];
-    di[(2, R)] = dlap[1] + dmid[0];
-    di[(2, S)] = dmid[1];
-    sys.upper[0][(2, R)] = dlap[2] + dmid[2];
-    sys.upper[0][(2, S)] = dmid[3];
-    di[(3, S)] = 1.0;
     match mode {
         Mode::Dynamic { h, a0, .. } => {
             let mu = g.mu;
-            let r0 = y0[R];
-            di[(0, U)] = a0 / h - y0[U] / dx + 8.0 * mu / (r0 * r0);
-            sys.upper[0][(0, U)] = y1[U] / dx;
-            di[(0, R)] = -16.0 * mu * y0[U] / (r0 * r0 * r0);
+            di[(0, U)] = a0 / h - g.alpha * u0 / dx + g.fric * mu / (r0 * r0);
+            sys.upper[0][(0, U)] = g.alpha * u1 / dx;
+            di[(0, R)] = -(2.0 * g.fric) * mu * u0 / (r0 * r0 * r0);
             di[(0, P)] = -1.0 / dx;
             sys.upper[0][(0, P)] = 1.0 / dx;
+            if b != 0.0 {
+                let c = b / (dx * r0 * r0);
+                di[(0, U)] += c * (g1 - g0) - b * u0 / dx;
+                di[(0, R)] += -2.0 * b * u0 * u0 / (dx * r0) - 2.0 * c * u0 * (g1 - g0) / r0;
+                sys.upper[0][(0, U)] += c * u0 * r1 * r1;
+                sys.upper[0][(0, R)] += c * u0 * 2.0 * r1 * u1;
+            }
+            if q_in.is_some() {
+                di[(0, U)] += 2.0 * gam * r0 * r0 / dx;
+                di[(0, R)] += 4.0 * gam * r0 * u0 / dx;
+                di[(1, R)] = 2.0 * a0 * r0 / h + 2.0 * r0 * u0 / dx;
+                di[(1, U)] = r0 * r0 / dx;
+                sys.upper[0][(1, R)] = 2.0 * r1 * u1 / dx;
+                sys.upper[0][(1, U)] = r1 * r1 / dx;
+            } else {
+                di[(1, P)] = 1.0;
+                di[(1, U)] = dhead;
+            }
         }
         Mode::Steady { .. } => {
-            di[(0, R)] = 2.0 * y0[R] * y0[U];
-            di[(0, U)] = y0[R] * y0[R];
+            di[(1, P)] = 1.0;
+            di[(1, U)] = dhead;
+            di[(0, R)] = 2.0 * r0 * u0;
+            di[(0, U)] = r0 * r0;
         }
     }
     Ok(())
 }
 
+/// The outflow of the outlet and its derivative with respect to p_n: the given Q_d, or the
+/// Windkessel's (p_n - p0)/r.
+#[inline]
+pub fn outflow(mode: &Mode, p_n: f64) -> (f64, f64) {
+    match *mode {
+        Mode::Dynamic { wk: Some((p0, r)), .. } => ((p_n - p0) / r, 1.0 / r),
+        Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => (q_d, 0.0),
+    }
+}
+
 /// The four rows of the outlet, node n. Dynamic: the flow imposed weakly (a simultaneous-
 /// approximation term, docs/stability.md section 7), row 0 the momentum at the node with one-sided
 /// differences and the penalty gamma = OUTLET_SAT zc,
-///   u_n,t + (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/(rho dx) + 8 mu u_n/(rho R_n^2)
+///   u_n,t + alpha (u_n^2 - u_{n-1}^2)/(2 dx) + (p_n - p_{n-1})/(rho dx) + fric mu u_n/(rho R_n^2)
 ///     + 2 gamma (R_n^2 u_n - Q_d/pi)/dx = 0,
-/// row 1 the lumped half-cell mass balance with the outflux Q_d, (dx/2) D_t A_n = G_{n-1/2} - Q_d/pi.
-/// Steady: pi R_n^2 u_n = Q_d and the steady momentum row. Both: row 2 the normal equilibrium with a
-/// mirror node ([`mirror_end`]), row 3 S_n = L*.
-fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+/// row 1 the lumped half-cell mass balance with the outflux Q_d, (dx/2) D_t A_n = G_{n-1/2} - Q_d/pi;
+/// Q_d the given flow or the Windkessel's affine (p_n - p0)/r ([`outflow`]).
+/// Steady: pi R_n^2 u_n = Q_d and the steady momentum row. Both: rows 2, 3 the wall
+/// ([`end_wall_rows`]), S_n = L*.
+fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: Option<&[Mid; 4]>, sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
     let n = g.n;
     let dx = g.dx;
     let (ym, yn) = (&y[n - 1], &y[n]);
-    let (lap, dlap, dmid) = mirror_end(yn[P], yn[R], ym[R], &ends[3], dx)?;
-    let q_d = match mode {
-        Mode::Dynamic { q_d, .. } | Mode::Steady { q_d, .. } => q_d,
-    };
-    let gam = OUTLET_SAT * g.zc;
     let mut f = Vector4::zeros();
+    end_wall_rows(g, yn, ym, ends.map(|e| &e[3]), g.l_star, false, &mut f, None)?;
+    let (q_d, dq) = outflow(&mode, yn[P]);
+    let gam = OUTLET_SAT * g.zc;
     let (rn, un, rm, um) = (yn[R], yn[U], ym[R], ym[U]);
-    f[2] = lap;
-    f[3] = yn[S] - g.l_star;
+    let (gn, gm) = (rn * rn * un, rm * rm * um);
+    let b = g.alpha - 1.0;
     let mut steady_grad = None;
     match mode {
         Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
             f[0] = (a0 * un + hist_u[n]) / h
-                + (un * un - um * um) / (2.0 * dx)
+                + g.alpha * (un * un - um * um) / (2.0 * dx)
                 + (yn[P] - ym[P]) / dx
-                + 8.0 * g.mu * un / (rn * rn)
+                + g.fric * g.mu * un / (rn * rn)
                 + 2.0 * gam * (rn * rn * un - q_d / PI) / dx;
+            if b != 0.0 {
+                f[0] += b * un * (gn - gm) / (dx * rn * rn);
+            }
             // half cell [L - dx/2, L], divided by dx/2: D_t A_n + (2 Q_d/pi - G_{n-1} - G_n)/dx = 0
             f[1] = (a0 * rn * rn + hist_a[n]) / h + (2.0 * q_d / PI - rm * rm * um - rn * rn * un) / dx;
         }
         Mode::Steady { .. } => {
             f[0] = rn * rn * un - q_d / PI;
-            let (fm, da, db) = steady_momentum(g.mu, dx, ym, yn);
+            let (fm, da, db) = steady_momentum(g.fric, g.mu, dx, ym, yn);
             f[1] = fm;
             steady_grad = Some((da, db));
         }
@@ -581,26 +725,34 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
     if !jac {
         return Ok(());
     }
+    {
+        let (lower, diag) = (&mut sys.lower, &mut sys.diag);
+        end_wall_rows(g, yn, ym, ends.map(|e| &e[3]), g.l_star, false, &mut f, Some((&mut diag[n], &mut lower[n])))?;
+    }
     let di = &mut sys.diag[n];
-    // mirror-node end row: the end cell is mid n-1, a = node n-1, b = node n
-    di[(2, P)] = dlap[0];
-    di[(2, R)] = dlap[1] + dmid[2];
-    di[(2, S)] = dmid[3];
-    sys.lower[n][(2, R)] = dlap[2] + dmid[0];
-    sys.lower[n][(2, S)] = dmid[1];
-    di[(3, S)] = 1.0;
     match mode {
         Mode::Dynamic { h, a0, .. } => {
             let mu = g.mu;
-            di[(0, U)] = a0 / h + un / dx + 8.0 * mu / (rn * rn) + 2.0 * gam * rn * rn / dx;
-            di[(0, R)] = -16.0 * mu * un / (rn * rn * rn) + 4.0 * gam * rn * un / dx;
+            di[(0, U)] = a0 / h + g.alpha * un / dx + g.fric * mu / (rn * rn) + 2.0 * gam * rn * rn / dx;
+            di[(0, R)] = -(2.0 * g.fric) * mu * un / (rn * rn * rn) + 4.0 * gam * rn * un / dx;
             di[(0, P)] = 1.0 / dx;
-            sys.lower[n][(0, U)] = -um / dx;
+            sys.lower[n][(0, U)] = -g.alpha * um / dx;
             sys.lower[n][(0, P)] = -1.0 / dx;
             di[(1, R)] = 2.0 * a0 * rn / h - 2.0 * rn * un / dx;
             di[(1, U)] = -rn * rn / dx;
             sys.lower[n][(1, R)] = -2.0 * rm * um / dx;
             sys.lower[n][(1, U)] = -rm * rm / dx;
+            if b != 0.0 {
+                let c = b / (dx * rn * rn);
+                di[(0, U)] += c * (gn - gm) + b * un / dx;
+                di[(0, R)] += 2.0 * b * un * un / (dx * rn) - 2.0 * c * un * (gn - gm) / rn;
+                sys.lower[n][(0, U)] -= c * un * rm * rm;
+                sys.lower[n][(0, R)] -= c * un * 2.0 * rm * um;
+            }
+            if dq != 0.0 {
+                di[(0, P)] -= 2.0 * gam * dq / (PI * dx);
+                di[(1, P)] += 2.0 * dq / (PI * dx);
+            }
         }
         Mode::Steady { .. } => {
             di[(0, U)] = rn * rn;
@@ -611,6 +763,83 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: &[Mid; 4], sys: &
         put_steady_momentum(di, db);
         put_steady_momentum(&mut sys.lower[n], da);
     }
+    Ok(())
+}
+
+/// The four rows of inner node i for the tube law: momentum (with alpha and the friction
+/// coefficient), mass (as the membrane's), the tube law p_i = pd + k (R_i - rd) and S_i = X_i.
+/// Steady: the through-flow and the steady momentum row, as the membrane's.
+#[inline(always)]
+fn tube_inner_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], i: usize, wall: (f64, f64, f64), sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+    let (k, rd, pd) = wall;
+    let dx = g.dx;
+    let i2dx = 0.5 / dx;
+    let (ym, yi, yp) = (&y[i - 1], &y[i], &y[i + 1]);
+    let ri = yi[R];
+    if !(ri > 0.0) {
+        return Err(format!("wall collapse: R = {ri:e} R* <= 0 at node {i}"));
+    }
+    let ui = yi[U];
+    let inv_a = 1.0 / (ri * ri);
+    let fm = g.fric * g.mu;
+    let b = g.alpha - 1.0;
+    let (gp, gm) = (yp[R] * yp[R] * yp[U], ym[R] * ym[R] * ym[U]);
+    let mut f = Vector4::zeros();
+    f[2] = yi[P] - pd - k * (ri - rd);
+    f[3] = yi[S] - i as f64 * dx;
+    let mut steady_grad = None;
+    match mode {
+        Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
+            // Q_t + (alpha Q^2/A)_x + A p_x/rho = -fric mu u with A_t = -Q_x, in the velocity form:
+            //   u_t + alpha u u_x + (alpha - 1) u Q_x/A + p_x/rho + fric mu u/(rho R^2) = 0
+            f[0] = (a0 * ui + hist_u[i]) / h + (g.alpha * ui * (yp[U] - ym[U]) + b * ui * (gp - gm) * inv_a + (yp[P] - ym[P])) * i2dx + fm * ui * inv_a;
+            f[1] = (a0 * ri * ri + hist_a[i]) / h + (gp - gm) * i2dx;
+        }
+        Mode::Steady { q_d, .. } => {
+            f[0] = ri * ri * ui - q_d / PI;
+            let (fs, da, db) = steady_momentum(g.fric, g.mu, dx, ym, yi);
+            f[1] = fs;
+            steady_grad = Some((da, db));
+        }
+    }
+    sys.rhs[i] = -f;
+    if !jac {
+        return Ok(());
+    }
+    let mut lo = Matrix4::zeros();
+    let mut di = Matrix4::zeros();
+    let mut up = Matrix4::zeros();
+    di[(2, P)] = 1.0;
+    di[(2, R)] = -k;
+    di[(3, S)] = 1.0;
+    match mode {
+        Mode::Dynamic { h, a0, .. } => {
+            lo[(0, U)] = -(g.alpha * ui + b * ui * inv_a * ym[R] * ym[R]) * i2dx;
+            up[(0, U)] = (g.alpha * ui + b * ui * inv_a * yp[R] * yp[R]) * i2dx;
+            lo[(0, R)] = -b * ui * inv_a * 2.0 * ym[R] * ym[U] * i2dx;
+            up[(0, R)] = b * ui * inv_a * 2.0 * yp[R] * yp[U] * i2dx;
+            di[(0, U)] = a0 / h + (g.alpha * (yp[U] - ym[U]) + b * (gp - gm) * inv_a) * i2dx + fm * inv_a;
+            di[(0, R)] = -2.0 * (b * ui * (gp - gm) * i2dx + fm * ui) * inv_a / ri;
+            lo[(0, P)] = -i2dx;
+            up[(0, P)] = i2dx;
+            di[(1, R)] = 2.0 * a0 * ri / h;
+            up[(1, U)] = yp[R] * yp[R] * i2dx;
+            up[(1, R)] = 2.0 * yp[R] * yp[U] * i2dx;
+            lo[(1, U)] = -ym[R] * ym[R] * i2dx;
+            lo[(1, R)] = -2.0 * ym[R] * ym[U] * i2dx;
+        }
+        Mode::Steady { .. } => {
+            di[(0, U)] = ri * ri;
+            di[(0, R)] = 2.0 * ri * ui;
+        }
+    }
+    if let Some((da, db)) = steady_grad {
+        put_steady_momentum(&mut lo, da);
+        put_steady_momentum(&mut di, db);
+    }
+    sys.lower[i] = lo;
+    sys.diag[i] = di;
+    sys.upper[i] = up;
     Ok(())
 }
 
@@ -655,6 +884,9 @@ mod tests {
             // wall viscosity on, so the Jacobian test covers its terms (dynamic mode)
             eta_w: 0.3,
             zc: 0.7,
+            wall: Wall::Membrane,
+            fric: 8.0,
+            alpha: 1.0,
         }
     }
 
@@ -721,7 +953,37 @@ mod tests {
         let g = test_grid(n, 0.01);
         let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
         let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
-        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3 };
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: None, wk: None };
+        check_jacobian(mode, &g);
+    }
+
+    /// The tube law with alpha != 1, zeta != 2, a prescribed inflow and a Windkessel outlet.
+    #[test]
+    fn jacobian_matches_finite_differences_tube_law_flow_inlet_windkessel() {
+        let n = 12;
+        let mut g = test_grid(n, 0.01);
+        g.wall = Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 };
+        g.fric = 2.0 * (9.0 + 2.0);
+        g.alpha = 1.1;
+        g.eta_w = 0.0;
+        let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
+        let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: Some(0.35), wk: Some((0.1, 0.9)) };
+        check_jacobian(mode, &g);
+        check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
+        // the pressure inlet with the tube law
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: None, wk: None };
+        check_jacobian(mode, &g);
+    }
+
+    /// The membrane with a prescribed inflow and a Windkessel outlet.
+    #[test]
+    fn jacobian_matches_finite_differences_membrane_flow_inlet_windkessel() {
+        let n = 12;
+        let g = test_grid(n, 0.01);
+        let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
+        let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: Some(0.35), wk: Some((0.1, 0.9)) };
         check_jacobian(mode, &g);
     }
 

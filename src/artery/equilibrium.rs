@@ -32,6 +32,11 @@ impl Artery {
                 self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
                 self.p_u_applied = p_u;
                 self.q_d_applied = q_d;
+                self.q_out = q_d;
+                // the outlet Windkessel in its steady state for the through-flow: p_c = p_n - R1 Q_d
+                let pn = self.p[self.params.n_cells];
+                let pc = if self.params.wk_r2 == 0.0 { self.params.wk_p_out } else { pn - self.params.wk_r1 * q_d };
+                self.wk_pc = [pc, pc];
                 self.prev = None;
                 self.prev2 = None;
                 self.prev_h = None;
@@ -43,7 +48,7 @@ impl Artery {
                 Ok(())
             }
             Err(message) => {
-                work.grid.l_star = self.params.l_star / self.scales.length;
+                work.grid.l_star = self.params.wall_length() / self.scales.length;
                 Err(ArteryError::Solver { time: self.time, message: format!("equilibrate(p_u = {p_u} Pa, Q_d = {q_d} m^3/s): {message}") })
             }
         };
@@ -81,6 +86,30 @@ impl Artery {
     fn uniform_state(&self, work: &mut Work, p_u: f64, q_d: f64) -> Result<(), String> {
         let (sc, pr) = (&self.scales, &self.params);
         let n = pr.n_cells;
+        if let discrete::Wall::Tube { k, rd, pd } = work.grid.wall {
+            // the tube law p = pd + k (R - rd): R = rd + (p - pd)/k, p = p_u - u^2/2 (fixed point)
+            let pt = p_u / sc.pressure;
+            let mut r = rd + (pt - pd) / k;
+            let mut u = 0.0;
+            for _ in 0..100 {
+                if !(r > 0.0) {
+                    return Err(format!("the tube collapses: the tube law gives no positive radius at p_u = {p_u} Pa"));
+                }
+                u = q_d / sc.flow / (PI * r * r);
+                let rn = rd + (pt - discrete::inlet_head(u).0 - pd) / k;
+                let done = (rn - r).abs() <= 1e-15 * r;
+                r = rn;
+                if done {
+                    break;
+                }
+            }
+            let p = pd + k * (r - rd);
+            let dx = work.grid.dx;
+            for i in 0..=n {
+                work.y[i] = Vector4::new(u, p, r, i as f64 * dx);
+            }
+            return Ok(());
+        }
         let mat = pr.material();
         let l1 = pr.length / pr.l_star;
         let mut l2 = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat)
@@ -117,7 +146,7 @@ impl Artery {
         let sc = self.scales;
         let n = self.params.n_cells;
         let dx = work.grid.dx;
-        let l_target = self.params.l_star / sc.length;
+        let l_target = self.params.wall_length() / sc.length;
         let l_len = self.params.length / sc.length;
         for i in 0..=n {
             work.y[i] = Vector4::new(0.0, 0.0, 1.0, i as f64 * dx);

@@ -19,7 +19,7 @@ mod params;
 pub mod physics;
 pub mod stability;
 
-pub use params::ArteryParams;
+pub use params::{ArteryParams, InletCondition, OutletCondition, WallLaw};
 
 use discrete::{Grid, Mode};
 use nalgebra::Vector4;
@@ -161,6 +161,12 @@ pub struct Artery {
     /// error control: the step the controller proposes next (s); None after new/equilibrate
     #[serde(default)]
     h_next: Option<f64>,
+    /// the outflow of the last accepted step (m^3/s): the input Q_d, or the Windkessel's
+    #[serde(default)]
+    q_out: f64,
+    /// the outlet Windkessel's compliance pressure at the last two accepted steps (Pa): [now, before]
+    #[serde(default)]
+    wk_pc: [f64; 2],
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
     inflow: f64,
     inflow_prev: f64,
@@ -193,7 +199,7 @@ impl Artery {
             u: vec![0.0; n + 1],
             p: vec![0.0; n + 1],
             r: vec![params.r_star; n + 1],
-            s: (0..=n).map(|i| params.l_star * i as f64 / n as f64).collect(),
+            s: (0..=n).map(|i| params.wall_length() * i as f64 / n as f64).collect(),
             scales,
             time: 0.0,
             prev: None,
@@ -205,6 +211,8 @@ impl Artery {
             q_u_hist: [0.0; 2],
             p_u_applied: 0.0,
             q_d_applied: 0.0,
+            q_out: 0.0,
+            wk_pc: [0.0; 2],
             inflow: 0.0,
             inflow_prev: 0.0,
             volume_ref: 0.0,
@@ -212,6 +220,11 @@ impl Artery {
             work: None,
             params,
         };
+        if a.params.wall_law == WallLaw::Tube {
+            // the tube law's reference: R = r_d at P_d
+            a.r.fill(a.params.r_d);
+            a.p.fill(a.params.p_dia);
+        }
         a.volume_ref = a.volume();
         Ok(a)
     }
@@ -229,10 +242,20 @@ impl Artery {
             c_mid: (0..n).map(|j| physics::stent_profile((j as f64 + 0.5) * dx, delta, xs, sg)).collect(),
             c_end: [physics::stent_profile(0.0, delta, xs, sg), physics::stent_profile(n as f64 * dx, delta, xs, sg)],
             mu: pr.mu / (pr.rho * sc.velocity * sc.length),
-            l_star: pr.l_star / sc.length,
+            l_star: pr.wall_length() / sc.length,
             mat: pr.material(),
             eta_w: pr.eta_w / sc.time,
             zc: pr.reference_impedance(),
+            wall: match pr.wall_law {
+                WallLaw::Membrane => discrete::Wall::Membrane,
+                // p = P_d + k (R - r_d) with k = (4/3) E h/r_d^2, which is 4/3 in units of E h/r_d and r_d
+                WallLaw::Tube => discrete::Wall::Tube { k: pr.tube_stiffness() * sc.length / sc.pressure, rd: 1.0, pd: pr.p_dia / sc.pressure },
+            },
+            fric: match pr.wall_law {
+                WallLaw::Membrane => 8.0,
+                WallLaw::Tube => 2.0 * (pr.zeta + 2.0),
+            },
+            alpha: pr.alpha,
         };
         Work {
             grid,
@@ -293,9 +316,10 @@ impl Artery {
         if !(h > 0.0) {
             return Err(ArteryError::Input { name: "h".into(), message: format!("step size must be > 0, is {h}") });
         }
-        check_input("p_u", p_u)?;
+        let flow_in = self.params.inlet == InletCondition::Flow;
+        check_input(if flow_in { "Q_in" } else { "p_u" }, p_u)?;
         check_input("Q_d", q_d)?;
-        for (name, d) in [("dp_u/dt", slopes[0]), ("dQ_d/dt", slopes[1])] {
+        for (name, d) in [(if flow_in { "dQ_in/dt" } else { "dp_u/dt" }, slopes[0]), ("dQ_d/dt", slopes[1])] {
             if let Some(d) = d {
                 check_input(name, d)?;
             }
@@ -466,15 +490,30 @@ impl Artery {
                     }
                 }
             }
-            y[0][1] = p_u / sc.pressure - discrete::inlet_head(y[0][0]).0;
+            if self.params.inlet == InletCondition::Pressure {
+                y[0][1] = p_u / sc.pressure - discrete::inlet_head(y[0][0]).0;
+            }
         }
+        let flow_in = self.params.inlet == InletCondition::Flow;
+        // the outlet Windkessel's implicit step: Q_d = (p_n - p0)/r_eff (see `windkessel_step`)
+        let wk = self.windkessel_step(omega, dt);
+        let wk_solver = wk.map(|(p0, r_eff, _)| (p0 / sc.pressure, r_eff * sc.flow / sc.pressure));
         // error control: keep the predictor (the quadratic through the last three states) to compare
         let estimate = self.params.rtol > 0.0 && self.prev2.is_some() && self.prev_h.is_some() && self.prev.is_some();
         if estimate {
             work.pred.clear();
             work.pred.extend_from_slice(&work.y);
         }
-        let mode = Mode::Dynamic { h: hs, a0, hist_u: &work.hist_u, hist_a: &work.hist_a, p_u: p_u / sc.pressure, q_d: q_d / sc.flow };
+        let mode = Mode::Dynamic {
+            h: hs,
+            a0,
+            hist_u: &work.hist_u,
+            hist_a: &work.hist_a,
+            p_u: if flow_in { 0.0 } else { p_u / sc.pressure },
+            q_d: q_d / sc.flow,
+            q_u: if flow_in { Some(p_u / sc.flow) } else { None },
+            wk: wk_solver,
+        };
         let key = (hs, a0);
         if (key.0 - work.jac_key.0).abs() > 1e-10 * hs || (key.1 - work.jac_key.1).abs() > 1e-10 {
             work.newton.factored = false;
@@ -490,9 +529,11 @@ impl Artery {
         let its =
             work.newton.solve(&work.grid, mode, &mut work.y, &NewtonOptions { max_evals: NEWTON_MAX_IT, tol: NEWTON_TOL, reuse: true });
         let mut g_in = 0.0;
+        // the outflow of the converged state (solver units)
+        let q_out = discrete::outflow(&mode, work.y[n][1]).0;
         if its.is_ok() {
             // inlet flux of the discrete mass balance (see discrete::inlet_flux)
-            g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y, q_d / sc.flow);
+            g_in = discrete::inlet_flux(&work.grid, hs, a0, &work.hist_a, &work.y, q_out);
             let r0 = work.y[0][2];
             // lumped inlet half cell: G_{1/2} + (dx/2) D_t A_0
             let half_cell = 0.5 * (r0 * r0 * work.y[0][0] + work.y[1][2] * work.y[1][2] * work.y[1][0])
@@ -540,12 +581,53 @@ impl Artery {
         self.q_u = PI * g_in * sc.flow;
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
+        let q_d = q_out * sc.flow;
+        self.q_out = q_d;
+        if let Some((_, _, k)) = wk {
+            // the compliance pressure of the step: C D_t p_c = Q_d - (p_c - p_out)/R2
+            let pc = match k {
+                Some((k1, k2)) => (q_d + k1) / k2,
+                None => self.params.wk_p_out,
+            };
+            self.wk_pc = [pc, self.wk_pc[0]];
+        }
         let qnet = self.q_u() - q_d;
         let inew = (dt * qnet - a1 * self.inflow - a2 * self.inflow_prev) / a0;
         self.inflow_prev = self.inflow;
         self.inflow = inew;
         self.last_h = Some(dt);
         Ok(err)
+    }
+
+    /// The outlet Windkessel's implicit BDF step of size `dt` (step ratio `omega`, None: BDF1), when
+    /// the outlet is one: R1 - C - R2 to p_out with C D_t p_c = Q_d - (p_c - p_out)/R2 and
+    /// Q_d = (p_n - p_c)/R1 at the new time. With D_t p_c = (a0 p_c + hist)/dt the compliance pressure
+    /// is p_c = (Q_d + k1)/k2, k1 = p_out/R2 - C hist/dt, k2 = C a0/dt + 1/R2, so the outflow is the
+    /// affine Q_d = (p_n - p0)/r_eff, p0 = k1/k2, r_eff = R1 + 1/k2, solved with the segment (a
+    /// monolithic step: no coupling iteration, the stability of the implicit scheme). C = 0 is the
+    /// resistance R1 + R2 (p_c = p_out + R2 Q_d); R2 = 0 holds p_c = p_out. Returns (p0, r_eff,
+    /// (k1, k2)) in SI units, the last None when p_c = p_out.
+    fn windkessel_step(&self, omega: Option<f64>, dt: f64) -> Option<(f64, f64, Option<(f64, f64)>)> {
+        if self.params.outlet != OutletCondition::Windkessel {
+            return None;
+        }
+        let pr = &self.params;
+        let (r1, c, r2, p_out) = (pr.wk_r1, pr.wk_c, pr.wk_r2, pr.wk_p_out);
+        if r2 == 0.0 {
+            // the compliance shorted to p_out: Q_d = (p_n - p_out)/R1
+            return Some((p_out, r1, None));
+        }
+        let (k1, k2) = if c == 0.0 {
+            (p_out / r2, 1.0 / r2)
+        } else {
+            let (a0, a1, a2) = bdf_coefficients(omega);
+            let hist = match (omega, self.prev.is_some()) {
+                (Some(_), true) => a1 * self.wk_pc[0] + a2 * self.wk_pc[1],
+                _ => a1 * self.wk_pc[0],
+            };
+            (p_out / r2 - c * hist / dt, c * a0 / dt + 1.0 / r2)
+        };
+        Some((k1 / k2, r1 + 1.0 / k2, Some((k1, k2))))
     }
 
     /// The local error estimate of the step just solved (in `work.y`, predictor in `work.pred`), in
@@ -568,6 +650,50 @@ impl Artery {
             }
         }
         (sum / (4 * work.y.len()) as f64).sqrt()
+    }
+
+    /// The state without the solver's workspace (to [`Artery::restore`] later: a step tried again
+    /// with other inputs, as the network's junction iteration does).
+    pub fn snapshot(&self) -> Artery {
+        self.clone_without_work()
+    }
+
+    fn clone_without_work(&self) -> Artery {
+        Artery {
+            params: self.params.clone(),
+            scales: self.scales,
+            time: self.time,
+            u: self.u.clone(),
+            p: self.p.clone(),
+            r: self.r.clone(),
+            s: self.s.clone(),
+            prev: self.prev.clone(),
+            prev2: self.prev2.clone(),
+            prev_h: self.prev_h,
+            q_u: self.q_u,
+            q_u_hist: self.q_u_hist,
+            p_u_applied: self.p_u_applied,
+            q_d_applied: self.q_d_applied,
+            last_h: self.last_h,
+            h_next: self.h_next,
+            q_out: self.q_out,
+            wk_pc: self.wk_pc,
+            inflow: self.inflow,
+            inflow_prev: self.inflow_prev,
+            volume_ref: self.volume_ref,
+            stats: self.stats,
+            work: None,
+        }
+    }
+
+    /// Back to a [`Artery::snapshot`] of this segment (the same parameters), keeping the solver's
+    /// workspace (its factored Jacobian stays valid for the same step size) and the counters.
+    pub fn restore(&mut self, s: &Artery) {
+        let stats = self.stats;
+        let work = self.work.take();
+        *self = s.clone_without_work();
+        self.work = work;
+        self.stats = stats;
     }
 
     // ------------------------------------------------------------------ outputs
@@ -670,7 +796,19 @@ impl Artery {
     /// (the BDF derivative of the volume is exactly the net boundary flux, to the Newton tolerance);
     /// 0 right after the static equilibrium.
     pub fn volume_rate(&self) -> f64 {
-        if self.backward_weights().is_none() { 0.0 } else { self.q_u - self.q_d_applied }
+        if self.backward_weights().is_none() { 0.0 } else { self.q_u - self.q_out }
+    }
+    /// The outflow of the last accepted step (m^3/s): the input Q_d, or the outlet Windkessel's.
+    pub fn q_out(&self) -> f64 {
+        self.q_out
+    }
+    /// The pressure at the inlet node p_0 (Pa).
+    pub fn p_in(&self) -> f64 {
+        self.p[0]
+    }
+    /// The outlet Windkessel's compliance pressure (Pa; 0 without one).
+    pub fn windkessel_pressure(&self) -> f64 {
+        self.wk_pc[0]
     }
 
     /// Discrete segment volume V = pi dx sum_i w_i R_i^2 (m^3), w = (1/2, 1, ..., 1, 1/2) (the trapezoid rule):
@@ -720,6 +858,9 @@ impl Artery {
 
     /// A note for error messages when the last good state has (almost) no axial tension somewhere.
     fn compression_note(&self) -> String {
+        if self.params.wall_law == WallLaw::Tube {
+            return String::new();
+        }
         let t1 = self.axial_tension();
         let (j, tmin) = t1.iter().enumerate().fold((0, f64::INFINITY), |m, (j, &v)| if v < m.1 { (j, v) } else { m });
         let tmax = t1.iter().cloned().fold(0.0f64, f64::max);
@@ -736,6 +877,10 @@ impl Artery {
     /// Axial tension T1 (N/m) at the n mid-points of the current state (diagnostic: T1 < 0 means axial
     /// compression, where the membrane equations are ill-posed).
     pub fn axial_tension(&self) -> Vec<f64> {
+        if self.params.wall_law == WallLaw::Tube {
+            // the tube law's wall carries no axial tension (no axial motion)
+            return vec![0.0; self.params.n_cells];
+        }
         let w = self.build_work();
         let mut y = vec![Vector4::zeros(); self.params.n_cells + 1];
         self.to_solver(&self.u, &self.p, &self.r, &self.s, &mut y);

@@ -62,6 +62,88 @@ pub struct ArteryParams {
     /// 0 (default): equal to rtol. Only with rtol > 0.
     #[serde(default)]
     pub atol: f64,
+    /// The wall law (not in the paper's model): the Zhou-Fung membrane (default) or the standard
+    /// tube law of the 1D literature (Boileau et al. 2015; docs/benchmark.md).
+    #[serde(default)]
+    pub wall_law: WallLaw,
+    /// Tube law: Young's modulus E (Pa), wall thickness h (m), diastolic radius r_d (m) and pressure
+    /// P_d (Pa): P = P_d + beta/A_d (sqrt(A) - sqrt(A_d)), beta = (4/3) sqrt(pi) E h, A_d = pi r_d^2.
+    #[serde(default = "tube_default_e")]
+    pub e_wall: f64,
+    #[serde(default = "tube_default_h")]
+    pub h_wall: f64,
+    #[serde(default = "tube_default_rd")]
+    pub r_d: f64,
+    #[serde(default)]
+    pub p_dia: f64,
+    /// Tube law: friction -2 (zeta + 2) pi mu U per unit length (zeta = 2: Poiseuille, the membrane's).
+    #[serde(default = "tube_default_zeta")]
+    pub zeta: f64,
+    /// Tube law: momentum-flux coefficient alpha (1: flat profile).
+    #[serde(default = "tube_default_alpha")]
+    pub alpha: f64,
+    /// The inlet condition: the pressure p_u (the paper's) or a prescribed flow.
+    #[serde(default)]
+    pub inlet: InletCondition,
+    /// The outlet condition: the flow Q_d (the paper's) or a three-element Windkessel in the unit.
+    #[serde(default)]
+    pub outlet: OutletCondition,
+    /// The outlet Windkessel R1 - C - R2 to the pressure p_out (SI: Pa s/m^3, m^3/Pa, Pa s/m^3, Pa);
+    /// C = 0 is the resistance R1 + R2.
+    #[serde(default)]
+    pub wk_r1: f64,
+    #[serde(default)]
+    pub wk_c: f64,
+    #[serde(default)]
+    pub wk_r2: f64,
+    #[serde(default)]
+    pub wk_p_out: f64,
+}
+
+/// The wall law of [`ArteryParams::wall_law`] (FMI Integer `wall_law`: 0, 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum WallLaw {
+    /// 0: the paper's Zhou-Fung membrane, moving radially and axially
+    #[default]
+    Membrane,
+    /// 1: the tube law P = P_d + beta/A_d (sqrt(A) - sqrt(A_d)), no axial wall motion
+    Tube,
+}
+
+/// The inlet condition of [`ArteryParams::inlet`] (FMI Integer `inlet`: 0, 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum InletCondition {
+    /// 0: the inlet pressure p_u (total pressure of an inflow)
+    #[default]
+    Pressure,
+    /// 1: the inlet flow Q_in, imposed weakly with a half-cell mass balance (exact influx)
+    Flow,
+}
+
+/// The outlet condition of [`ArteryParams::outlet`] (FMI Integer `outlet`: 0, 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum OutletCondition {
+    /// 0: the outlet flow Q_d from the partner
+    #[default]
+    Flow,
+    /// 1: the three-element Windkessel wk_r1, wk_c, wk_r2, wk_p_out, solved with the segment
+    Windkessel,
+}
+
+fn tube_default_e() -> f64 {
+    400e3
+}
+fn tube_default_h() -> f64 {
+    1.5e-3
+}
+fn tube_default_rd() -> f64 {
+    0.01
+}
+fn tube_default_zeta() -> f64 {
+    2.0
+}
+fn tube_default_alpha() -> f64 {
+    1.0
 }
 
 impl Default for ArteryParams {
@@ -85,6 +167,19 @@ impl Default for ArteryParams {
             eta_w: 0.0,
             rtol: 0.0,
             atol: 0.0,
+            wall_law: WallLaw::Membrane,
+            e_wall: tube_default_e(),
+            h_wall: tube_default_h(),
+            r_d: tube_default_rd(),
+            p_dia: 0.0,
+            zeta: tube_default_zeta(),
+            alpha: tube_default_alpha(),
+            inlet: InletCondition::Pressure,
+            outlet: OutletCondition::Flow,
+            wk_r1: 0.0,
+            wk_c: 0.0,
+            wk_r2: 0.0,
+            wk_p_out: 0.0,
         }
     }
 }
@@ -114,6 +209,16 @@ impl ArteryParams {
             ("eta_w", self.eta_w),
             ("rtol", self.rtol),
             ("atol", self.atol),
+            ("E", self.e_wall),
+            ("h", self.h_wall),
+            ("r_d", self.r_d),
+            ("P_dia", self.p_dia),
+            ("zeta", self.zeta),
+            ("alpha", self.alpha),
+            ("R1", self.wk_r1),
+            ("C_wk", self.wk_c),
+            ("R2", self.wk_r2),
+            ("p_out", self.wk_p_out),
         ];
         for (name, v) in reals {
             if !v.is_finite() {
@@ -173,10 +278,68 @@ impl ArteryParams {
                 ),
             ));
         }
+        self.validate_tube_and_ends()?;
         if !(self.x_star >= 0.0 && self.x_star <= self.length) {
             return Err(perr("x_star", format!("must lie in [0, L] = [0, {}] m, is {} m", self.length, self.x_star)));
         }
         Ok(())
+    }
+
+    /// The checks of the tube law and of the end conditions: positive E, h, r_d; zeta > -1 (a
+    /// friction that does not accelerate); 1 <= alpha <= 4/3 (flat to Poiseuille profile); the tube
+    /// law's parameters at their defaults with the membrane (they would be ignored); a Windkessel
+    /// with R1, C, R2 >= 0 and R1 + R2 > 0.
+    fn validate_tube_and_ends(&self) -> Result<(), ArteryError> {
+        if self.wall_law == WallLaw::Tube {
+            for (name, v, unit) in [("E", self.e_wall, "Pa"), ("h", self.h_wall, "m"), ("r_d", self.r_d, "m")] {
+                if !(v > 0.0) {
+                    return Err(perr(name, format!("must be > 0, is {v} {unit}")));
+                }
+            }
+            if !(self.zeta > -1.0) {
+                return Err(perr("zeta", format!("must be > -1 (friction -2 (zeta + 2) pi mu U must resist the flow), is {}", self.zeta)));
+            }
+            if !(self.alpha >= 1.0 && self.alpha <= 4.0 / 3.0) {
+                return Err(perr("alpha", format!("must lie in [1, 4/3] (flat to Poiseuille velocity profile), is {}", self.alpha)));
+            }
+            if self.c_s != self.c0 {
+                return Err(perr("c_s", "the stent (c_s != c0) is a stiffening of the Zhou-Fung membrane; the tube law has none (wall_law = 1)"));
+            }
+            if self.eta_w != 0.0 {
+                return Err(perr("eta_w", "the Kelvin-Voigt wall viscosity is a term of the membrane; the tube law is elastic (wall_law = 1)"));
+            }
+        } else {
+            let defaults = ArteryParams::default();
+            for (name, v, d) in [("zeta", self.zeta, defaults.zeta), ("alpha", self.alpha, defaults.alpha)] {
+                if v != d {
+                    return Err(perr(
+                        name,
+                        format!("is {v}, but only the tube law (wall_law = 1) uses it: the membrane has the Poiseuille friction (zeta = 2) and alpha = 1"),
+                    ));
+                }
+            }
+        }
+        if self.outlet == OutletCondition::Windkessel {
+            for (name, v) in [("R1", self.wk_r1), ("C_wk", self.wk_c), ("R2", self.wk_r2)] {
+                if !(v >= 0.0) {
+                    return Err(perr(name, format!("must be >= 0, is {v}")));
+                }
+            }
+            if !(self.wk_r1 + self.wk_r2 > 0.0) {
+                return Err(perr("R1", "the Windkessel outlet needs R1 + R2 > 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The tube law's stiffness dP/dR = (4/3) E h / r_d^2 (Pa/m): P = P_d + k (R - r_d) for A = pi R^2.
+    pub fn tube_stiffness(&self) -> f64 {
+        4.0 / 3.0 * self.e_wall * self.h_wall / (self.r_d * self.r_d)
+    }
+
+    /// The tube law's linear wave speed at the radius r (m/s): c^2 = (A/rho) dP/dA = k r/(2 rho).
+    pub fn tube_wave_speed(&self, r: f64) -> f64 {
+        (self.tube_stiffness() * r / (2.0 * self.rho)).sqrt()
     }
 
     /// The absolute tolerance of the error control: `atol`, or `rtol` when `atol` is 0.
@@ -185,8 +348,21 @@ impl ArteryParams {
     }
 
     /// The solver's unit scales for these parameters.
+    /// The membrane's are c0, R*; the tube law's the tension E h and the diastolic radius r_d (so that
+    /// the tube law reads p = p_d + (4/3)(R - 1) in them).
     pub fn scales(&self) -> Scales {
-        Scales::new(self.c0, self.r_star, self.rho)
+        match self.wall_law {
+            WallLaw::Membrane => Scales::new(self.c0, self.r_star, self.rho),
+            WallLaw::Tube => Scales::new(self.e_wall * self.h_wall, self.r_d, self.rho),
+        }
+    }
+
+    /// The undeformed length of the wall: L* (membrane), L (tube law: no axial motion).
+    pub fn wall_length(&self) -> f64 {
+        match self.wall_law {
+            WallLaw::Membrane => self.l_star,
+            WallLaw::Tube => self.length,
+        }
     }
 
     pub(crate) fn material(&self) -> Material {
@@ -216,6 +392,10 @@ impl ArteryParams {
     /// unstressed state, pressure 0, if the wall has no Laplace root there).
     pub fn reference_impedance(&self) -> f64 {
         let sc = self.scales();
+        if self.wall_law == WallLaw::Tube {
+            // c/R^2 at the diastolic state, R = r_d = 1 in solver units
+            return self.tube_wave_speed(self.r_d) / sc.velocity;
+        }
         let p = super::discrete::ZC_REFERENCE_PRESSURE;
         let (p, (c, _)) = match self.laplace_wave_speed(p) {
             Some(v) => (p, v),

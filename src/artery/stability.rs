@@ -229,7 +229,7 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     let mut jac = |y: &[Vector4<f64>], h: f64, sys: &mut BlockTridiag| -> Result<(DMatrix<f64>, DVector<f64>), String> {
         let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
         let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
-        let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
+        let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
         discrete::assemble(g, mode, y, sys, &mut mids, true)?;
         let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
         Ok((dense(sys, n), rhs))
@@ -261,7 +261,7 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
                 }
                 let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
                 let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
-                let mode = Mode::Dynamic { h: 1.0, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
+                let mode = Mode::Dynamic { h: 1.0, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
                 discrete::assemble(&gl, mode, y, &mut sys, &mut mids2, false)?;
                 Ok(DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned())))
             };
@@ -850,7 +850,7 @@ pub fn closure_mismatch(a: &Artery, variant: Variant) -> Result<f64, String> {
     let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
         let hist_u: Vec<f64> = y.iter().map(|v| -v[U]).collect();
         let hist_a: Vec<f64> = y.iter().map(|v| -v[R] * v[R]).collect();
-        let mode = Mode::Dynamic { h, a0: 1.0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d };
+        let mode = Mode::Dynamic { h, a0: 1.0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
         discrete::assemble(g, mode, &y, &mut sys, &mut mids, true)?;
         let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
         Ok((dense(&sys, n), rhs))
