@@ -123,6 +123,10 @@ const MIN_SHRINK: f64 = 0.2;
 /// Error control: smallest internal step as a fraction of dt_max.
 const MIN_STEP_FRACTION_CONTROLLED: f64 = 1.0 / 1048576.0;
 
+/// The outlet Windkessel's step ([`Artery::windkessel_step`]): (p0, r_eff, Some((k1, k2)) or None
+/// when p_c = p_out).
+type WindkesselStep = (f64, f64, Option<(f64, f64)>);
+
 /// Why an internal step was not accepted.
 enum StepRejection {
     /// the Newton iteration failed (message)
@@ -607,7 +611,7 @@ impl Artery {
     /// monolithic step: no coupling iteration, the stability of the implicit scheme). C = 0 is the
     /// resistance R1 + R2 (p_c = p_out + R2 Q_d); R2 = 0 holds p_c = p_out. Returns (p0, r_eff,
     /// (k1, k2)) in SI units, the last None when p_c = p_out.
-    fn windkessel_step(&self, omega: Option<f64>, dt: f64) -> Option<(f64, f64, Option<(f64, f64)>)> {
+    fn windkessel_step(&self, omega: Option<f64>, dt: f64) -> Option<WindkesselStep> {
         if self.params.outlet != OutletCondition::Windkessel {
             return None;
         }
