@@ -224,7 +224,7 @@ def single_pulse(args):
     summary = {"case": "single_pulse", "c0": c0, "n_cells": results["inviscid"][1]["n_cells"], "dt": results["inviscid"][1]["dt"],
                "wall_s": results["inviscid"][1]["wall_s"] + results["viscous"][1]["wall_s"],
                "crest_change_inviscid_percent": worst_change, "crest_ratio_error_percent": worst_ratio,
-               "targets": {"crest_change_inviscid_percent <= 0.9": worst_change <= 0.9}}
+               "targets": {"crest_change_inviscid_percent <= 0.9": bool(worst_change <= 0.9)}}
     json.dump(summary, open(os.path.join(args.out, "summary.json"), "w"), indent=1)
     print(f"single_pulse: c0 = {c0:.3f} m/s; inviscid crest changes by at most {worst_change:.3f} % (target 0.9 %);"
           f" viscous/inviscid crest ratio within {worst_ratio:.3f} % of Eq. 15")
