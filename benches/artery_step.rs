@@ -134,8 +134,16 @@ fn breakdown(c: &Case) {
     let (a0, a1, a2) = bdf_coefficients(Some(1.0));
     let hist_u: Vec<f64> = (0..=n).map(|i| a1 * y[i][0] + a2 * ym[i][0]).collect();
     let hist_a: Vec<f64> = (0..=n).map(|i| a1 * y[i][2] * y[i][2] + a2 * ym[i][2] * ym[i][2]).collect();
-    let mode =
-        Mode::Dynamic { h: pr.dt_max / sc.time, a0, hist_u: &hist_u, hist_a: &hist_a, p_u: c.p_u / sc.pressure, q_d: c.q_d / sc.flow, q_u: None, wk: None };
+    let mode = Mode::Dynamic {
+        h: pr.dt_max / sc.time,
+        a0,
+        hist_u: &hist_u,
+        hist_a: &hist_a,
+        p_u: c.p_u / sc.pressure,
+        q_d: c.q_d / sc.flow,
+        q_u: None,
+        wk: None,
+    };
     let mut sys = BlockTridiag::new(n + 1);
     let mut mids: Vec<Mid> = Vec::with_capacity(n);
     let reps = (40_000 / n).max(5);

@@ -354,7 +354,12 @@ impl Network {
             a.advance(dt, inlet, q_d).map_err(|e| NetworkError::Vessel { vessel: self.spec.vessels[i].name.clone(), source: e })?;
             q_u[i] = a.q_u();
         }
-        Ok(self.junctions.iter().zip(pj).map(|((parent, _), &p)| Network::outlet_total_pressure(&self.vessels[*parent], self.spec.rho) - p).collect())
+        Ok(self
+            .junctions
+            .iter()
+            .zip(pj)
+            .map(|((parent, _), &p)| Network::outlet_total_pressure(&self.vessels[*parent], self.spec.rho) - p)
+            .collect())
     }
 
     /// One time step of dt for the whole tree.
@@ -407,7 +412,8 @@ impl Network {
                 self.jacobians += 1;
                 self.jac = Some(jac);
             }
-            let dx = solve_dense(self.jac.as_ref().unwrap(), &f, nj).ok_or_else(|| self.junction_error("singular junction Jacobian".into()))?;
+            let dx =
+                solve_dense(self.jac.as_ref().unwrap(), &f, nj).ok_or_else(|| self.junction_error("singular junction Jacobian".into()))?;
             for j in 0..nj {
                 x[j] -= dx[j];
             }

@@ -15,6 +15,7 @@ against the references that exist: 3D and FVM for the CCA) and DIR/*.png (wavefo
 references). The UTA and bifurcation references are kept back from this repository: their curves
 are written for an independent check, with no error measure.
 """
+
 import argparse
 import csv
 import json
@@ -22,7 +23,6 @@ import math
 import os
 import re
 import subprocess
-import sys
 
 import numpy as np
 
@@ -40,9 +40,20 @@ GRIDS = {
 }
 
 
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def write_json(obj, path):
+    with open(path, "w") as f:
+        json.dump(obj, f, indent=1)
+
+
 def parse_fourier(path):
     """The supplement's inflow formula SCALE*(MEAN + sum a sin(2k PI t/T + phi)) [ml/s], T = ..."""
-    text = open(path).read()
+    with open(path) as f:
+        text = f.read()
     m = re.match(r"\s*([0-9.eE+-]+)\*\((.*)\)\s*\[ml/s\],\s*T\s*=\s*([0-9.]+)", text.strip().replace("\n", " "))
     if not m:
         raise SystemExit(f"boileau: cannot read the inflow formula in {path}")
@@ -57,11 +68,11 @@ def parse_fourier(path):
 
 
 def n_cells(length, dx, refine):
-    return max(4, int(round(length / dx * refine)))
+    return max(4, round(length / dx * refine))
 
 
 def build(case, refine, dt, alpha, mu_override=None):
-    cases = json.load(open(os.path.join(BENCH, "cases.json")))
+    cases = read_json(os.path.join(BENCH, "cases.json"))
     c = cases[case]
     g = GRIDS[case]
     dt = dt or g["dt"] / refine
@@ -71,13 +82,27 @@ def build(case, refine, dt, alpha, mu_override=None):
         k = 4.0 / 3.0 * c["E_Pa"] * c["h_m"] / r0**2
         c0 = math.sqrt(k * r0 / (2 * rho))
         zc = rho * c0 / (math.pi * r0**2)
-        vessel = {"name": "vessel", "L": c["L_m"], "r_d": r0, "E": c["E_Pa"], "h": c["h_m"],
-                  "n_cells": n_cells(c["L_m"], g["dx"], refine),
-                  # non-reflecting outlet: the characteristic impedance rho c0/A0 (reflection 0 for
-                  # small waves)
-                  "windkessel": {"R1": zc, "C": 0.0, "R2": 0.0, "p_out": 0.0}}
-        spec = {"rho": rho, "mu": mu, "zeta": c["zeta"], "alpha": alpha, "p_dia": c["Pd_Pa"], "dt": dt,
-                "inflow": {"gaussian": {"peak": 1e-6, "t0": 0.05, "rate": 1e4}}, "vessels": [vessel]}
+        vessel = {
+            "name": "vessel",
+            "L": c["L_m"],
+            "r_d": r0,
+            "E": c["E_Pa"],
+            "h": c["h_m"],
+            "n_cells": n_cells(c["L_m"], g["dx"], refine),
+            # non-reflecting outlet: the characteristic impedance rho c0/A0 (reflection 0 for
+            # small waves)
+            "windkessel": {"R1": zc, "C": 0.0, "R2": 0.0, "p_out": 0.0},
+        }
+        spec = {
+            "rho": rho,
+            "mu": mu,
+            "zeta": c["zeta"],
+            "alpha": alpha,
+            "p_dia": c["Pd_Pa"],
+            "dt": dt,
+            "inflow": {"gaussian": {"peak": 1e-6, "t0": 0.05, "rate": 1e4}},
+            "vessels": [vessel],
+        }
         return spec, None, c
     inflow, period = parse_fourier(os.path.join(BENCH, case, "inflow_formula.txt"))
     vessels = []
@@ -85,16 +110,30 @@ def build(case, refine, dt, alpha, mu_override=None):
     for v in c["vessels"]:
         if "same_as" in v:
             v = dict(base[v["same_as"]], name=v["name"])
-        out = {"name": v["name"], "L": v["L_m"], "r_d": v["rd_m"], "E": v["E_Pa"], "h": v["h_m"],
-               "n_cells": n_cells(v["L_m"], g["dx"], refine)}
+        out = {
+            "name": v["name"],
+            "L": v["L_m"],
+            "r_d": v["rd_m"],
+            "E": v["E_Pa"],
+            "h": v["h_m"],
+            "n_cells": n_cells(v["L_m"], g["dx"], refine),
+        }
         if "daughters" in v:
             out["daughters"] = v["daughters"]
         if "windkessel" in v:
             w = v["windkessel"]
             out["windkessel"] = {"R1": w["R1_Pa_s_m3"], "C": w["C_m3_Pa"], "R2": w["R2_Pa_s_m3"], "p_out": w["Pout_Pa"]}
         vessels.append(out)
-    spec = {"rho": c["rho_kg_m3"], "mu": c["mu_Pa_s"], "zeta": c["zeta"], "alpha": alpha, "p_dia": c["Pd_Pa"],
-            "dt": dt, "inflow": inflow, "vessels": vessels}
+    spec = {
+        "rho": c["rho_kg_m3"],
+        "mu": c["mu_Pa_s"],
+        "zeta": c["zeta"],
+        "alpha": alpha,
+        "p_dia": c["Pd_Pa"],
+        "dt": dt,
+        "inflow": inflow,
+        "vessels": vessels,
+    }
     return spec, period, c
 
 
@@ -109,9 +148,9 @@ def network_binary():
 def run_network(spec, out_dir, args_extra):
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, "network.json")
-    json.dump(spec, open(path, "w"), indent=1)
+    write_json(spec, path)
     csv_path = os.path.join(out_dir, "run.csv")
-    p = subprocess.run([network_binary(), path, "--out", csv_path] + args_extra, capture_output=True, text=True)
+    p = subprocess.run([network_binary(), path, "--out", csv_path, *args_extra], capture_output=True, text=True, check=False)
     if p.returncode != 0:
         raise SystemExit(f"boileau: network failed: {p.stderr.strip()}")
     summary = json.loads(p.stdout)
@@ -141,26 +180,30 @@ def measures(x, ref, kind):
     else:
         e = (x - ref) / ref.max()
         dias = (x.min() - ref.min()) / ref.max()
-    return {"RMS": 100 * math.sqrt(np.mean(e**2)), "MAX": 100 * np.max(np.abs(e)),
-            "SYS": 100 * (x.max() - ref.max()) / ref.max(), "DIAS": 100 * dias}
+    return {
+        "RMS": 100 * math.sqrt(np.mean(e**2)),
+        "MAX": 100 * np.max(np.abs(e)),
+        "SYS": 100 * (x.max() - ref.max()) / ref.max(),
+        "DIAS": 100 * dias,
+    }
 
 
 def published():
-    rows = list(csv.DictReader(open(os.path.join(BENCH, "published_errors.csv"))))
-    return rows
+    with open(os.path.join(BENCH, "published_errors.csv")) as f:
+        return list(csv.DictReader(f))
 
 
 def write_sites(out_dir, name, t_ref, cols):
     with open(os.path.join(out_dir, f"{name}.csv"), "w") as f:
         keys = list(cols)
-        f.write(",".join(["t_ref"] + keys) + "\n")
-        for i, t in enumerate(t_ref):
-            f.write(",".join([f"{t:.3f}"] + [f"{cols[k][i]:.10e}" for k in keys]) + "\n")
+        f.write(",".join(["t_ref", *keys]) + "\n")
+        f.writelines(",".join([f"{t:.3f}"] + [f"{cols[k][i]:.10e}" for k in keys]) + "\n" for i, t in enumerate(t_ref))
 
 
 def plot(out_dir, name, t_ref, cols, refs, title):
     try:
         import matplotlib
+
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
@@ -186,7 +229,7 @@ def plot(out_dir, name, t_ref, cols, refs, title):
 
 
 def single_pulse(args):
-    cases = json.load(open(os.path.join(BENCH, "cases.json")))
+    cases = read_json(os.path.join(BENCH, "cases.json"))
     c = cases["single_pulse"]
     results = {}
     times = [0.1 + 0.2 * k for k in range(8)]
@@ -195,8 +238,9 @@ def single_pulse(args):
         d = os.path.join(args.out, label)
         prof = os.path.join(d, "profiles.csv")
         os.makedirs(d, exist_ok=True)
-        data, summary = run_network(spec, d, ["--stop", "1.5", "--every", "100",
-                                              "--profiles", ",".join(f"{t:.1f}" for t in times), "--profiles-out", prof])
+        _, summary = run_network(
+            spec, d, ["--stop", "1.5", "--every", "100", "--profiles", ",".join(f"{t:.1f}" for t in times), "--profiles-out", prof]
+        )
         pr = np.genfromtxt(prof, delimiter=",", names=True, deletechars="")
         results[label] = (pr, summary)
     x = results["inviscid"][0]["x"]
@@ -212,27 +256,38 @@ def single_pulse(args):
         i, j = int(np.argmax(pi_)), int(np.argmax(pv))
         xc = x[i]
         expected = math.exp(-(c["zeta"] + 2) * math.pi * mu * xc / (rho * c0 * a0))
-        rows.append({"t": t, "x_crest": xc, "crest_inviscid": pi_[i], "crest_viscous": pv[j],
-                     "ratio": pv[j] / pi_[i], "ratio_eq15": expected})
+        rows.append(
+            {"t": t, "x_crest": xc, "crest_inviscid": pi_[i], "crest_viscous": pv[j], "ratio": pv[j] / pi_[i], "ratio_eq15": expected}
+        )
     first = rows[0]["crest_inviscid"]
     worst_change = max(abs(r["crest_inviscid"] / first - 1) for r in rows) * 100
     worst_ratio = max(abs(r["ratio"] / r["ratio_eq15"] - 1) for r in rows) * 100
     with open(os.path.join(args.out, "crest.csv"), "w") as f:
         f.write("t,x_crest,crest_inviscid,crest_viscous,ratio,ratio_eq15\n")
-        for r in rows:
-            f.write(",".join(f"{r[k]:.8e}" for k in ("t", "x_crest", "crest_inviscid", "crest_viscous", "ratio", "ratio_eq15")) + "\n")
-    summary = {"case": "single_pulse", "c0": c0, "n_cells": results["inviscid"][1]["n_cells"], "dt": results["inviscid"][1]["dt"],
-               "wall_s": results["inviscid"][1]["wall_s"] + results["viscous"][1]["wall_s"],
-               "crest_change_inviscid_percent": worst_change, "crest_ratio_error_percent": worst_ratio,
-               "targets": {"crest_change_inviscid_percent <= 0.9": bool(worst_change <= 0.9)}}
-    json.dump(summary, open(os.path.join(args.out, "summary.json"), "w"), indent=1)
-    print(f"single_pulse: c0 = {c0:.3f} m/s; inviscid crest changes by at most {worst_change:.3f} % (target 0.9 %);"
-          f" viscous/inviscid crest ratio within {worst_ratio:.3f} % of Eq. 15")
+        keys = ("t", "x_crest", "crest_inviscid", "crest_viscous", "ratio", "ratio_eq15")
+        f.writelines(",".join(f"{r[k]:.8e}" for k in keys) + "\n" for r in rows)
+    summary = {
+        "case": "single_pulse",
+        "c0": c0,
+        "n_cells": results["inviscid"][1]["n_cells"],
+        "dt": results["inviscid"][1]["dt"],
+        "wall_s": results["inviscid"][1]["wall_s"] + results["viscous"][1]["wall_s"],
+        "crest_change_inviscid_percent": worst_change,
+        "crest_ratio_error_percent": worst_ratio,
+        "targets": {"crest_change_inviscid_percent <= 0.9": bool(worst_change <= 0.9)},
+    }
+    write_json(summary, os.path.join(args.out, "summary.json"))
+    print(
+        f"single_pulse: c0 = {c0:.3f} m/s; inviscid crest changes by at most {worst_change:.3f} % (target 0.9 %);"
+        f" viscous/inviscid crest ratio within {worst_ratio:.3f} % of Eq. 15"
+    )
     if not args.no_plot:
         try:
             import matplotlib
+
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
+
             fig, ax = plt.subplots(figsize=(8, 3.2))
             for t in times:
                 ax.plot(x, results["inviscid"][0][f"P_t{t:.1f}"], "k-", lw=1)
@@ -254,16 +309,23 @@ def periodic_case(args):
     data, summary = run_network(spec, args.out, ["--until-periodic", str(args.tol), "--max-periods", str(args.max_periods)])
     phi = c["reference_t0_inflow_phase_s"]
     t_ref, at = on_reference_base(data, period, phi)
-    out = {"case": case, "n_cells": summary["n_cells"], "dt": summary["dt"], "periods": summary["periods"],
-           "estimated_distance_to_periodic": summary["estimated_distance_to_periodic"], "periodic": summary["periodic"],
-           "wall_s": summary["wall_s"], "wall_s_per_period": summary["wall_s"] / summary["periods"],
-           "max_junction_mass_defect": summary["max_junction_mass_defect"],
-           "max_junction_pressure_defect": summary["max_junction_pressure_defect"], "alpha": args.alpha}
+    out = {
+        "case": case,
+        "n_cells": summary["n_cells"],
+        "dt": summary["dt"],
+        "periods": summary["periods"],
+        "estimated_distance_to_periodic": summary["estimated_distance_to_periodic"],
+        "periodic": summary["periodic"],
+        "wall_s": summary["wall_s"],
+        "wall_s_per_period": summary["wall_s"] / summary["periods"],
+        "max_junction_mass_defect": summary["max_junction_mass_defect"],
+        "max_junction_pressure_defect": summary["max_junction_pressure_defect"],
+        "alpha": args.alpha,
+    }
     rd = {v["name"]: v["r_d"] for v in spec["vessels"]}
     if case in ("cca", "uta"):
         v = spec["vessels"][0]["name"]
-        cols = {"P": at(f"{v}.P_mid"), "Q": at(f"{v}.Q_mid"), "dr": at(f"{v}.r_mid") - rd[v],
-                "dP": at(f"{v}.P_in") - at(f"{v}.P_out")}
+        cols = {"P": at(f"{v}.P_mid"), "Q": at(f"{v}.Q_mid"), "dr": at(f"{v}.r_mid") - rd[v], "dP": at(f"{v}.P_in") - at(f"{v}.P_out")}
         write_sites(args.out, "mid", t_ref, cols)
         refs = {}
         names = {"P": "P_Pa", "Q": "Q_m3s", "dr": "dr_m", "dP": "dP_Pa"}
@@ -292,18 +354,22 @@ def periodic_case(args):
             write_sites(args.out, name, t_ref, cols)
             if not args.no_plot:
                 plot(args.out, name, t_ref, cols, {}, f"aortic bifurcation, {name} (n = {summary['n_cells']}, dt = {summary['dt']} s)")
-        print(f"{case}: {summary['periods']} periods, periodic to an estimated {summary['estimated_distance_to_periodic']:.1e};"
-              f" junction mass defect {summary['max_junction_mass_defect']:.1e} m^3/s, pressure defect"
-              f" {summary['max_junction_pressure_defect']:.1e} Pa; {out['wall_s_per_period'] * 1e3:.1f} ms a period")
-    json.dump(out, open(os.path.join(args.out, "summary.json"), "w"), indent=1)
+        print(
+            f"{case}: {summary['periods']} periods, periodic to an estimated {summary['estimated_distance_to_periodic']:.1e};"
+            f" junction mass defect {summary['max_junction_mass_defect']:.1e} m^3/s, pressure defect"
+            f" {summary['max_junction_pressure_defect']:.1e} Pa; {out['wall_s_per_period'] * 1e3:.1f} ms a period"
+        )
+    write_json(out, os.path.join(args.out, "summary.json"))
     return out
 
 
 def report(case, out):
     pub = [r for r in published() if r["case"] == case]
     codes = ["DCG", "LCG", "FEM", "FVM", "McC", "STM"]
-    print(f"{case}: n = {out['n_cells']}, dt = {out['dt']} s, {out['periods']} periods (periodic to an estimated"
-          f" {out['estimated_distance_to_periodic']:.1e}), {out['wall_s_per_period'] * 1e3:.1f} ms a period")
+    print(
+        f"{case}: n = {out['n_cells']}, dt = {out['dt']} s, {out['periods']} periods (periodic to an estimated"
+        f" {out['estimated_distance_to_periodic']:.1e}), {out['wall_s_per_period'] * 1e3:.1f} ms a period"
+    )
     for lab, errs in out.get("errors_percent", {}).items():
         print(f"  against {lab} (per cent):")
         for k in ("P", "Q", "dr", "dP"):

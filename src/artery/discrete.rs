@@ -609,7 +609,10 @@ fn inlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: Option<&[Mid; 4]>,
             // parts closure of the centred inner rows, docs/stability.md):
             //   u_0,t + alpha (u_1^2 - u_0^2)/(2 dx) + (p_1 - p_0)/(rho dx) + fric mu u_0/(rho R_0^2) = 0
             // (+ (alpha - 1) u_0 (G_1 - G_0)/(dx R_0^2) for alpha != 1)
-            f[0] = (a0 * u0 + hist_u[0]) / h + g.alpha * (u1 * u1 - u0 * u0) / (2.0 * dx) + (y1[P] - y0[P]) / dx + g.fric * g.mu * u0 / (r0 * r0);
+            f[0] = (a0 * u0 + hist_u[0]) / h
+                + g.alpha * (u1 * u1 - u0 * u0) / (2.0 * dx)
+                + (y1[P] - y0[P]) / dx
+                + g.fric * g.mu * u0 / (r0 * r0);
             if b != 0.0 {
                 f[0] += b * u0 * (g1 - g0) / (dx * r0 * r0);
             }
@@ -770,7 +773,15 @@ fn outlet_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], ends: Option<&[Mid; 4]>
 /// coefficient), mass (as the membrane's), the tube law p_i = pd + k (R_i - rd) and S_i = X_i.
 /// Steady: the through-flow and the steady momentum row, as the membrane's.
 #[inline(always)]
-fn tube_inner_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], i: usize, wall: (f64, f64, f64), sys: &mut BlockTridiag, jac: bool) -> Result<(), String> {
+fn tube_inner_rows(
+    g: &Grid,
+    mode: Mode,
+    y: &[Vector4<f64>],
+    i: usize,
+    wall: (f64, f64, f64),
+    sys: &mut BlockTridiag,
+    jac: bool,
+) -> Result<(), String> {
     let (k, rd, pd) = wall;
     let dx = g.dx;
     let i2dx = 0.5 / dx;
@@ -792,7 +803,9 @@ fn tube_inner_rows(g: &Grid, mode: Mode, y: &[Vector4<f64>], i: usize, wall: (f6
         Mode::Dynamic { h, a0, hist_u, hist_a, .. } => {
             // Q_t + (alpha Q^2/A)_x + A p_x/rho = -fric mu u with A_t = -Q_x, in the velocity form:
             //   u_t + alpha u u_x + (alpha - 1) u Q_x/A + p_x/rho + fric mu u/(rho R^2) = 0
-            f[0] = (a0 * ui + hist_u[i]) / h + (g.alpha * ui * (yp[U] - ym[U]) + b * ui * (gp - gm) * inv_a + (yp[P] - ym[P])) * i2dx + fm * ui * inv_a;
+            f[0] = (a0 * ui + hist_u[i]) / h
+                + (g.alpha * ui * (yp[U] - ym[U]) + b * ui * (gp - gm) * inv_a + (yp[P] - ym[P])) * i2dx
+                + fm * ui * inv_a;
             f[1] = (a0 * ri * ri + hist_a[i]) / h + (gp - gm) * i2dx;
         }
         Mode::Steady { q_d, .. } => {
@@ -968,7 +981,16 @@ mod tests {
         g.eta_w = 0.0;
         let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
         let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
-        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: Some(0.35), wk: Some((0.1, 0.9)) };
+        let mode = Mode::Dynamic {
+            h: 0.06,
+            a0: 1.5,
+            hist_u: &hist_u,
+            hist_a: &hist_a,
+            p_u: 0.41,
+            q_d: 0.3,
+            q_u: Some(0.35),
+            wk: Some((0.1, 0.9)),
+        };
         check_jacobian(mode, &g);
         check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
         // the pressure inlet with the tube law
@@ -983,7 +1005,16 @@ mod tests {
         let g = test_grid(n, 0.01);
         let hist_u: Vec<f64> = (0..=n).map(|i| -0.1 - 0.01 * i as f64).collect();
         let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.02 * i as f64).collect();
-        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: Some(0.35), wk: Some((0.1, 0.9)) };
+        let mode = Mode::Dynamic {
+            h: 0.06,
+            a0: 1.5,
+            hist_u: &hist_u,
+            hist_a: &hist_a,
+            p_u: 0.41,
+            q_d: 0.3,
+            q_u: Some(0.35),
+            wk: Some((0.1, 0.9)),
+        };
         check_jacobian(mode, &g);
     }
 

@@ -253,7 +253,9 @@ impl Artery {
             wall: match pr.wall_law {
                 WallLaw::Membrane => discrete::Wall::Membrane,
                 // p = P_d + k (R - r_d) with k = (4/3) E h/r_d^2, which is 4/3 in units of E h/r_d and r_d
-                WallLaw::Tube => discrete::Wall::Tube { k: pr.tube_stiffness() * sc.length / sc.pressure, rd: 1.0, pd: pr.p_dia / sc.pressure },
+                WallLaw::Tube => {
+                    discrete::Wall::Tube { k: pr.tube_stiffness() * sc.length / sc.pressure, rd: 1.0, pd: pr.p_dia / sc.pressure }
+                }
             },
             fric: match pr.wall_law {
                 WallLaw::Membrane => 8.0,
@@ -774,6 +776,28 @@ impl Artery {
         match self.backward_weights() {
             Some((w0, w1, w2)) => w0 * self.q_u + w1 * self.q_u_hist[0] + if w2 != 0.0 { w2 * self.q_u_hist[1] } else { 0.0 },
             None => 0.0,
+        }
+    }
+    /// dp_0/dt (Pa/s), the backward derivative of the inlet node pressure.
+    pub fn p_in_rate(&self) -> f64 {
+        self.rate_of(|_, _, p, _, _| p[0])
+    }
+    /// dQ_out/dt (m^3/s^2) of the outlet Windkessel: (dp_n/dt - dp_c/dt)/R1 with
+    /// C dp_c/dt = Q_out - (p_c - p_out)/R2 (dp_n/dt/(R1 + R2) for C = 0, dp_n/dt/R1 for R2 = 0);
+    /// 0 without a Windkessel outlet (the flow is the partner's input then).
+    pub fn q_out_rate(&self) -> f64 {
+        let pr = &self.params;
+        if pr.outlet != OutletCondition::Windkessel {
+            return 0.0;
+        }
+        let dpn = self.p_d_rate();
+        if pr.wk_r2 == 0.0 {
+            dpn / pr.wk_r1
+        } else if pr.wk_c == 0.0 {
+            dpn / (pr.wk_r1 + pr.wk_r2)
+        } else {
+            let dpc = (self.q_out - (self.wk_pc[0] - pr.wk_p_out) / pr.wk_r2) / pr.wk_c;
+            (dpn - dpc) / pr.wk_r1
         }
     }
     /// dp_d/dt (Pa/s), the backward derivative of the outlet node pressure.

@@ -216,7 +216,7 @@ impl ArteryParams {
             ("zeta", self.zeta),
             ("alpha", self.alpha),
             ("R1", self.wk_r1),
-            ("C_wk", self.wk_c),
+            ("C", self.wk_c),
             ("R2", self.wk_r2),
             ("p_out", self.wk_p_out),
         ];
@@ -288,7 +288,7 @@ impl ArteryParams {
     /// The checks of the tube law and of the end conditions: positive E, h, r_d; zeta > -1 (a
     /// friction that does not accelerate); 1 <= alpha <= 4/3 (flat to Poiseuille profile); the tube
     /// law's parameters at their defaults with the membrane (they would be ignored); a Windkessel
-    /// with R1, C, R2 >= 0 and R1 + R2 > 0.
+    /// with R1 > 0 and C, R2 >= 0.
     fn validate_tube_and_ends(&self) -> Result<(), ArteryError> {
         if self.wall_law == WallLaw::Tube {
             for (name, v, unit) in [("E", self.e_wall, "Pa"), ("h", self.h_wall, "m"), ("r_d", self.r_d, "m")] {
@@ -303,10 +303,16 @@ impl ArteryParams {
                 return Err(perr("alpha", format!("must lie in [1, 4/3] (flat to Poiseuille velocity profile), is {}", self.alpha)));
             }
             if self.c_s != self.c0 {
-                return Err(perr("c_s", "the stent (c_s != c0) is a stiffening of the Zhou-Fung membrane; the tube law has none (wall_law = 1)"));
+                return Err(perr(
+                    "c_s",
+                    "the stent (c_s != c0) is a stiffening of the Zhou-Fung membrane; the tube law has none (wall_law = 1)",
+                ));
             }
             if self.eta_w != 0.0 {
-                return Err(perr("eta_w", "the Kelvin-Voigt wall viscosity is a term of the membrane; the tube law is elastic (wall_law = 1)"));
+                return Err(perr(
+                    "eta_w",
+                    "the Kelvin-Voigt wall viscosity is a term of the membrane; the tube law is elastic (wall_law = 1)",
+                ));
             }
         } else {
             let defaults = ArteryParams::default();
@@ -314,19 +320,27 @@ impl ArteryParams {
                 if v != d {
                     return Err(perr(
                         name,
-                        format!("is {v}, but only the tube law (wall_law = 1) uses it: the membrane has the Poiseuille friction (zeta = 2) and alpha = 1"),
+                        format!(
+                            "is {v}, but only the tube law (wall_law = 1) uses it: the membrane has the Poiseuille friction (zeta = 2) and alpha = 1"
+                        ),
                     ));
                 }
             }
         }
         if self.outlet == OutletCondition::Windkessel {
-            for (name, v) in [("R1", self.wk_r1), ("C_wk", self.wk_c), ("R2", self.wk_r2)] {
+            for (name, v) in [("R1", self.wk_r1), ("C", self.wk_c), ("R2", self.wk_r2)] {
                 if !(v >= 0.0) {
                     return Err(perr(name, format!("must be >= 0, is {v}")));
                 }
             }
-            if !(self.wk_r1 + self.wk_r2 > 0.0) {
-                return Err(perr("R1", "the Windkessel outlet needs R1 + R2 > 0"));
+            if !(self.wk_r1 > 0.0) {
+                return Err(perr(
+                    "R1",
+                    format!(
+                        "must be > 0 with the Windkessel outlet (outlet = 1), is {}: the proximal resistance carries the outflow (a two-element Windkessel is not supported)",
+                        self.wk_r1
+                    ),
+                ));
             }
         }
         Ok(())

@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::artery::{Artery, ArteryError, ArteryParams, SolverStats};
+use crate::artery::{Artery, ArteryError, ArteryParams, InletCondition, OutletCondition, SolverStats, WallLaw};
 use crate::fmi2::Variability;
 use crate::fmi2::table::{InputSpec, IntParamSpec, OutputSpec, ParamSpec, Tables, locals, output, real_param};
 use crate::fmi2::{Capabilities, CoSimModel, DefaultExperiment, LogEvent, ModelInfo, StepFailure};
@@ -34,7 +34,18 @@ pub const INPUTS: &[InputSpec] = &[
         display: Some("mmHg"),
         description: "Inlet pressure from the 0D side (x3): total pressure p + rho u^2/2 of an inflow, transmural pressure of an outflow",
     },
-    InputSpec { name: "Q_d", unit: "m3/s", display: Some("ml/s"), description: "Outlet volume flow (from the 0D side, x4)" },
+    InputSpec {
+        name: "Q_d",
+        unit: "m3/s",
+        display: Some("ml/s"),
+        description: "Outlet volume flow (from the 0D side, x4); unused with outlet = 1 (Windkessel)",
+    },
+    InputSpec {
+        name: "Q_in",
+        unit: "m3/s",
+        display: Some("ml/s"),
+        description: "Prescribed inlet volume flow with inlet = 1 (imposed weakly, the inlet half cell's influx exactly); unused with inlet = 0",
+    },
 ];
 
 pub const OUTPUTS: &[OutputSpec<Artery>] = &[
@@ -45,6 +56,22 @@ pub const OUTPUTS: &[OutputSpec<Artery>] = &[
     output!(Artery, |a| a.r_mid(), "R_mid", "m", CM, "Wall radius at x = L/2"),
     output!(Artery, |a| a.s_mid(), "S_mid", "m", CM, "Undeformed axial coordinate of the wall point now at x = L/2"),
     output!(Artery, |a| a.volume(), "V_segment", "m3", Some("ml"), "Blood volume of the segment"),
+    output!(
+        Artery,
+        |a| a.p_in(),
+        "p_0",
+        "Pa",
+        Some("mmHg"),
+        "Transmural pressure at the inlet node x = 0 (the partner's pressure with inlet = 1)"
+    ),
+    output!(
+        Artery,
+        |a| a.q_out(),
+        "Q_out",
+        "m3/s",
+        Some("ml/s"),
+        "Outlet volume flow of the last step: Q_d, or the Windkessel's with outlet = 1"
+    ),
 ];
 
 pub const PARAMS: &[ParamSpec<Settings>] = &[
@@ -114,15 +141,76 @@ pub const PARAMS: &[ParamSpec<Settings>] = &[
         Some("ms"),
         "Kelvin-Voigt wall viscosity: the circumferential tension gets eta_w c0 dlambda2/dt (0: elastic wall, as in the paper; 1e-4 s stabilises stented segments coupled to a reflecting outlet)"
     ),
+    real_param!(Settings, |s| s.params.e_wall, "E", "Pa", None, "Tube law (wall_law = 1): Young's modulus E of the wall"),
+    real_param!(Settings, |s| s.params.h_wall, "h", "m", Some("mm"), "Tube law: wall thickness h"),
+    real_param!(Settings, |s| s.params.r_d, "r_d", "m", Some("mm"), "Tube law: radius r_d at the pressure P_dia (A_d = pi r_d^2)"),
+    real_param!(
+        Settings,
+        |s| s.params.p_dia,
+        "P_dia",
+        "Pa",
+        Some("mmHg"),
+        "Tube law: the reference (diastolic) pressure P_d of the tube law"
+    ),
+    real_param!(
+        Settings,
+        |s| s.params.zeta,
+        "zeta",
+        "1",
+        None,
+        "Tube law: velocity-profile order zeta of the friction -2 (zeta + 2) pi mu U (2: Poiseuille, the membrane's)"
+    ),
+    real_param!(
+        Settings,
+        |s| s.params.alpha,
+        "alpha",
+        "1",
+        None,
+        "Tube law: momentum-flux (Coriolis) coefficient alpha, in [1, 4/3] (1: flat profile; docs/benchmark.md)"
+    ),
+    real_param!(Settings, |s| s.params.wk_r1, "R1", "Pa.s/m3", Some("mmHg.s/ml"), "Outlet Windkessel (outlet = 1): proximal resistance R1"),
+    real_param!(Settings, |s| s.params.wk_c, "C", "m3/Pa", Some("ml/mmHg"), "Outlet Windkessel: compliance C (0: the resistance R1 + R2)"),
+    real_param!(
+        Settings,
+        |s| s.params.wk_r2,
+        "R2",
+        "Pa.s/m3",
+        Some("mmHg.s/ml"),
+        "Outlet Windkessel: distal resistance R2 (0: the compliance held at p_out)"
+    ),
+    real_param!(Settings, |s| s.params.wk_p_out, "p_out", "Pa", Some("mmHg"), "Outlet Windkessel: outflow (venous) pressure"),
 ];
 
-pub const INTS: &[IntParamSpec<Settings>] = &[IntParamSpec {
-    name: "n_cells",
-    description: "Number n of grid cells (n + 1 nodes)",
-    min: Some(4),
-    get: |s| s.n_cells,
-    set: |s, v| s.n_cells = v,
-}];
+pub const INTS: &[IntParamSpec<Settings>] = &[
+    IntParamSpec {
+        name: "n_cells",
+        description: "Number n of grid cells (n + 1 nodes)",
+        min: Some(4),
+        get: |s| s.n_cells,
+        set: |s, v| s.n_cells = v,
+    },
+    IntParamSpec {
+        name: "wall_law",
+        description: "0: the Zhou-Fung membrane of the paper (radial and axial wall motion); 1: the tube law P = P_dia + beta/A_d (sqrt(A) - sqrt(A_d)), beta = (4/3) sqrt(pi) E h, of the standard 1D model (parameters E, h, r_d, P_dia, zeta, alpha; docs/benchmark.md)",
+        min: Some(0),
+        get: |s| s.wall_law,
+        set: |s, v| s.wall_law = v,
+    },
+    IntParamSpec {
+        name: "inlet",
+        description: "0: the inlet pressure p_u (the paper's); 1: the prescribed inlet flow Q_in (p_u then gives only the initial pressure)",
+        min: Some(0),
+        get: |s| s.inlet,
+        set: |s, v| s.inlet = v,
+    },
+    IntParamSpec {
+        name: "outlet",
+        description: "0: the outlet flow Q_d (the paper's); 1: a three-element Windkessel R1 - C - R2 to p_out solved with the segment (Q_d unused)",
+        min: Some(0),
+        get: |s| s.outlet,
+        set: |s, v| s.outlet = v,
+    },
+];
 
 /// The solver's counters since initialisation (cumulative), as Real local variables (discrete:
 /// they change at steps), after every other Real; also in the summary at fmi2Terminate.
@@ -188,12 +276,28 @@ pub struct Settings {
     /// The tolerance of fmi2SetupExperiment (when the importer gives one).
     #[serde(default)]
     pub experiment_tolerance: Option<f64>,
+    /// `wall_law`, `inlet`, `outlet` as set through FMI (Integers, checked by [`Settings::resolved`]).
+    #[serde(default)]
+    pub wall_law: i32,
+    #[serde(default)]
+    pub inlet: i32,
+    #[serde(default)]
+    pub outlet: i32,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         let params = ArteryParams::default();
-        Settings { n_cells: i32::try_from(params.n_cells).unwrap_or(i32::MAX), params, c_s: None, rtol: None, experiment_tolerance: None }
+        Settings {
+            n_cells: i32::try_from(params.n_cells).unwrap_or(i32::MAX),
+            params,
+            c_s: None,
+            rtol: None,
+            experiment_tolerance: None,
+            wall_law: 0,
+            inlet: 0,
+            outlet: 0,
+        }
     }
 }
 
@@ -205,6 +309,21 @@ impl Settings {
         }
         let mut p = self.params.clone();
         p.n_cells = self.n_cells as usize;
+        p.wall_law = match self.wall_law {
+            0 => WallLaw::Membrane,
+            1 => WallLaw::Tube,
+            v => return Err(format!("invalid parameter wall_law: must be 0 (Zhou-Fung membrane) or 1 (tube law), is {v}")),
+        };
+        p.inlet = match self.inlet {
+            0 => InletCondition::Pressure,
+            1 => InletCondition::Flow,
+            v => return Err(format!("invalid parameter inlet: must be 0 (pressure p_u) or 1 (flow Q_in), is {v}")),
+        };
+        p.outlet = match self.outlet {
+            0 => OutletCondition::Flow,
+            1 => OutletCondition::Windkessel,
+            v => return Err(format!("invalid parameter outlet: must be 0 (flow Q_d) or 1 (Windkessel), is {v}")),
+        };
         p.c_s = self.c_s.unwrap_or(p.c0);
         p.rtol = self.rtol_resolved();
         Ok(p)
@@ -220,10 +339,11 @@ impl Settings {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Artery1D {
     pub settings: Settings,
-    pub inputs: [f64; 2],
+    /// p_u, Q_d, Q_in
+    pub inputs: [f64; 3],
     pub model: Option<Artery>,
     /// The input derivatives (fmi2SetRealInputDerivatives).
-    pub slopes: InputSlopes,
+    pub slopes: InputSlopes<3>,
     /// Messages for the layer's logger (not part of the FMU state).
     #[serde(skip)]
     log: Vec<LogEvent>,
@@ -288,7 +408,7 @@ impl CoSimModel for Artery1D {
             // (the paper's coupling step): docs/fmus.md
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 8.0, step_size: defaults.params.dt_max, tolerance: None },
             variables: {
-                let mut v = TABLES.variables(&[P_U_START, 0.0], &defaults);
+                let mut v = TABLES.variables(&[P_U_START, 0.0, 0.0], &defaults);
                 v.extend(locals(STATS, TABLES.n_reals()).into_iter().map(|mut l| {
                     l.variability = Variability::Discrete;
                     l
@@ -302,7 +422,7 @@ impl CoSimModel for Artery1D {
     fn new() -> Self {
         Artery1D {
             settings: Settings::default(),
-            inputs: [P_U_START, 0.0],
+            inputs: [P_U_START, 0.0, 0.0],
             model: None,
             slopes: InputSlopes::default(),
             log: Vec::new(),
@@ -331,18 +451,29 @@ impl CoSimModel for Artery1D {
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         let mut a = Artery::new(self.settings.resolved()?).map_err(|e| e.to_string())?;
-        a.equilibrate(self.inputs[0], self.inputs[1]).map_err(|e| format!("static equilibrium for the initial inputs: {e}"))?;
+        // the through-flow of the initial static state: Q_d; Q_in with a flow inlet; with a pressure
+        // inlet and a Windkessel outlet (p_u - p_out)/(R1 + R2) (the segment's own resistance neglected)
+        let pr = a.params().clone();
+        let q0 = match (pr.inlet, pr.outlet) {
+            (InletCondition::Flow, _) => self.inputs[2],
+            (InletCondition::Pressure, OutletCondition::Flow) => self.inputs[1],
+            (InletCondition::Pressure, OutletCondition::Windkessel) => (self.inputs[0] - pr.wk_p_out) / (pr.wk_r1 + pr.wk_r2),
+        };
+        a.equilibrate(self.inputs[0], q0).map_err(|e| format!("static equilibrium for the initial inputs: {e}"))?;
         a.set_time(start_time);
         self.model = Some(a);
         Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        let [p_u, q_d] = self.inputs;
+        let [p_u, q_d, q_in] = self.inputs;
         let a = self.model.as_mut().ok_or_else(|| StepFailure::Error("the segment is not initialised".into()))?;
         a.set_time(t);
         let before = a.stats();
-        let r = if self.slopes.any_pending() { a.advance_extrapolated(h, p_u, q_d, self.slopes.pending) } else { a.advance(h, p_u, q_d) };
+        // the inlet's input: p_u, or Q_in with a flow inlet
+        let (inlet, k) = if a.params().inlet == InletCondition::Flow { (q_in, 2) } else { (p_u, 0) };
+        let slopes = [self.slopes.pending[k], self.slopes.pending[1]];
+        let r = if slopes.iter().any(Option::is_some) { a.advance_extrapolated(h, inlet, q_d, slopes) } else { a.advance(h, inlet, q_d) };
         if r.is_ok() {
             self.slopes.complete_step(&mut self.inputs, h);
         }
@@ -365,6 +496,11 @@ impl CoSimModel for Artery1D {
             "R_mid" => a.r_mid_rate(),
             "S_mid" => a.s_mid_rate(),
             "V_segment" => a.volume_rate(),
+            "p_0" => a.p_in_rate(),
+            "Q_out" => match a.params().outlet {
+                OutletCondition::Flow => self.slopes.current()[1],
+                OutletCondition::Windkessel => a.q_out_rate(),
+            },
             other => return Err(format!("no derivative for the output {other}")),
         })
     }

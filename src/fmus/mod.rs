@@ -29,22 +29,30 @@ pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::fmi2::direc
     }
 }
 
-/// The first-order input derivatives of an FMU with two Real inputs (fmi2SetRealInputDerivatives),
+/// The first-order input derivatives of an FMU with N Real inputs (fmi2SetRealInputDerivatives),
 /// kept by the glue with the inputs (part of the FMU state). Semantics (docs/fmus.md): a derivative
 /// set before fmi2DoStep(t, h) makes that input follow u(t + s) = u + u' s over the step, u being the
 /// input's value then; after the step the input holds u + u' h (what fmi2GetReal returns) and the
 /// derivative is cleared, so a following step without a new one holds the input (Artery1D: ramps
 /// it as without derivatives). fmi2SetReal of the input does not clear a derivative already set.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct InputSlopes {
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "[Option<f64>; N]: serde::Serialize, [f64; N]: serde::Serialize"))]
+#[serde(bound(deserialize = "[Option<f64>; N]: serde::Deserialize<'de>, [f64; N]: serde::Deserialize<'de>"))]
+pub struct InputSlopes<const N: usize = 2> {
     /// Set for the next step, per input (None: no derivative).
-    pub pending: [Option<f64>; 2],
+    pub pending: [Option<f64>; N],
     /// The slopes of the last completed step (0 for an input without derivative); None before the
     /// first step.
-    pub last: Option<[f64; 2]>,
+    pub last: Option<[f64; N]>,
 }
 
-impl InputSlopes {
+impl<const N: usize> Default for InputSlopes<N> {
+    fn default() -> Self {
+        InputSlopes { pending: [None; N], last: None }
+    }
+}
+
+impl<const N: usize> InputSlopes<N> {
     /// fmi2SetRealInputDerivatives of the Real input `vr` (order 1) of a model with `n_inputs` inputs.
     pub fn set(&mut self, vr: u32, n_inputs: usize, value: f64) -> Result<(), String> {
         self.pending[input_index(vr, n_inputs)?] = Some(value);
@@ -57,27 +65,27 @@ impl InputSlopes {
     }
 
     /// The slopes the next step uses, 0 for an input without derivative.
-    pub fn next(&self) -> [f64; 2] {
+    pub fn next(&self) -> [f64; N] {
         self.pending.map(|d| d.unwrap_or(0.0))
     }
 
     /// The slope of each input at the FMU's current time, for the output derivatives: that of the
     /// last completed step (the left derivative, along the trajectory just computed); before the
     /// first step, the derivative set for it.
-    pub fn current(&self) -> [f64; 2] {
+    pub fn current(&self) -> [f64; N] {
         self.last.unwrap_or_else(|| self.next())
     }
 
     /// After a completed step of length `h`: each input with a derivative moves to u + u' h, the
     /// slopes are remembered, the derivatives cleared.
-    pub fn complete_step(&mut self, inputs: &mut [f64; 2], h: f64) {
+    pub fn complete_step(&mut self, inputs: &mut [f64; N], h: f64) {
         for (u, d) in inputs.iter_mut().zip(self.pending) {
             if let Some(d) = d {
                 *u += d * h;
             }
         }
         self.last = Some(self.next());
-        self.pending = [None, None];
+        self.pending = [None; N];
     }
 }
 
