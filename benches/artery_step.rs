@@ -52,16 +52,13 @@ static GLOBAL: Counting = Counting;
 
 use artery_cosim::units::MMHG;
 
+mod support;
+use support::cpu_ns;
+
 fn p_inlet(t: f64) -> f64 {
     let tc = t % 0.8;
     let pulse = if tc < 0.3 { (std::f64::consts::PI * tc / 0.3).sin().powi(2) } else { 0.0 };
     (80.0 + 40.0 * pulse) * MMHG
-}
-
-/// On-CPU time of this thread (ns), the first field of /proc/thread-self/schedstat; None where absent.
-fn cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
 }
 
 /// Time (us) of one call of `f`: the least mean over 40 rounds of `reps` calls. The least round is

@@ -23,10 +23,14 @@ import math
 import os
 import re
 import subprocess
+import sys
 
 import numpy as np
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+from units import MMHG
+
 BENCH = os.environ.get("BOILEAU_DIR", os.path.join(ROOT, "..", "shared", "benchmarks", "boileau2015"))
 
 # The default grids (cells a vessel) and time steps: the coarsest that meet the case's targets,
@@ -208,7 +212,7 @@ def plot(out_dir, name, t_ref, cols, refs, title):
         import matplotlib.pyplot as plt
     except ImportError:
         return
-    units = {"P": ("mmHg", 1 / 133.322), "Q": ("ml/s", 1e6), "dr": ("mm", 1e3), "dP": ("mmHg", 1 / 133.322)}
+    units = {"P": ("mmHg", 1 / MMHG), "Q": ("ml/s", 1e6), "dr": ("mm", 1e3), "dP": ("mmHg", 1 / MMHG)}
     keys = list(cols)
     fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2))
     for ax, k in zip(np.atleast_1d(axes), keys):

@@ -170,29 +170,24 @@ impl System {
         }
         sys.order = sys.stepping_order(spec.order.as_deref())?;
 
-        // an unconnected input is a warning when another FMU has an output of its name (a connection
-        // that looks missed); one that nothing in the system could feed (Artery1D's Q_in with the
-        // paper's pressure inlet) is a log message
-        let outputs: std::collections::HashSet<(usize, String)> = sys
-            .fmus
-            .iter()
-            .enumerate()
-            .flat_map(|(i, f)| f.md.with_causality(Causality::Output).map(move |v| (i, v.name.clone())))
-            .collect();
         for (i, fmu) in sys.fmus.iter().enumerate() {
             for v in fmu.md.with_causality(Causality::Input) {
                 if !sys.connections.iter().any(|c| c.to == i && c.to_var == v.name) {
-                    let feedable = outputs.iter().any(|(j, n)| *j != i && *n == v.name);
+                    // Artery1D's Q_in is read only with its flow inlet (inlet = 1): unconnected
+                    // with the paper's pressure inlet it is a log message, not a warning
+                    let mode_input = fmu.md.guid == crate::fmus::artery1d::GUID
+                        && v.name == "Q_in"
+                        && !sys.settings.iter().any(|s| s.fmu == i && s.var == "inlet" && matches!(s.value, SetValue::Integer(1)));
                     let set = sys.settings.iter().rev().find(|s| s.fmu == i && s.var == v.name);
                     let value = match set {
                         Some(s) => format!("{:?} from --set", s.value),
                         None => format!("its start value {}", v.start.as_deref().unwrap_or("(none)")),
                     };
                     let msg = format!("input {}.{} is not connected: it keeps {value}", sys.names[i], v.name);
-                    if feedable {
-                        sys.warnings.push(msg);
+                    if mode_input {
+                        log::info!("{msg} (read only with inlet = 1)");
                     } else {
-                        log::info!("{msg} (no other FMU has an output of that name)");
+                        sys.warnings.push(msg);
                     }
                 }
             }
