@@ -37,7 +37,7 @@ BENCH = os.environ.get("BOILEAU_DIR", os.path.join(ROOT, "..", "shared", "benchm
 # measured in docs/benchmark.md (the CCA's grid convergence: halving both moves its errors by less
 # than 0.02 percentage points).
 GRIDS = {
-    "cca": {"dx": 0.126 / 16, "dt": 1e-3},
+    "cca": {"dx": 0.126 / 32, "dt": 5e-4},
     "uta": {"dx": 0.24137 / 24, "dt": 5e-4},
     "aortic_bifurcation": {"dx": 0.086 / 12, "dt": 5e-4},
     "single_pulse": {"dx": 1e-3, "dt": 1e-4},

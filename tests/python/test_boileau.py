@@ -60,18 +60,22 @@ def test_cca_against_3d_within_the_six_codes_and_against_fvm(cca):
 
 
 def test_cca_errors_converge_in_n_and_dt(cca, tmp_path):
-    """Halving n and dt moves the RMS errors of P, Q, dr and dP and every measure of P, Q and dr by
-    less than 0.02 percentage points. The extremes of the pressure drop dP (its MAX, SYS and DIAS; SYS is
-    15 per cent off 3D in every code) converge more slowly: 0.03-0.07 points here, docs/benchmark.md."""
+    """Halving n and dt from the default grid (n = 32, dt = 0.5 ms) moves each of the 16 error
+    measures against 3D (RMS, MAX, SYS, DIAS of P, Q, dr, dP) by less than 0.02 percentage points."""
     fine = run_case("cca", tmp_path, "--refine", "2")
     e1, e2 = cca["errors_percent"]["3D"], fine["errors_percent"]["3D"]
-    checked = [(k, m) for k in ("P", "Q", "dr") for m in ("RMS", "MAX", "SYS", "DIAS")] + [("dP", "RMS")]
-    for k, m in checked:
-        a, b = e1[k][m], e2[k][m]
-        assert abs(a - b) < 0.02, f"{k} {m}: {a:.4f} -> {b:.4f} per cent with n and dt halved"
-    # and the slower dP peak still converges: within 0.1 points
-    for m in ("MAX", "SYS", "DIAS"):
-        assert abs(e1["dP"][m] - e2["dP"][m]) < 0.1
+    for k in ("P", "Q", "dr", "dP"):
+        for m in ("RMS", "MAX", "SYS", "DIAS"):
+            a, b = e1[k][m], e2[k][m]
+            assert abs(a - b) < 0.02, f"{k} {m}: {a:.4f} -> {b:.4f} per cent with n and dt halved"
+
+
+def test_the_committed_network_files_are_the_scripts(tmp_path):
+    """scripts/benchmark/networks/*.json (read by benches/network.rs) are what boileau.py builds."""
+    for case in ("cca", "uta", "aortic_bifurcation"):
+        spec, _, _ = boileau.build(case, 1.0, None, 1.0)
+        committed = json.loads((ROOT / "scripts" / "benchmark" / "networks" / f"{case}.json").read_text())
+        assert committed == spec, case
 
 
 def test_cca_waveforms_on_the_reference_time_base(cca, tmp_path):
