@@ -75,7 +75,7 @@ def n_cells(length, dx, refine):
     return max(4, round(length / dx * refine))
 
 
-def build(case, refine, dt, alpha, mu_override=None):
+def build(case, refine, dt, alpha, mu_override=None, uta_inflow="carried"):
     cases = read_json(os.path.join(BENCH, "cases.json"))
     c = cases[case]
     g = GRIDS[case]
@@ -109,6 +109,10 @@ def build(case, refine, dt, alpha, mu_override=None):
         }
         return spec, None, c
     inflow, period = parse_fourier(os.path.join(BENCH, case, "inflow_formula.txt"))
+    if case == "uta" and uta_inflow == "carried":
+        # the flow the 3D solution and the six codes carried: the series scaled by
+        # pi 0.0126^2 1e6/500 (102.83 ml/s against the formula's 103.085; README of the benchmark)
+        inflow["fourier"]["scale"] *= math.pi * 0.0126**2 * 1e6 / 500.0
     vessels = []
     base = {v["name"]: v for v in c["vessels"]}
     for v in c["vessels"]:
@@ -309,7 +313,7 @@ def single_pulse(args):
 
 def periodic_case(args):
     case = args.case
-    spec, period, c = build(case, args.refine, args.dt, args.alpha)
+    spec, period, c = build(case, args.refine, args.dt, args.alpha, uta_inflow=args.uta_inflow)
     data, summary = run_network(spec, args.out, ["--until-periodic", str(args.tol), "--max-periods", str(args.max_periods)])
     phi = c["reference_t0_inflow_phase_s"]
     t_ref, at = on_reference_base(data, period, phi)
@@ -398,6 +402,12 @@ def main():
     ap.add_argument("--max-periods", type=int, default=60)
     ap.add_argument("--alpha", type=float, default=1.0, help="momentum-flux coefficient (docs/benchmark.md)")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument(
+        "--uta-inflow",
+        choices=["carried", "formula"],
+        default="carried",
+        help="UTA: the flow the 3D solution and the codes carried (102.83 ml/s, default) or the supplement's formula (103.085 ml/s)",
+    )
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     if args.case == "single_pulse":
