@@ -8,7 +8,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
-declare -A IDS=([circulation0d]=Circulation0D [artery1d]=Artery1D [windkessel]=Windkessel)
+declare -A IDS=([circulation0d]=Circulation0D [artery1d]=Artery1D [windkessel]=Windkessel [network1d]=Network1D)
 crates=("$@")
 if [ ${#crates[@]} -eq 0 ]; then
   for d in fmu/*/; do crates+=("$(basename "$d")"); done

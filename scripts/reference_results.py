@@ -22,6 +22,8 @@ CASES = {
     "Circulation0D": ({"coupled": False}, 8.0, 1e-2, ["p_ao", "p_lv", "V_lv", "p_u", "Q_d"]),
     "Windkessel": ({}, 8.0, 1e-2, ["p_u", "Q_d", "P_c", "Q_p"]),
     "Artery1D": ({"n_cells": 100}, 0.8, 2e-3, ["Q_u", "p_d", "p_mid", "u_mid", "R_mid"]),
+    # the default network (Boileau's aortic bifurcation), two periods from rest with the file's inflow
+    "Network1D": ({}, 2.2, 1e-3, ["aorta.P_mid", "aorta.Q_mid", "aorta.P_out", "iliac_1.P_mid", "iliac_1.Q_mid"]),
 }
 
 
@@ -30,7 +32,7 @@ def artery_input():
     after) and a closed outlet (Q_d = 0): the pulse travels, reflects and rings in the segment."""
     t = np.linspace(0.0, 0.8, 801)
     pulse = np.where(t < 0.3, np.sin(np.pi * t / 0.3) ** 2, 0.0)
-    sig = np.zeros(len(t), dtype=[("time", float), ("p_u", float), ("Q_d", float)])
+    sig = np.zeros(len(t), dtype=[("time", float), ("p_u", float), ("Q_d", float), ("Q_in", float)])
     sig["time"] = t
     sig["p_u"] = (80.0 + 40.0 * pulse) * MMHG
     return sig

@@ -177,6 +177,7 @@ const JUNCTION_MAX_EVALS: usize = 30;
 const JUNCTION_FD: f64 = 1e-5;
 
 /// The network: the vessels (in the order of the file), their tree and the junction state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Network {
     pub spec: NetworkSpec,
     pub vessels: Vec<Artery>,
@@ -195,6 +196,9 @@ pub struct Network {
     /// the junction Jacobian dF/dp_J (row-major), kept while the iteration converges
     jac: Option<Vec<f64>>,
     pub time: f64,
+    /// Some(Q): the root inflow of the next steps, instead of the file's (the Network1D FMU's input)
+    #[serde(default)]
+    pub inflow_override: Option<f64>,
     /// junction residual evaluations (each steps every vessel once) and Jacobian refreshes
     pub evals: u64,
     pub jacobians: u64,
@@ -314,6 +318,7 @@ impl Network {
             p_j_prev: vec![spec.p_dia; nj],
             jac: None,
             time: 0.0,
+            inflow_override: None,
             evals: 0,
             jacobians: 0,
             steps: 0,
@@ -365,7 +370,7 @@ impl Network {
     /// One time step of dt for the whole tree.
     pub fn step(&mut self) -> Result<(), NetworkError> {
         let t_end = self.time + self.spec.dt;
-        let q_in = self.spec.inflow.at(t_end);
+        let q_in = self.inflow_override.unwrap_or_else(|| self.spec.inflow.at(t_end));
         let saved: Vec<Artery> = self.vessels.iter().map(Artery::snapshot).collect();
         let nj = self.junctions.len();
         if nj == 0 {
@@ -451,6 +456,21 @@ impl Network {
                     .fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m })
             })
             .collect()
+    }
+
+    /// The names of [`Network::sites`], in its order.
+    pub const SITES: [&'static str; 8] = ["P_in", "P_mid", "P_out", "Q_in", "Q_mid", "Q_out", "r_mid", "r_out"];
+
+    /// Vessel i's values at its inlet, mid-length and outlet: P_in, P_mid, P_out (Pa), Q_in (the
+    /// inlet flux of the mass balance), Q_mid (pi R^2 u), Q_out (the outflow) (m^3/s), r_mid, r_out
+    /// (m). Mid-length of an odd number of cells: the mean of the two middle nodes.
+    pub fn sites(&self, i: usize) -> [f64; 8] {
+        let a = &self.vessels[i];
+        let n = a.params().n_cells;
+        let mid = |x: &[f64]| if n % 2 == 0 { x[n / 2] } else { 0.5 * (x[n / 2] + x[n / 2 + 1]) };
+        let q = |k: usize| PI * a.r()[k] * a.r()[k] * a.u()[k];
+        let q_mid = if n % 2 == 0 { q(n / 2) } else { 0.5 * (q(n / 2) + q(n / 2 + 1)) };
+        [a.p()[0], mid(a.p()), a.p()[n], a.q_u(), q_mid, a.q_out(), mid(a.r()), a.r()[n]]
     }
 
     /// The blood volume of all vessels (m^3).

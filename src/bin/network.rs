@@ -10,7 +10,6 @@
 //! c_k rho/(1 - rho) (as `cosim run --periodic`, docs/cosim.md), and the run stops once that estimate
 //! is below TOL (at least 3 periods).
 
-use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Instant;
 
@@ -56,12 +55,8 @@ struct Args {
 
 fn row(net: &Network) -> Vec<f64> {
     let mut v = vec![net.time];
-    for a in &net.vessels {
-        let n = a.params().n_cells;
-        let mid = |x: &[f64]| if n % 2 == 0 { x[n / 2] } else { 0.5 * (x[n / 2] + x[n / 2 + 1]) };
-        let q = |i: usize| PI * a.r()[i] * a.r()[i] * a.u()[i];
-        let q_mid = if n % 2 == 0 { q(n / 2) } else { 0.5 * (q(n / 2) + q(n / 2 + 1)) };
-        v.extend([a.p()[0], mid(a.p()), a.p()[n], a.q_u(), q_mid, a.q_out(), mid(a.r()), a.r()[n]]);
+    for i in 0..net.vessels.len() {
+        v.extend(net.sites(i));
     }
     v
 }
@@ -92,7 +87,7 @@ fn run() -> Result<(), String> {
     let dt = net.spec.dt;
     let mut header = vec!["t".to_string()];
     for v in &net.spec.vessels {
-        for c in ["P_in", "P_mid", "P_out", "Q_in", "Q_mid", "Q_out", "r_mid", "r_out"] {
+        for c in Network::SITES {
             header.push(format!("{}.{c}", v.name));
         }
     }

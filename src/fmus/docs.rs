@@ -60,6 +60,21 @@ pub fn model_doc(model_identifier: &str) -> Option<ModelDoc> {
             ],
             reference: "The unit alone with its default parameters and start inputs (p_d held at its start value p_c0) over the default experiment, 8 s, driven by fmpy's simulate_fmu at a 10 ms communication step.",
         },
+        "Network1D" => ModelDoc {
+            models: &[
+                "A tree of 1D vessels of the standard model (the tube law P = P_dia + beta/A_d (sqrt(A) - sqrt(A_d)), beta = (4/3) sqrt(pi) E h, friction -2 (zeta + 2) pi mu U, momentum-flux coefficient alpha), with a prescribed inflow at the root, three-element Windkessel outlets and junctions that conserve mass exactly and continue the total pressure. The network is the JSON file compiled in (default: the aortic bifurcation of Boileau et al. 2015); its vessels name the variables NAME.P_mid, NAME.Q_mid, ... and the parameters NAME.E, NAME.n_cells, ...",
+                "Each vessel is the Artery1D solver with the tube law (BDF2, Newton, block-tridiagonal solve); the Windkessels are solved with their vessels and the junction pressures by Newton with the vessels at every step, so the whole tree is one implicit scheme.",
+            ],
+            limits: &[
+                "Communication step: a whole number of the network's steps dt (parameter; default 0.5 ms), else fmi2Error naming both. With inflow = 0 the input Q_in is held over a communication step; with inflow = 1 (default) the file's inflow is evaluated at every network step.",
+                "No input or output derivatives. The initial state is P = P_dia, Q = 0 in every vessel (the benchmark's start); the periodic state takes about 20 periods of the default network.",
+                DISCARD,
+                ERROR,
+                STATE,
+                "logEvents: a summary at fmi2Terminate (steps, junction evaluations).",
+            ],
+            reference: "The default network (the aortic bifurcation) for two periods from rest, 2.2 s, with the file's inflow, driven by fmpy's simulate_fmu at a 1 ms communication step.",
+        },
         _ => return None,
     })
 }

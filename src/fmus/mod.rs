@@ -4,16 +4,18 @@
 pub mod artery1d;
 pub mod circulation0d;
 pub mod docs;
+pub mod network1d;
 pub mod windkessel;
 
 pub use artery1d::Artery1D;
 pub use circulation0d::Circulation0D;
+pub use network1d::Network1D;
 pub use windkessel::Windkessel;
 
 /// Model description of every FMU of the project, by model identifier.
 pub fn all_model_infos() -> Vec<crate::fmi2::ModelInfo> {
     use crate::fmi2::CoSimModel;
-    vec![Circulation0D::info(), Artery1D::info(), Windkessel::info()]
+    vec![Circulation0D::info(), Artery1D::info(), Windkessel::info(), Network1D::info()]
 }
 
 /// A fresh in-process instance of the project's model with this model identifier, behind the
@@ -25,6 +27,7 @@ pub fn direct_model(model_identifier: &str) -> Option<Box<dyn crate::fmi2::direc
         "Circulation0D" => Some(Box::new(Circulation0D::new())),
         "Windkessel" => Some(Box::new(Windkessel::new())),
         "Artery1D" => Some(Box::new(Artery1D::new())),
+        "Network1D" => Some(Box::new(Network1D::new())),
         _ => None,
     }
 }
