@@ -12,7 +12,7 @@ echo "== lint: cargo fmt --check, cargo clippy -D warnings, ruff =="
 cargo fmt --all --check
 cargo clippy --release --quiet --workspace --all-targets -- -D warnings
 # the FMU crates' own build of the library (without the master feature) lints clean too
-cargo clippy --release --quiet --no-default-features -p artery-cosim -p artery1d -p circulation0d -p windkessel -- -D warnings
+cargo clippy --release --quiet --no-default-features -p artery-cosim -p artery1d -p circulation0d -p windkessel -p network1d -- -D warnings
 .venv/bin/ruff check scripts tests/python
 .venv/bin/ruff format --check scripts tests/python
 echo "== build FMUs =="

@@ -467,9 +467,9 @@ impl Network {
     pub fn sites(&self, i: usize) -> [f64; 8] {
         let a = &self.vessels[i];
         let n = a.params().n_cells;
-        let mid = |x: &[f64]| if n % 2 == 0 { x[n / 2] } else { 0.5 * (x[n / 2] + x[n / 2 + 1]) };
+        let mid = |x: &[f64]| if n.is_multiple_of(2) { x[n / 2] } else { 0.5 * (x[n / 2] + x[n / 2 + 1]) };
         let q = |k: usize| PI * a.r()[k] * a.r()[k] * a.u()[k];
-        let q_mid = if n % 2 == 0 { q(n / 2) } else { 0.5 * (q(n / 2) + q(n / 2 + 1)) };
+        let q_mid = if n.is_multiple_of(2) { q(n / 2) } else { 0.5 * (q(n / 2) + q(n / 2 + 1)) };
         [a.p()[0], mid(a.p()), a.p()[n], a.q_u(), q_mid, a.q_out(), mid(a.r()), a.r()[n]]
     }
 

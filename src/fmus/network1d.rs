@@ -241,7 +241,12 @@ impl CoSimModel for Network1D {
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
         match vr {
             0 => Ok(self.inflow_from_file),
-            _ => self.spec.vessels.get(vr as usize - 1).map(|v| v.n_cells as i32).ok_or_else(|| format!("no Integer variable with value reference {vr}")),
+            _ => self
+                .spec
+                .vessels
+                .get(vr as usize - 1)
+                .map(|v| v.n_cells as i32)
+                .ok_or_else(|| format!("no Integer variable with value reference {vr}")),
         }
     }
 
@@ -249,7 +254,8 @@ impl CoSimModel for Network1D {
         match vr {
             0 => self.inflow_from_file = value,
             _ => {
-                let v = self.spec.vessels.get_mut(vr as usize - 1).ok_or_else(|| format!("no Integer variable with value reference {vr}"))?;
+                let v =
+                    self.spec.vessels.get_mut(vr as usize - 1).ok_or_else(|| format!("no Integer variable with value reference {vr}"))?;
                 if value < 4 {
                     return Err(format!("invalid parameter {}.n_cells: must be at least 4, is {value}", v.name));
                 }
@@ -261,7 +267,10 @@ impl CoSimModel for Network1D {
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         if !(self.inflow_from_file == 0 || self.inflow_from_file == 1) {
-            return Err(format!("invalid parameter inflow: must be 0 (the input Q_in) or 1 (the network file's inflow), is {}", self.inflow_from_file));
+            return Err(format!(
+                "invalid parameter inflow: must be 0 (the input Q_in) or 1 (the network file's inflow), is {}",
+                self.inflow_from_file
+            ));
         }
         let mut net = Network::new(self.spec.clone()).map_err(|e| e.to_string())?;
         net.time = start_time;
@@ -276,7 +285,9 @@ impl CoSimModel for Network1D {
         let dt = net.spec.dt;
         let m = (h / dt).round();
         if !(m >= 1.0 && (m * dt - h).abs() <= 1e-9 * h) {
-            return Err(StepFailure::Error(format!("the communication step {h} s is not a whole number of the network's steps dt = {dt} s")));
+            return Err(StepFailure::Error(format!(
+                "the communication step {h} s is not a whole number of the network's steps dt = {dt} s"
+            )));
         }
         net.time = t;
         net.inflow_override = if from_file { None } else { Some(q_in) };

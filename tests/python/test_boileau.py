@@ -181,3 +181,29 @@ def test_bad_wall_law_values_are_refused_through_fmi(tmp_path):
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
     fmu.freeInstance()
+
+
+NETWORK_FMU = ROOT / "target" / "fmu" / "Network1D.fmu"
+
+
+@pytest.mark.skipif(not NETWORK_FMU.exists(), reason="run scripts/build-fmus.sh first")
+def test_the_network_fmu_is_the_network_runner(tmp_path):
+    """Network1D.fmu (the aortic bifurcation compiled in) through fmpy's simulate_fmu reproduces the
+    network runner on the same file to round-off, names its variables after the vessels, takes a
+    changed vessel parameter and refuses a communication step that is not a whole number of dt."""
+    from fmpy import simulate_fmu
+
+    spec = json.loads((ROOT / "scripts" / "benchmark" / "networks" / "aortic_bifurcation.json").read_text())
+    data, _ = boileau.run_network(spec, tmp_path / "net", ["--stop", "0.5", "--every", "2"])
+    names = ["aorta.P_mid", "aorta.Q_out", "iliac_1.Q_in", "iliac_2.P_mid", "iliac_1.r_mid"]
+    r = simulate_fmu(str(NETWORK_FMU), stop_time=0.5, output_interval=1e-3, output=names)
+    assert len(r) == len(data)
+    for n in names:
+        scale = np.max(np.abs(data[n]))
+        assert np.max(np.abs(r[n] - data[n])) <= 1e-12 * scale, n
+    # the junction: the aorta's outflow is the two iliacs' inflows
+    assert np.max(np.abs(r["aorta.Q_out"] - 2 * r["iliac_1.Q_in"])) <= 1e-12 * np.max(np.abs(r["aorta.Q_out"]))
+    stiff = simulate_fmu(str(NETWORK_FMU), stop_time=0.5, output_interval=1e-3, output=["aorta.P_mid"], start_values={"iliac_1.E": 1.4e6})
+    assert np.max(np.abs(stiff["aorta.P_mid"] - r["aorta.P_mid"])) > 10.0  # Pa: a stiffer daughter reflects more
+    with pytest.raises(Exception, match="fmi2DoStep failed"):
+        simulate_fmu(str(NETWORK_FMU), stop_time=0.01, output_interval=7e-4, output=["aorta.P_mid"])

@@ -10,9 +10,9 @@ from fmpy.fmi2 import fmi2Error, fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 from fmuutil import FMU_DIR, ROOT, FMICallException, Unit, description, fmu_path
 
-FMUS = ["Circulation0D", "Artery1D", "Windkessel"]
+FMUS = ["Circulation0D", "Artery1D", "Windkessel", "Network1D"]
 # The communication step each test uses, and a step count that stays short on a small grid.
-SMALL = {"Circulation0D": {}, "Artery1D": {"n_cells": 40}, "Windkessel": {}}
+SMALL = {"Circulation0D": {}, "Artery1D": {"n_cells": 40}, "Windkessel": {}, "Network1D": {}}
 H = 1e-3
 
 
@@ -166,16 +166,22 @@ def test_get_set_fmu_state_round_trip(model):
     u = Unit(model)
     u.start(**SMALL[model])
     u.step(H, 20)
-    # an input derivative pending when the state is taken is part of it
-    inp = next(v for v in u.md.modelVariables if v.causality == "input")
-    u.slave.setRealInputDerivatives([inp.valueReference], [1], [1e-3 * float(inp.start or 1.0)])
+    cs = u.md.coSimulation
+    # an input derivative pending when the state is taken is part of it (FMUs that take them)
+    if cs.canInterpolateInputs:
+        inp = next(v for v in u.md.modelVariables if v.causality == "input")
+        u.slave.setRealInputDerivatives([inp.valueReference], [1], [1e-3 * float(inp.start or 1.0)])
     state = u.slave.getFMUstate()
     t = u.time
     out_vrs = [u.vr(n) for n in outputs(u.md)]
-    first = run_outputs(u, 15) + [u.slave.getRealOutputDerivatives(out_vrs, [1] * len(out_vrs))]
+
+    def derivatives():
+        return [u.slave.getRealOutputDerivatives(out_vrs, [1] * len(out_vrs))] if cs.maxOutputDerivativeOrder >= 1 else []
+
+    first = run_outputs(u, 15) + derivatives()
     u.slave.setFMUstate(state)
     u.time = t
-    again = run_outputs(u, 15) + [u.slave.getRealOutputDerivatives(out_vrs, [1] * len(out_vrs))]
+    again = run_outputs(u, 15) + derivatives()
     assert first == again  # bit for bit
     u.slave.freeFMUstate(state)
     u.free()

@@ -9,7 +9,7 @@ import zipfile
 import pytest
 from fmuutil import ROOT, description, fmu_path
 
-FMUS = ["Circulation0D", "Artery1D", "Windkessel"]
+FMUS = ["Circulation0D", "Artery1D", "Windkessel", "Network1D"]
 
 
 @pytest.fixture(params=FMUS)
