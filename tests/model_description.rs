@@ -39,11 +39,20 @@ fn value_references_are_unique_per_type_and_names_unique() {
 
 #[test]
 fn default_experiments_cover_ten_beats_at_a_step_each_unit_is_accurate_at() {
+    // (Network1D: 30 periods of its network's inflow)
     use artery_cosim::artery::ArteryParams;
     use artery_cosim::circulation::CirculationParams;
     let beat = CirculationParams::default().t_c;
     for info in all_model_infos() {
         let de = &info.default_experiment;
+        if info.model_identifier == "Network1D" {
+            // the network's own case: 30 periods of its inflow (the default network is periodic
+            // after about 20) at its time step
+            let spec: artery_cosim::network::NetworkSpec = serde_json::from_str(artery_cosim::fmus::network1d::NETWORK_JSON).unwrap();
+            let period = spec.inflow.period().unwrap();
+            assert_eq!((de.start_time, de.stop_time, de.step_size), (0.0, 30.0 * period, spec.dt));
+            continue;
+        }
         assert_eq!((de.start_time, de.stop_time), (0.0, 10.0 * beat), "{}: 10 beats of {beat} s", info.model_identifier);
         let step = match info.model_identifier {
             // the segment: its internal step dt_max, the paper's coupling step (docs/fmus.md)

@@ -140,7 +140,23 @@ pub fn laplace_h(l1: f64, l2: f64, c: f64, m: &Material) -> f64 {
 /// c0/R*). Returns `None` when p <= h(0+) (the wall collapses: no positive radius carries that
 /// pressure) or when no root is found below lambda2 = 50.
 pub fn laplace_stretch(p: f64, l1: f64, c: f64, m: &Material) -> Option<f64> {
-    let h = |l2: f64| laplace_h(l1, l2, c, m) - p;
+    laplace_stretch_counted(p, l1, c, m).0
+}
+
+/// [`laplace_stretch`] and the number of tension evaluations it took (bracketing and safeguarded
+/// Newton): the root finder's convergence is tested through the count, which falls back to
+/// bisection (about 50 more) when the Newton step is wrong.
+pub fn laplace_stretch_counted(p: f64, l1: f64, c: f64, m: &Material) -> (Option<f64>, u32) {
+    let evals = std::cell::Cell::new(0u32);
+    let root = laplace_root(p, l1, c, m, &evals);
+    (root, evals.get())
+}
+
+fn laplace_root(p: f64, l1: f64, c: f64, m: &Material, evals: &std::cell::Cell<u32>) -> Option<f64> {
+    let h = |l2: f64| {
+        evals.set(evals.get() + 1);
+        laplace_h(l1, l2, c, m) - p
+    };
     let mut lo = 1e-9;
     if !(h(lo) < 0.0) {
         return None;
@@ -156,6 +172,7 @@ pub fn laplace_stretch(p: f64, l1: f64, c: f64, m: &Material) -> Option<f64> {
     // safeguarded Newton (bisection fallback); dh/dl2 from the tension derivatives
     let mut x = 0.5 * (lo + hi);
     for _ in 0..200 {
+        evals.set(evals.get() + 1);
         let t = tensions(l1, x, c, m);
         let f = t.t2 / x - p;
         if f == 0.0 {
@@ -267,6 +284,27 @@ mod tests {
         // the prestressed formula reduces to gamma at the unstressed state
         let (c, _, _) = prestressed_speed(1.0, 1.0, 1.0, &M);
         assert!((c - gamma_unstressed(&M)).abs() < 1e-14);
+    }
+
+    /// The root finder ends: at most 64 tension evaluations (measured 5-57) for pressures 0.02 to
+    /// 3.14 c0/R* and axial stretches 1 to 1.5, and the root satisfies R p = T2 to round-off. (Its
+    /// stopping test, a Newton change below 1e-15 relative, is finer than Newton resolves near the
+    /// root, so many roots end in bisection steps: 13-57 evaluations where Newton alone needs about
+    /// 6. A sharper test would change the last bits of every membrane run's initial state, which
+    /// stay as they are, bit for bit; docs/testing.md.) A stopping test that never holds runs 200.
+    fn laplace_root_is_exact_and_ends() {
+        let mut worst = 0;
+        for &l1 in &[1.0, 1.2, 1.5] {
+            for k in 0..40 {
+                let p = 0.02 + 0.08 * k as f64;
+                let (root, n) = laplace_stretch_counted(p, l1, 1.0, &M);
+                let l2 = root.unwrap_or_else(|| panic!("no root at p = {p}, l1 = {l1}"));
+                let t = tensions(l1, l2, 1.0, &M);
+                assert!((l2 * p - t.t2).abs() <= 3e-14 * t.t2.abs().max(1.0), "p = {p}, l1 = {l1}: R p - T2 = {:e}", l2 * p - t.t2);
+                worst = worst.max(n);
+            }
+        }
+        assert!(worst <= 64, "the root finder took {worst} tension evaluations");
     }
 
     #[test]
