@@ -292,6 +292,7 @@ mod tests {
     /// root, so many roots end in bisection steps: 13-57 evaluations where Newton alone needs about
     /// 6. A sharper test would change the last bits of every membrane run's initial state, which
     /// stay as they are, bit for bit; docs/testing.md.) A stopping test that never holds runs 200.
+    #[test]
     fn laplace_root_is_exact_and_ends() {
         let mut worst = 0;
         for &l1 in &[1.0, 1.2, 1.5] {
