@@ -339,3 +339,21 @@ fn ssp_without_system_structure_or_with_a_source_outside() {
         &["outside.ssp!SystemStructure.ssd:3: component wk: source `../Windkessel.fmu` lies outside the archive: refused"],
     );
 }
+
+/// Artery1D's `Q_in` is read only with its flow inlet: unconnected in the paper's system it is no
+/// warning; with `--set artery.inlet=1` it is (the flow inlet would run on Q_in's start value).
+#[test]
+fn artery_q_in_unconnected_is_a_warning_only_with_the_flow_inlet() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let circ = format!("circulation={}", fmu("Circulation0D"));
+    let art = format!("artery={}", fmu("Artery1D"));
+    let base = [circ.as_str(), art.as_str(), "--stop", "0.002", "--set", "artery.n_cells=20", "--out", out.to_str().unwrap()];
+    let o = cosim(&base);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(!o.stderr.contains("Q_in"), "{}", o.stderr);
+    let mut flow = base.to_vec();
+    flow.extend(["--set", "artery.inlet=1"]);
+    let o = cosim(&flow);
+    assert!(o.stderr.contains("cosim: warning: input artery.Q_in is not connected"), "{}", o.stderr);
+}
