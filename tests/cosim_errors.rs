@@ -357,3 +357,25 @@ fn artery_q_in_unconnected_is_a_warning_only_with_the_flow_inlet() {
     let o = cosim(&flow);
     assert!(o.stderr.contains("cosim: warning: input artery.Q_in is not connected"), "{}", o.stderr);
 }
+
+#[test]
+fn bad_input_tables_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let art = format!("artery={}", fmu("Artery1D"));
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let good = write("good.csv", "time_s,value\n0,1e-6\n1,2e-6\n");
+    let bad_num = write("bad.csv", "time_s,value\n0,1e-6\n1,x\n");
+    let back = write("back.csv", "time_s,value\n0,1e-6\n1,2e-6\n0.5,3e-6\n");
+    let one = write("one.csv", "time_s,value\n0,1e-6\n");
+    fails_with(&[&art, "--input", &format!("artery.Q_u={good}")], &["--input artery.Q_u=", "is not a Real input"]);
+    fails_with(&[&art, "--input", &format!("artery.nothing={good}")], &["nothing"]);
+    fails_with(&[&art, "--input", &format!("artery.Q_in={bad_num}")], &["line 3: expected two finite numbers"]);
+    fails_with(&[&art, "--input", &format!("artery.Q_in={back}")], &["line 4: times must increase"]);
+    fails_with(&[&art, "--input", &format!("artery.Q_in={one}")], &["at least two rows"]);
+    fails_with(&[&art, "--input", "artery.Q_in=/no/such/file.csv"], &["--input artery.Q_in=/no/such/file.csv"]);
+    fails_with(&[&art, "--input", &format!("artery.Q_in={good}"), "--input-period", "0.5"], &["--input-period 0.5: must not be shorter"]);
+}

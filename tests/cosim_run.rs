@@ -548,3 +548,67 @@ fn write_ssp_then_read_it_back_gives_the_same_run() {
     assert!(o.ok, "{}", o.stderr);
     assert_eq!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
 }
+
+/// The benchmark's CCA as one FMU in cosim: Artery1D with the tube law, the flow inlet fed from
+/// the benchmark's inflow table (`--input`, periodic) and the Windkessel outlet, against the
+/// network runner on the same case (the Fourier inflow itself): the last of 5 periods agrees to
+/// 2e-5 in P_mid and 1e-4 in Q_u (the 1 ms table's linear interpolation).
+#[test]
+fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let table = root.join("../shared/benchmarks/boileau2015/cca/inflow_Q_m3s.csv");
+    assert!(table.exists(), "the benchmark data ../shared/benchmarks/boileau2015 is beside the repository");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let art = format!("artery={}", fmu("Artery1D"));
+    let input = format!("artery.Q_in={}", table.display());
+    let mut args: Vec<String> = vec![art, "--input".into(), input, "--input-period".into(), "1.1".into()];
+    for s in [
+        "wall_law=1",
+        "inlet=1",
+        "outlet=1",
+        "E=700e3",
+        "h=0.3e-3",
+        "r_d=3e-3",
+        "P_dia=10933",
+        "zeta=2",
+        "L=0.126",
+        "L_star=0.126",
+        "rho=1060",
+        "mu=0.004",
+        "n_cells=32",
+        "dt_max=5e-4",
+        "R1=2.4875e8",
+        "C=1.7529e-10",
+        "R2=1.8697e9",
+        "p_out=0",
+        "p_u=10933",
+    ] {
+        args.extend(["--set".into(), format!("artery.{s}")]);
+    }
+    args.extend(["--step", "5e-4", "--stop", "5.5", "--out"].map(String::from));
+    args.push(out.to_str().unwrap().into());
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = cosim(&refs);
+    assert!(o.ok, "{}", o.stderr);
+    assert!(!o.stderr.contains("warning"), "the modes' unread inputs are no warning: {}", o.stderr);
+    let (h, rows) = read_csv(&out);
+    let (t, p, q) = (column(&h, &rows, "time"), column(&h, &rows, "artery.p_mid"), column(&h, &rows, "artery.Q_u"));
+
+    let text = std::fs::read_to_string(root.join("scripts/benchmark/networks/cca.json")).unwrap();
+    let mut net = artery_cosim::network::Network::from_json(&text).unwrap();
+    let (mut worst_p, mut worst_q, mut p_max, mut q_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for k in 1..=11000 {
+        net.step().unwrap();
+        if k > 8800 {
+            let s = net.sites(0);
+            let i = t.iter().position(|&x| (x - net.time).abs() < 1e-9).unwrap();
+            worst_p = worst_p.max((p[i] - s[1]).abs());
+            worst_q = worst_q.max((q[i] - s[3]).abs());
+            p_max = p_max.max(s[1].abs());
+            q_max = q_max.max(s[3].abs());
+        }
+    }
+    assert!(worst_p <= 2e-5 * p_max, "P_mid differs by {worst_p} Pa");
+    assert!(worst_q <= 1e-4 * q_max, "Q_u differs by {worst_q} m^3/s");
+}

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! cosim run NAME=PATH.fmu [NAME=PATH.fmu ...] [--connect A.x=B.y ...] [--ssd FILE.ssd|FILE.ssp]
-//!           [--set NAME.var=value ...] [--stop T] [--step H]
+//!           [--set NAME.var=value ...] [--input NAME.var=FILE.csv ... [--input-period T]]
+//!           [--stop T] [--step H]
 //!           [--algorithm gauss-seidel|jacobi|iterative] [--no-extrapolation]
 //!           [--acceleration none|aitken|iqn-ils] [--max-coupling-error E]
 //!           [--adaptive TOL [--min-step H]] [--record NAME.var,...] [--out FILE.csv]
@@ -79,6 +80,13 @@ struct RunArgs {
     /// Set a parameter or start value before initialisation, NAME.var=value (SI units).
     #[arg(long = "set", value_name = "NAME.var=value")]
     set: Vec<String>,
+    /// Feed a Real input from a table file, NAME.var=FILE.csv: a header line, then time,value rows
+    /// (SI), linear between them (repeatable).
+    #[arg(long = "input", value_name = "NAME.var=FILE.csv")]
+    input: Vec<String>,
+    /// With --input: repeat the tables with this period (s); without, each holds its last value.
+    #[arg(long, value_name = "T", requires = "input")]
+    input_period: Option<f64>,
     /// Stop time in s (default: 10 beats of 0.8 s; with --accuracy 2 beats of the periodic state).
     #[arg(long)]
     stop: Option<f64>,
@@ -205,6 +213,8 @@ fn run(a: RunArgs) -> Result<(), CosimError> {
     for s in &a.set {
         spec.sets.push((s.clone(), "--set".into()));
     }
+    spec.inputs = a.input.clone();
+    spec.input_period = a.input_period;
     spec.order = a.order.clone();
     let mut a = a;
     if let Some(tol) = a.accuracy {

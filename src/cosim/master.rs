@@ -567,6 +567,31 @@ impl Master {
         set_discrete_inputs(p, inst, |s| if fresh[s] { values[s] } else { iterate.map_or(start[s], |x| x[s]) })
     }
 
+    /// The `--input` tables of FMU `k` for the step from `t` by `h`, by the rule of the connected
+    /// inputs: an FMU that interpolates inputs gets the value at `t` and the slope to the value at
+    /// t + h; one that does not gets the mean of the two (extrapolation on) or the value at `t`
+    /// (zero-order hold).
+    fn set_signals(&mut self, k: usize, t: f64, h: f64) -> Result<()> {
+        if !self.system.signals.iter().any(|g| g.fmu == k) {
+            return Ok(());
+        }
+        let zoh = !self.opts.extrapolate;
+        let interp = self.ports[k].interpolates && !zoh;
+        let (mut vrs, mut vals, mut slopes) = (Vec::new(), Vec::new(), Vec::new());
+        for g in self.system.signals.iter().filter(|g| g.fmu == k) {
+            let (a, b) = (g.at(t), g.at(t + h));
+            vrs.push(g.vr);
+            vals.push(if zoh || interp { a } else { 0.5 * (a + b) });
+            slopes.push((b - a) / h);
+        }
+        let inst = &mut self.instances[k];
+        inst.set_real(&vrs, &vals)?;
+        if interp {
+            inst.set_real_input_slopes(&vrs, &slopes, &mut self.orders)?;
+        }
+        Ok(())
+    }
+
     /// Sets every input of FMU `k` to the slot values `src`, held (initialisation).
     fn set_inputs(&mut self, k: usize, src: &[f64]) -> Result<()> {
         let p = &mut self.ports[k];
@@ -674,6 +699,10 @@ impl Master {
             inst.setup_experiment(start, stop)?;
         }
         self.apply_settings(None)?;
+        // the `--input` tables at the start time
+        for g in &self.system.signals {
+            self.instances[g.fmu].set_real(&[g.vr], &[g.at(start)])?;
+        }
         for inst in self.instances.iter_mut() {
             inst.enter_initialization_mode()?;
         }
@@ -817,7 +846,7 @@ impl Master {
             if kind == Algorithm::Jacobi {
                 for &k in &order {
                     let t0 = Instant::now();
-                    let r = self.set_inputs_for_step(k, h, iterate);
+                    let r = self.set_inputs_for_step(k, h, iterate).and_then(|_| self.set_signals(k, t, h));
                     self.instances[k].busy += t0.elapsed();
                     r?;
                 }
@@ -835,6 +864,7 @@ impl Master {
                 for &k in &order {
                     let t0 = Instant::now();
                     self.set_inputs_for_step(k, h, iterate)?;
+                    self.set_signals(k, t, h)?;
                     self.instances[k].do_step(t, h)?;
                     self.get_outputs(k)?;
                     self.instances[k].busy += t0.elapsed();

@@ -21,6 +21,10 @@ pub struct SystemSpec {
     pub sets: Vec<(String, String)>,
     /// An explicit stepping order (FMU names), if given.
     pub order: Option<Vec<String>>,
+    /// Inputs fed from a table file, `NAME.var=FILE.csv`, and the period of the tables (None:
+    /// each held at its last value after its last time).
+    pub inputs: Vec<String>,
+    pub input_period: Option<f64>,
     /// Unpacked .ssp archives the FMU paths point into (kept until the FMUs are loaded).
     pub archives: Vec<std::sync::Arc<tempfile::TempDir>>,
 }
@@ -90,8 +94,50 @@ pub struct System {
     /// Gauss-Seidel order: indices into `names`.
     pub order: Vec<usize>,
     pub settings: Vec<Setting>,
+    /// Inputs fed from table files (`--input`).
+    pub signals: Vec<Signal>,
     /// Non-fatal problems (unconnected inputs), to print before running.
     pub warnings: Vec<String>,
+}
+
+/// A Real input fed from a table (t, value) in SI units: linear between the points, periodic with
+/// `period` when given, else held at the first and last values outside the table.
+#[derive(Clone, Debug)]
+pub struct Signal {
+    pub fmu: usize,
+    pub var: String,
+    pub vr: u32,
+    /// (t, value in the variable's own unit)
+    pub points: Vec<(f64, f64)>,
+    pub period: Option<f64>,
+}
+
+impl Signal {
+    /// The value at time t (the variable's unit).
+    pub fn at(&self, t: f64) -> f64 {
+        let pts = &self.points;
+        let t = match self.period {
+            Some(p) => pts[0].0 + (t - pts[0].0).rem_euclid(p),
+            None => t,
+        };
+        let i = pts.partition_point(|q| q.0 <= t);
+        if i == 0 {
+            return pts[0].1;
+        }
+        if i == pts.len() {
+            // after the last point: held, or (periodic) towards the first point one period on
+            let last = pts[i - 1];
+            return match self.period {
+                Some(p) => {
+                    let next = (pts[0].0 + p, pts[0].1);
+                    last.1 + (t - last.0) / (next.0 - last.0) * (next.1 - last.1)
+                }
+                None => last.1,
+            };
+        }
+        let (a, b) = (pts[i - 1], pts[i]);
+        a.1 + (t - a.0) / (b.0 - a.0) * (b.1 - a.1)
+    }
 }
 
 /// Splits `NAME.var` (the variable name may itself contain dots).
@@ -156,7 +202,15 @@ impl System {
             names.push(name.clone());
             fmus.push(Fmu::load(path)?);
         }
-        let mut sys = System { names, fmus, connections: Vec::new(), order: Vec::new(), settings: Vec::new(), warnings: Vec::new() };
+        let mut sys = System {
+            names,
+            fmus,
+            connections: Vec::new(),
+            order: Vec::new(),
+            settings: Vec::new(),
+            signals: Vec::new(),
+            warnings: Vec::new(),
+        };
 
         if spec.connections.is_empty() {
             sys.connect_by_name()?;
@@ -168,16 +222,34 @@ impl System {
         for (s, origin) in &spec.sets {
             sys.add_setting(s, origin)?;
         }
+        for s in &spec.inputs {
+            sys.add_signal(s, spec.input_period)?;
+        }
         sys.order = sys.stepping_order(spec.order.as_deref())?;
 
         for (i, fmu) in sys.fmus.iter().enumerate() {
             for v in fmu.md.with_causality(Causality::Input) {
-                if !sys.connections.iter().any(|c| c.to == i && c.to_var == v.name) {
-                    // Artery1D's Q_in is read only with its flow inlet (inlet = 1): unconnected
-                    // with the paper's pressure inlet it is a log message, not a warning
+                if !sys.connections.iter().any(|c| c.to == i && c.to_var == v.name)
+                    && !sys.signals.iter().any(|g| g.fmu == i && g.var == v.name)
+                {
+                    // Artery1D's inputs that its mode does not read: Q_in with the pressure inlet,
+                    // p_u (the initial pressure only) with the flow inlet, Q_d with the Windkessel
+                    // outlet; unconnected they are a log message, not a warning
+                    let int_set = |var: &str| {
+                        sys.settings
+                            .iter()
+                            .rev()
+                            .find(|s| s.fmu == i && s.var == var)
+                            .map(|s| matches!(s.value, SetValue::Integer(1)))
+                            .unwrap_or(false)
+                    };
                     let mode_input = fmu.md.guid == crate::fmus::artery1d::GUID
-                        && v.name == "Q_in"
-                        && !sys.settings.iter().any(|s| s.fmu == i && s.var == "inlet" && matches!(s.value, SetValue::Integer(1)));
+                        && match v.name.as_str() {
+                            "Q_in" => !int_set("inlet"),
+                            "p_u" => int_set("inlet"),
+                            "Q_d" => int_set("outlet"),
+                            _ => false,
+                        };
                     let set = sys.settings.iter().rev().find(|s| s.fmu == i && s.var == v.name);
                     let value = match set {
                         Some(s) => format!("{:?} from --set", s.value),
@@ -185,7 +257,7 @@ impl System {
                     };
                     let msg = format!("input {}.{} is not connected: it keeps {value}", sys.names[i], v.name);
                     if mode_input {
-                        log::info!("{msg} (read only with inlet = 1)");
+                        log::info!("{msg} (not read in the unit's inlet/outlet mode)");
                     } else {
                         sys.warnings.push(msg);
                     }
@@ -302,6 +374,53 @@ impl System {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// `--input NAME.var=FILE.csv`: a Real input of an FMU fed from a CSV table (a header line,
+    /// then `time,value` rows in SI units, times increasing; the header of
+    /// ../shared/benchmarks/ tables, `time_s,value`, for example). Refused: an unknown variable, one
+    /// that is not a Real input, one that is connected too, a file that does not read, fewer than
+    /// two rows, non-finite numbers, times that do not increase, a period shorter than the table.
+    fn add_signal(&mut self, s: &str, period: Option<f64>) -> Result<()> {
+        let context = format!("--input {s}");
+        let Some((reference, path)) = s.split_once('=') else {
+            return Err(CosimError::Config(format!("{context}: expected NAME.variable=FILE.csv")));
+        };
+        let (fmu, v) = self.lookup(reference.trim(), &context)?;
+        if v.causality != Causality::Input || v.ty != VarType::Real {
+            return Err(CosimError::Config(format!("{context}: {} is not a Real input", reference.trim())));
+        }
+        let (var, vr) = (v.name.clone(), v.value_reference);
+        if self.connections.iter().any(|c| c.to == fmu && c.to_var == var) {
+            return Err(CosimError::Config(format!("{context}: {} is connected to an output already", reference.trim())));
+        }
+        let (f, o) = self.fmus[fmu].md.to_si(v.unit.as_deref());
+        let text = std::fs::read_to_string(path.trim()).map_err(|e| CosimError::Config(format!("{context}: {e}")))?;
+        let mut points = Vec::new();
+        for (n, line) in text.lines().enumerate().skip(1) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let mut it = line.split(',').map(|x| x.trim().parse::<f64>());
+            match (it.next(), it.next()) {
+                (Some(Ok(t)), Some(Ok(x))) if t.is_finite() && x.is_finite() => points.push((t, (x - o) / f)),
+                _ => return Err(CosimError::Config(format!("{context}: line {}: expected two finite numbers time,value", n + 1))),
+            }
+        }
+        if points.len() < 2 {
+            return Err(CosimError::Config(format!("{context}: the table needs at least two rows")));
+        }
+        if let Some(w) = points.windows(2).position(|w| !(w[1].0 > w[0].0)) {
+            return Err(CosimError::Config(format!("{context}: line {}: times must increase", w + 3)));
+        }
+        if let Some(p) = period {
+            let span = points[points.len() - 1].0 - points[0].0;
+            if !(p.is_finite() && p >= span * (1.0 - 1e-12)) {
+                return Err(CosimError::Config(format!("--input-period {p}: must not be shorter than the table's span {span} s")));
+            }
+        }
+        self.signals.push(Signal { fmu, var, vr, points, period });
         Ok(())
     }
 
