@@ -549,24 +549,25 @@ fn write_ssp_then_read_it_back_gives_the_same_run() {
     assert_eq!(std::fs::read_to_string(&a).unwrap(), std::fs::read_to_string(&b).unwrap());
 }
 
-/// The benchmark's CCA as one FMU in cosim: Artery1D with the tube law, the flow inlet fed from
-/// the benchmark's inflow table (`--input`, periodic) and the Windkessel outlet, against the
-/// network runner on the same case (the Fourier inflow itself): the last of 5 periods agrees to
-/// 2e-5 in P_mid and 1e-4 in Q_u (the 1 ms table's linear interpolation).
-#[test]
-fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
+/// The `--set`s of the benchmark's CCA in Artery1D (tube law, flow inlet; `outlet` 1: the
+/// in-unit Windkessel, 0: the outlet flow from a partner), at n = 32 and internal steps of `dt`.
+fn cca_artery_args(outlet: u8, dt: &str) -> Vec<String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let table = root.join("../shared/benchmarks/boileau2015/cca/inflow_Q_m3s.csv");
     assert!(table.exists(), "the benchmark data ../shared/benchmarks/boileau2015 is beside the repository");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("r.csv");
-    let art = format!("artery={}", fmu("Artery1D"));
-    let input = format!("artery.Q_in={}", table.display());
-    let mut args: Vec<String> = vec![art, "--input".into(), input, "--input-period".into(), "1.1".into()];
+    let mut args: Vec<String> = vec![
+        format!("artery={}", fmu("Artery1D")),
+        "--input".into(),
+        format!("artery.Q_in={}", table.display()),
+        "--input-period".into(),
+        "1.1".into(),
+    ];
+    let outlet = format!("outlet={outlet}");
+    let dt_max = format!("dt_max={dt}");
     for s in [
         "wall_law=1",
         "inlet=1",
-        "outlet=1",
+        &outlet,
         "E=700e3",
         "h=0.3e-3",
         "r_d=3e-3",
@@ -577,7 +578,7 @@ fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
         "rho=1060",
         "mu=0.004",
         "n_cells=32",
-        "dt_max=5e-4",
+        &dt_max,
         "R1=2.4875e8",
         "C=1.7529e-10",
         "R2=1.8697e9",
@@ -586,15 +587,31 @@ fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
     ] {
         args.extend(["--set".into(), format!("artery.{s}")]);
     }
-    args.extend(["--step", "5e-4", "--stop", "5.5", "--out"].map(String::from));
+    args.extend(["--step", dt, "--record", "artery.p_mid,artery.Q_u", "--out"].map(String::from));
+    args
+}
+
+fn run_cca(mut args: Vec<String>, out: &std::path::Path) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     args.push(out.to_str().unwrap().into());
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     let o = cosim(&refs);
     assert!(o.ok, "{}", o.stderr);
-    assert!(!o.stderr.contains("warning"), "the modes' unread inputs are no warning: {}", o.stderr);
-    let (h, rows) = read_csv(&out);
-    let (t, p, q) = (column(&h, &rows, "time"), column(&h, &rows, "artery.p_mid"), column(&h, &rows, "artery.Q_u"));
+    assert!(!o.stderr.contains("warning: input artery"), "the modes' unread inputs are no warning: {}", o.stderr);
+    let (h, rows) = read_csv(out);
+    (column(&h, &rows, "time"), column(&h, &rows, "artery.p_mid"), column(&h, &rows, "artery.Q_u"))
+}
 
+/// The benchmark's CCA as one FMU in cosim: Artery1D with the tube law, the flow inlet fed from
+/// the benchmark's inflow table (`--input`, periodic) and the Windkessel outlet, against the
+/// network runner on the same case (the Fourier inflow itself): the last of 5 periods agrees to
+/// 2e-5 in P_mid and 1e-4 in Q_u (the 1 ms table's linear interpolation).
+#[test]
+fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = cca_artery_args(1, "5e-4");
+    args.splice(0..0, ["--stop".to_string(), "5.5".to_string()]);
+    let (t, p, q) = run_cca(args, &dir.path().join("r.csv"));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("scripts/benchmark/networks/cca.json")).unwrap();
     let mut net = artery_cosim::network::Network::from_json(&text).unwrap();
     let (mut worst_p, mut worst_q, mut p_max, mut q_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -611,4 +628,33 @@ fn the_cca_through_cosim_with_an_input_table_is_the_network_runner() {
     }
     assert!(worst_p <= 2e-5 * p_max, "P_mid differs by {worst_p} Pa");
     assert!(worst_q <= 1e-4 * q_max, "Q_u differs by {worst_q} m^3/s");
+}
+
+/// The CCA's Windkessel as a separate FMU (the Windkessel FMU, R_c = R1 = Z_c), coupled explicitly
+/// (Gauss-Seidel, extrapolated inputs) at H = dt = 0.1 ms: below the guaranteed-dissipative bound
+/// of 4 Z_c, measured stable (docs/benchmark.md section 2); the fifth period is within 1e-4 of the
+/// in-unit Windkessel's (the explicit lag) and the start's coupling error needs the stop raised.
+#[test]
+fn the_ccas_windkessel_as_an_fmu_coupled_explicitly_is_stable() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut wk = cca_artery_args(0, "1e-4");
+    wk.splice(
+        0..0,
+        ["--stop", "5.5", "--max-coupling-error", "inf", "--connect", "artery.p_d=wk.p_d", "--connect", "wk.Q_d=artery.Q_d"]
+            .map(String::from),
+    );
+    wk.insert(0, format!("wk={}", fmu("Windkessel")));
+    for s in ["R_c=2.4875e8", "C=1.7529e-10", "R_p=1.8697e9", "p_out=0", "P_c0=10933", "p_d=10933", "p_d_max=1e6"] {
+        wk.splice(1..1, ["--set".to_string(), format!("wk.{s}")]);
+    }
+    let (t, p, _) = run_cca(wk, &dir.path().join("wk.csv"));
+    let mut inner = cca_artery_args(1, "1e-4");
+    inner.splice(0..0, ["--stop".to_string(), "5.5".to_string()]);
+    let (t2, p2, _) = run_cca(inner, &dir.path().join("in.csv"));
+    assert_eq!(t.len(), t2.len());
+    let last = t.iter().position(|&x| x >= 4.4 - 1e-9).unwrap();
+    let peak = p2[last..].iter().cloned().fold(0.0f64, f64::max);
+    let worst = p[last..].iter().zip(&p2[last..]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(p.iter().all(|x| x.is_finite()));
+    assert!(worst <= 1e-4 * peak, "explicit Windkessel FMU against the in-unit one: {worst} Pa");
 }
