@@ -327,3 +327,19 @@ fn the_periodic_table_inflow_interpolates_and_wraps() {
     let g = Inflow::Fourier { period: 2.0, mean: 1.0, harmonics: vec![[1.0, 2.0, 0.0]], scale: 1e-6 };
     assert!((g.at(0.5) - 3e-6).abs() < 1e-18);
 }
+
+/// A communication step of several internal steps ramps the inflow from the static state's own
+/// (the first version ramped it from the initial pressure, as a pressure inlet's, and failed at
+/// once): 10 internal steps a communication step, the inflow ramped 0 -> 1e-5 m^3/s.
+#[test]
+fn a_flow_inlet_ramps_its_inflow_over_the_internal_steps() {
+    let pr = ArteryParams { wall_law: WallLaw::Tube, inlet: InletCondition::Flow, n_cells: 16, mu: 4e-3, ..ArteryParams::default() };
+    let mut a = Artery::new(pr).unwrap();
+    a.equilibrate(12665.0, 0.0).unwrap();
+    for k in 1..=50 {
+        a.advance(1e-3, 1e-5 * (k as f64 / 50.0).min(1.0), 0.0).unwrap();
+    }
+    assert!(a.stats().rejected_steps == 0, "{:?}", a.stats());
+    // the influx of the last internal step is the ramp's end value
+    assert!((a.q_u() / 1e-5 - 1.0).abs() < 1e-6, "Q_u = {}", a.q_u());
+}

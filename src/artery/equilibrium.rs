@@ -30,7 +30,9 @@ impl Artery {
                 self.store_solver(&work.y);
                 // steady state: the flux is uniform, Q_u = pi R_0^2 u_0 = Q_d
                 self.q_u = PI * self.r[0] * self.r[0] * self.u[0];
-                self.p_u_applied = p_u;
+                // the inputs the next step's ramp starts from: with a flow inlet the inlet's input is
+                // the inflow, which the static state carries through (Q_in = Q_d)
+                self.p_u_applied = if self.params.inlet == super::InletCondition::Flow { q_d } else { p_u };
                 self.q_d_applied = q_d;
                 self.q_out = q_d;
                 // the outlet Windkessel in its steady state for the through-flow: p_c = p_n - R1 Q_d

@@ -31,6 +31,15 @@ CASES = [
     ("Windkessel", {"R_c": 1.2e7, "C": 5.0e-9, "p_d": 95 * MMHG}, 1.6, None),
     ("Artery1D", {"n_cells": 40}, 0.25, [("p_u", [(0.0, 95 * MMHG), (0.05, 110 * MMHG), (0.25, 110 * MMHG)])]),
     ("Artery1D", {"n_cells": 24, "c0": 500.0, "Q_d": 2.0e-5}, 0.25, [("Q_d", [(0.0, 2.0e-5), (0.1, -1.0e-5), (0.25, -1.0e-5)])]),
+    # the standard 1D model: tube law, prescribed inflow Q_in, the Windkessel in the unit
+    (
+        "Artery1D",
+        {"n_cells": 16, "wall_law": 1, "inlet": 1, "outlet": 1, "R1": 2.5e8, "C": 1.75e-10, "R2": 1.87e9, "mu": 4e-3},
+        0.25,
+        [("Q_in", [(0.0, 0.0), (0.05, 1.0e-5), (0.25, 5.0e-6)])],
+    ),
+    # the network (the aortic bifurcation compiled in) at a time step that divides fmusim's output step
+    ("Network1D", {"dt": 2.0**-11}, 0.25, None),
 ]
 
 
