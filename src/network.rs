@@ -367,16 +367,19 @@ impl Network {
             .collect())
     }
 
-    /// One time step of dt for the whole tree.
+    /// One time step of dt for the whole tree. On an error every vessel is back at the start of the
+    /// step (the network stays consistent and can go on, with other inputs or parameters).
     pub fn step(&mut self) -> Result<(), NetworkError> {
         let t_end = self.time + self.spec.dt;
         let q_in = self.inflow_override.unwrap_or_else(|| self.spec.inflow.at(t_end));
         let saved: Vec<Artery> = self.vessels.iter().map(Artery::snapshot).collect();
         let nj = self.junctions.len();
-        if nj == 0 {
-            self.evaluate(&saved, &[], q_in)?;
-        } else {
-            self.solve_junctions(&saved, q_in)?;
+        let r = if nj == 0 { self.evaluate(&saved, &[], q_in).map(|_| ()) } else { self.solve_junctions(&saved, q_in) };
+        if let Err(e) = r {
+            for (a, s) in self.vessels.iter_mut().zip(&saved) {
+                a.restore(s);
+            }
+            return Err(e);
         }
         self.time = t_end;
         self.steps += 1;

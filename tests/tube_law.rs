@@ -343,3 +343,25 @@ fn a_flow_inlet_ramps_its_inflow_over_the_internal_steps() {
     // the influx of the last internal step is the ramp's end value
     assert!((a.q_u() / 1e-5 - 1.0).abs() < 1e-6, "Q_u = {}", a.q_u());
 }
+
+/// A network step that fails (an inflow that empties the aorta: the wall collapses) is an error
+/// naming the vessel, and leaves every vessel at the start of the step.
+#[test]
+fn a_failed_network_step_names_the_vessel_and_keeps_the_state() {
+    let mut net = Network::new(bifurcation(5e-4, 12)).unwrap();
+    for _ in 0..20 {
+        net.step().unwrap();
+    }
+    let before: Vec<Vec<f64>> = net.vessels.iter().map(|a| a.p().to_vec()).collect();
+    let t = net.time;
+    net.inflow_override = Some(-1.0);
+    let e = net.step().unwrap_err().to_string();
+    assert!(e.contains("aorta"), "{e}");
+    assert_eq!(net.time, t);
+    for (a, b) in net.vessels.iter().zip(&before) {
+        assert_eq!(a.p(), &b[..]);
+    }
+    // and it goes on with a sane inflow
+    net.inflow_override = None;
+    net.step().unwrap();
+}
