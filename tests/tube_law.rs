@@ -365,3 +365,57 @@ fn a_failed_network_step_names_the_vessel_and_keeps_the_state() {
     net.inflow_override = None;
     net.step().unwrap();
 }
+
+/// Steady flow through a tube-law vessel against the steady 1D equations integrated independently:
+/// Q constant, d/dx (p + rho Q^2/(2 pi^2 R^4)) = -2 (zeta + 2) mu Q/(pi R^4) with R(p) from the tube
+/// law, RK4 from the outlet pressure of the run back to the inlet. The pressure drop (about 280 Pa
+/// for the CCA's vessel at zeta = 9) is reproduced to 1e-5 (measured 3e-8); zeta = 2 gives about 4/11
+/// of it.
+#[test]
+fn steady_flow_loses_the_friction_of_its_profile() {
+    for zeta in [9.0, 2.0] {
+        let mut pr = cca_params(64, 1e-3);
+        pr.zeta = zeta;
+        pr.inlet = InletCondition::Flow;
+        pr.outlet = OutletCondition::Windkessel;
+        // a resistance outlet: C = 0, R1 + R2 = 1.7e9 (about the CCA's peripheral resistance)
+        (pr.wk_r1, pr.wk_c, pr.wk_r2, pr.wk_p_out) = (2.5e8, 0.0, 1.45e9, 0.0);
+        let q = 6.5e-6;
+        let mut a = Artery::new(pr.clone()).unwrap();
+        a.equilibrate(q * 1.7e9, q).unwrap();
+        for _ in 0..3000 {
+            a.advance(1e-3, q, 0.0).unwrap();
+        }
+        let n = pr.n_cells;
+        let (p_in, p_out) = (a.p()[0], a.p()[n]);
+        // the independent steady solution
+        let k = pr.tube_stiffness();
+        let radius = |p: f64| pr.r_d + (p - pr.p_dia) / k;
+        let fric = 2.0 * (zeta + 2.0) * pr.mu * q / PI;
+        // state: the total pressure H = p + rho Q^2/(2 pi^2 R^4); p from H by fixed point
+        let p_of = |h: f64| {
+            let mut p = h;
+            for _ in 0..50 {
+                let r = radius(p);
+                p = h - pr.rho * q * q / (2.0 * PI * PI * r.powi(4));
+            }
+            p
+        };
+        let dh = |h: f64| fric / radius(p_of(h)).powi(4);
+        let r_out = radius(p_out);
+        let mut h = p_out + pr.rho * q * q / (2.0 * PI * PI * r_out.powi(4));
+        let steps = 1000;
+        let dx = pr.length / steps as f64;
+        for _ in 0..steps {
+            let k1 = dh(h);
+            let k2 = dh(h + 0.5 * dx * k1);
+            let k3 = dh(h + 0.5 * dx * k2);
+            let k4 = dh(h + dx * k3);
+            h += dx / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        let expected = p_of(h) - p_out;
+        let got = p_in - p_out;
+        assert!((got / expected - 1.0).abs() < 1e-5, "zeta = {zeta}: pressure drop {got} Pa, steady equations {expected} Pa");
+        assert!(expected > 50.0);
+    }
+}
