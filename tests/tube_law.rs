@@ -367,15 +367,16 @@ fn a_failed_network_step_names_the_vessel_and_keeps_the_state() {
 }
 
 /// Steady flow through a tube-law vessel against the steady 1D equations integrated independently:
-/// Q constant, d/dx (p + rho Q^2/(2 pi^2 R^4)) = -2 (zeta + 2) mu Q/(pi R^4) with R(p) from the tube
-/// law, RK4 from the outlet pressure of the run back to the inlet. The pressure drop (about 280 Pa
+/// Q constant, d/dx (p + alpha rho Q^2/(2 pi^2 R^4)) = -2 (zeta + 2) mu Q/(pi R^4) with R(p) from the
+/// tube law (alpha = 1 and 4/3: the momentum-flux term moves the drop by about 4e-4), RK4 from the outlet pressure of the run back to the inlet. The pressure drop (about 280 Pa
 /// for the CCA's vessel at zeta = 9) is reproduced to 1e-5 (measured 3e-8); zeta = 2 gives about 4/11
 /// of it.
 #[test]
 fn steady_flow_loses_the_friction_of_its_profile() {
-    for zeta in [9.0, 2.0] {
+    for (zeta, alpha) in [(9.0, 1.0), (2.0, 1.0), (2.0, 4.0 / 3.0)] {
         let mut pr = cca_params(64, 1e-3);
         pr.zeta = zeta;
+        pr.alpha = alpha;
         pr.inlet = InletCondition::Flow;
         pr.outlet = OutletCondition::Windkessel;
         // a resistance outlet: C = 0, R1 + R2 = 1.7e9 (about the CCA's peripheral resistance)
@@ -392,18 +393,18 @@ fn steady_flow_loses_the_friction_of_its_profile() {
         let k = pr.tube_stiffness();
         let radius = |p: f64| pr.r_d + (p - pr.p_dia) / k;
         let fric = 2.0 * (zeta + 2.0) * pr.mu * q / PI;
-        // state: the total pressure H = p + rho Q^2/(2 pi^2 R^4); p from H by fixed point
+        // state: the total pressure H = p + alpha rho Q^2/(2 pi^2 R^4); p from H by fixed point
         let p_of = |h: f64| {
             let mut p = h;
             for _ in 0..50 {
                 let r = radius(p);
-                p = h - pr.rho * q * q / (2.0 * PI * PI * r.powi(4));
+                p = h - alpha * pr.rho * q * q / (2.0 * PI * PI * r.powi(4));
             }
             p
         };
         let dh = |h: f64| fric / radius(p_of(h)).powi(4);
         let r_out = radius(p_out);
-        let mut h = p_out + pr.rho * q * q / (2.0 * PI * PI * r_out.powi(4));
+        let mut h = p_out + alpha * pr.rho * q * q / (2.0 * PI * PI * r_out.powi(4));
         let steps = 1000;
         let dx = pr.length / steps as f64;
         for _ in 0..steps {
@@ -415,7 +416,10 @@ fn steady_flow_loses_the_friction_of_its_profile() {
         }
         let expected = p_of(h) - p_out;
         let got = p_in - p_out;
-        assert!((got / expected - 1.0).abs() < 1e-5, "zeta = {zeta}: pressure drop {got} Pa, steady equations {expected} Pa");
+        assert!(
+            (got / expected - 1.0).abs() < 1e-5,
+            "zeta = {zeta}, alpha = {alpha}: pressure drop {got} Pa, steady equations {expected} Pa"
+        );
         assert!(expected > 50.0);
     }
 }
