@@ -587,7 +587,8 @@ impl Artery {
         self.q_u = PI * g_in * sc.flow;
         // net inflow with the same BDF weights as the mass balance:
         // (a0 I_{n+1} + a1 I_n + a2 I_{n-1}) / h = Q_u^{n+1} - Q_d
-        let q_d = q_out * sc.flow;
+        // the outflow in SI: the input itself without a Windkessel (bit for bit the old driver)
+        let q_d = if wk.is_some() { q_out * sc.flow } else { q_d };
         self.q_out = q_d;
         if let Some((_, _, k)) = wk {
             // the compliance pressure of the step: C D_t p_c = Q_d - (p_c - p_out)/R2
