@@ -423,3 +423,44 @@ fn steady_flow_loses_the_friction_of_its_profile() {
         assert!(expected > 50.0);
     }
 }
+
+/// The benchmark's CCA against the published FVM code's curves (../shared/benchmarks/boileau2015/
+/// cca, the paper's Eqs. 10-11 over the last of 5 periods on the reference time base): P within
+/// 0.1 % RMS, Q within 0.3 % of its peak, the pressure drop dP = P(0) - P(L) within 0.3 % (measured
+/// 0.06, 0.03, 0.10 %). dP is the quantity the convective and momentum-flux terms act on most
+/// (docs/benchmark.md: alpha = 4/3 gives 1.45 %). The same check in Python with the 3D curves:
+/// tests/python/test_boileau.py.
+#[test]
+fn the_cca_matches_the_published_finite_volume_code() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let bench = root.join("../shared/benchmarks/boileau2015/cca");
+    let read = |name: &str| -> Vec<f64> {
+        let text =
+            std::fs::read_to_string(bench.join(name)).unwrap_or_else(|e| panic!("{name}: {e} (the benchmark data beside the repository)"));
+        text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(|l| l.split(',').nth(1).unwrap().trim().parse().unwrap()).collect()
+    };
+    let (p_ref, q_ref, dp_ref) = (read("FVM_mid_P_Pa.csv"), read("FVM_mid_Q_m3s.csv"), read("FVM_mid_dP_Pa.csv"));
+    assert_eq!(p_ref.len(), 1100);
+    let text = std::fs::read_to_string(root.join("scripts/benchmark/networks/cca.json")).unwrap();
+    let mut net = Network::from_json(&text).unwrap();
+    let dt = net.spec.dt;
+    let per = (1.1 / dt).round() as usize;
+    // the reference time base: t = 4 T + phi + t_ref, phi = 0.056 s; sampled every 1 ms
+    let (phi, every) = ((0.056 / dt).round() as usize, (1e-3 / dt).round() as usize);
+    let mut rows = Vec::new();
+    for k in 1..=5 * per + phi {
+        net.step().unwrap();
+        if k >= 4 * per + phi && (k - 4 * per - phi).is_multiple_of(every) && rows.len() < 1100 {
+            rows.push(net.sites(0));
+        }
+    }
+    assert_eq!(rows.len(), 1100);
+    let n = rows.len();
+    let rms = |e: &dyn Fn(usize) -> f64| ((0..n).map(|i| e(i).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let q_max = q_ref.iter().cloned().fold(0.0f64, f64::max);
+    let dp_max = dp_ref.iter().cloned().fold(0.0f64, f64::max);
+    let e_p = rms(&|i| (rows[i][1] - p_ref[i]) / p_ref[i]);
+    let e_q = rms(&|i| (rows[i][4] - q_ref[i]) / q_max);
+    let e_dp = rms(&|i| (rows[i][0] - rows[i][2] - dp_ref[i]) / dp_max);
+    assert!(e_p < 1e-3 && e_q < 3e-3 && e_dp < 3e-3, "RMS against FVM: P {e_p:e}, Q {e_q:e}, dP {e_dp:e}");
+}
