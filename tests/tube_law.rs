@@ -384,10 +384,13 @@ fn steady_flow_loses_the_friction_of_its_profile() {
         let q = 6.5e-6;
         let mut a = Artery::new(pr.clone()).unwrap();
         a.equilibrate(q * 1.7e9, q).unwrap();
+        let n = pr.n_cells;
+        // the static equilibrium with the through-flow (its own steady rows: Bernoulli with
+        // trapezoidal friction), before any step
+        let static_drop = (a.p()[0], a.p()[n]);
         for _ in 0..3000 {
             a.advance(1e-3, q, 0.0).unwrap();
         }
-        let n = pr.n_cells;
         let (p_in, p_out) = (a.p()[0], a.p()[n]);
         // the independent steady solution
         let k = pr.tube_stiffness();
@@ -403,22 +406,33 @@ fn steady_flow_loses_the_friction_of_its_profile() {
             p
         };
         let dh = |h: f64| fric / radius(p_of(h)).powi(4);
-        let r_out = radius(p_out);
-        let mut h = p_out + alpha * pr.rho * q * q / (2.0 * PI * PI * r_out.powi(4));
-        let steps = 1000;
-        let dx = pr.length / steps as f64;
-        for _ in 0..steps {
-            let k1 = dh(h);
-            let k2 = dh(h + 0.5 * dx * k1);
-            let k3 = dh(h + 0.5 * dx * k2);
-            let k4 = dh(h + dx * k3);
-            h += dx / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        }
-        let expected = p_of(h) - p_out;
+        // the drop from the outlet pressure p_out back to the inlet, RK4 in x
+        let drop = |p_out: f64| {
+            let r_out = radius(p_out);
+            let mut h = p_out + alpha * pr.rho * q * q / (2.0 * PI * PI * r_out.powi(4));
+            let steps = 1000;
+            let dx = pr.length / steps as f64;
+            for _ in 0..steps {
+                let k1 = dh(h);
+                let k2 = dh(h + 0.5 * dx * k1);
+                let k3 = dh(h + 0.5 * dx * k2);
+                let k4 = dh(h + dx * k3);
+                h += dx / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            }
+            p_of(h) - p_out
+        };
+        let expected = drop(p_out);
         let got = p_in - p_out;
         assert!(
             (got / expected - 1.0).abs() < 1e-5,
             "zeta = {zeta}, alpha = {alpha}: pressure drop {got} Pa, steady equations {expected} Pa"
+        );
+        // the static state's drop: the same steady equations from its own outlet pressure, to the
+        // trapezoid rule's O(dx^2)
+        let (static_got, static_expected) = (static_drop.0 - static_drop.1, drop(static_drop.1));
+        assert!(
+            (static_got / static_expected - 1.0).abs() < 1e-3,
+            "zeta = {zeta}, alpha = {alpha}: static drop {static_got} Pa, steady equations {static_expected} Pa"
         );
         assert!(expected > 50.0);
     }
