@@ -45,6 +45,9 @@ fn the_static_state_follows_the_tube_law_in_beta_and_areas() {
         for &ri in a.r() {
             assert!((ri - r).abs() <= 1e-13 * r, "p = {p}: R = {ri}, the tube law gives {r}");
         }
+        for (s, x) in a.s().iter().zip(a.x()) {
+            assert!((s - x).abs() <= 1e-12 * a.params().length, "S = {s} at x = {x}");
+        }
         // the beta of cases.json: 496.3 Pa/m for the CCA
         let beta = 4.0 / 3.0 * PI.sqrt() * 700e3 * 0.3e-3;
         assert!((beta - 496.3).abs() < 0.1, "beta = {beta}");
@@ -126,6 +129,10 @@ fn a_prescribed_inflow_enters_exactly_and_the_volume_balances() {
     // (1e-9 on the update in solver units: here ~3e-7 of the mean flow); Q_u is the flux that closes
     // the volume balance to round-off
     assert!(worst < 1e-6, "inlet flux differs from the prescribed inflow by {worst:e} (relative)");
+    // no axial wall motion: every wall point stays at its own x (S = X)
+    for (s, x) in a.s().iter().zip(a.x()) {
+        assert!((s - x).abs() <= 1e-12 * a.params().length, "S = {s} at x = {x}");
+    }
     let dv = a.volume() - v0;
     assert!((dv - net).abs() <= 1e-10 * a.volume(), "volume change {dv:e} vs net inflow {net:e}");
 }
