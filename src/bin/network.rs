@@ -176,7 +176,6 @@ fn run() -> Result<(), String> {
                 }
                 eprintln!("period {}: largest change {c:.3e}, estimated distance to the periodic state {estimate:.3e}", k + 1);
             }
-            rows = this.clone();
             prev = Some(this);
             if let Some(t) = tol
                 && done >= 3
@@ -185,6 +184,8 @@ fn run() -> Result<(), String> {
                 break;
             }
         }
+        // the rows written: the last period's
+        rows = prev.unwrap_or_default();
         summary.insert("periods".into(), done.into());
         summary.insert("last_change".into(), changes.last().copied().unwrap_or(f64::NAN).into());
         summary.insert("estimated_distance_to_periodic".into(), estimate.into());

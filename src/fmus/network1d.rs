@@ -68,6 +68,8 @@ const SITE_TEXT: [&str; 8] = [
 
 struct Layout {
     spec: NetworkSpec,
+    /// why the compiled-in file does not parse, if it does not (reported at initialisation)
+    parse_error: Option<String>,
     slots: Vec<Slot>,
     info: ModelInfo,
 }
@@ -79,18 +81,24 @@ fn leak(s: String) -> &'static str {
 fn layout() -> &'static Layout {
     static L: OnceLock<Layout> = OnceLock::new();
     L.get_or_init(|| {
-        // the build checks the file (build.rs of this crate's tests and `Network::from_json` in the
-        // generator); a file that does not parse gives an FMU with no vessels, refused at initialisation
-        let spec: NetworkSpec = serde_json::from_str(NETWORK_JSON).unwrap_or_else(|_| NetworkSpec {
-            rho: 1060.0,
-            mu: 0.0,
-            zeta: 2.0,
-            alpha: 1.0,
-            p_dia: 0.0,
-            dt: 1e-3,
-            inflow: crate::network::Inflow::Gaussian { peak: 0.0, t0: 0.0, rate: 1.0 },
-            vessels: vec![],
-        });
+        // a file that does not parse gives an FMU with no vessels whose initialisation reports the
+        // parse error (NETWORK1D_FILE's message), so the importer learns why
+        let (spec, parse_error) = match serde_json::from_str::<NetworkSpec>(NETWORK_JSON) {
+            Ok(spec) => (spec, None),
+            Err(e) => (
+                NetworkSpec {
+                    rho: 1060.0,
+                    mu: 0.0,
+                    zeta: 2.0,
+                    alpha: 1.0,
+                    p_dia: 0.0,
+                    dt: 1e-3,
+                    inflow: crate::network::Inflow::Gaussian { peak: 0.0, t0: 0.0, rate: 1.0 },
+                    vessels: vec![],
+                },
+                Some(format!("the network file compiled into this FMU (NETWORK1D_FILE) does not parse: {e}")),
+            ),
+        };
         let mut slots = vec![Slot::Input];
         let mut vars = vec![Variable {
             name: "Q_in",
@@ -171,7 +179,7 @@ fn layout() -> &'static Layout {
             variables: vars,
             capabilities: Capabilities::NONE,
         };
-        Layout { spec, slots, info }
+        Layout { spec, parse_error, slots, info }
     })
 }
 
@@ -266,6 +274,9 @@ impl CoSimModel for Network1D {
     }
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        if let Some(e) = &layout().parse_error {
+            return Err(e.clone());
+        }
         if !(self.inflow_from_file == 0 || self.inflow_from_file == 1) {
             return Err(format!(
                 "invalid parameter inflow: must be 0 (the input Q_in) or 1 (the network file's inflow), is {}",
