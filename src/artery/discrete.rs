@@ -41,31 +41,18 @@ pub struct Grid {
     pub mat: Material,
     /// Kelvin-Voigt wall viscosity eta_w (solver time units; the viscous tension eta_w c0 dlambda2/dt
     /// is added to T2 at the mid-points). 0: elastic wall.
-    #[serde(default)]
     pub eta_w: f64,
     /// reference characteristic impedance c/R^2 (solver units, c the long-wave speed and R the radius
     /// of the uniform Laplace state at [`ZC_REFERENCE_PRESSURE`]), the scale of the outlet penalty
-    #[serde(default)]
     pub zc: f64,
     /// The wall law: the Zhou-Fung membrane (rows 2, 3 the normal and tangential equilibrium) or the
     /// standard tube law (rows 2, 3 the algebraic p(R) and S = X).
-    #[serde(default)]
     pub wall: Wall,
     /// Friction coefficient 2 (zeta + 2) of the momentum row's -2 (zeta + 2) mu u/(rho R^2)
     /// (8: Poiseuille, zeta = 2, the membrane's).
-    #[serde(default = "default_fric")]
     pub fric: f64,
     /// Momentum-flux coefficient alpha (1: flat profile, the membrane's).
-    #[serde(default = "default_alpha")]
     pub alpha: f64,
-}
-
-fn default_fric() -> f64 {
-    8.0
-}
-
-fn default_alpha() -> f64 {
-    1.0
 }
 
 /// The wall law of the discrete equations.
@@ -172,9 +159,9 @@ fn end_cell_at_node(
 ) -> Mid {
     let rx = (yb[R] - ya[R]) / dx;
     let sx = (yb[S] - ya[S]) / dx;
-    let (l1, _) = stretches(0.5 * (ya[R] + yb[R]), rx, sx);
-    let rn = if at_b { yb[R] } else { ya[R] };
-    let t = tensions(l1, rn, c, mat);
+    // lambda1 of the cell (2.6), lambda2 = R_node/R* of the node (not the cell's mid-point radius)
+    let (l1, l2) = stretches(if at_b { yb[R] } else { ya[R] }, rx, sx);
+    let t = tensions(l1, l2, c, mat);
     let mut out = Mid { t1: m.t1, t2: t.t2 + eta * rate.0, g1: m.g1, g2: [0.0; 4] };
     if grad {
         let q = (1.0 + rx * rx).sqrt();
@@ -1022,5 +1009,52 @@ mod tests {
     fn jacobian_matches_finite_differences_steady() {
         let g = test_grid(12, 0.01);
         check_jacobian(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g);
+    }
+
+    /// The mid-point guards name what failed, also at the exact boundary: R = 0 is a collapse and
+    /// S' = 0 a fold (not a tension overflow, which is what the tensions of lambda2 = 0 or
+    /// lambda1 = inf would report).
+    #[test]
+    fn midpoint_names_collapse_and_fold_at_the_boundary() {
+        let mat = Material { c1: 0.38, c2: 0.26, c3: 0.046 };
+        let y = |r: f64, s: f64| Vector4::new(0.0, 0.0, r, s);
+        let err = midpoint(&y(0.0, 0.0), &y(0.0, 0.1), 0.1, 1.0, &mat, true).unwrap_err();
+        assert!(err.contains("wall collapse"), "{err}");
+        let err = midpoint(&y(1.0, 0.3), &y(1.0, 0.3), 0.1, 1.0, &mat, true).unwrap_err();
+        assert!(err.contains("axial fold"), "{err}");
+        assert!(midpoint(&y(1.0, 0.0), &y(1.0, 0.1), 0.1, 1.0, &mat, true).is_ok());
+        let m = midpoint(&y(1.0, 0.0), &y(1.0, 0.1), 0.1, 1.0, &mat, true).unwrap();
+        let err = mirror_end(0.1, 0.0, 1.0, &m, 0.1).unwrap_err();
+        assert!(err.contains("wall collapse at an end"), "{err}");
+    }
+
+    /// A tension overflow is an error whichever of T1, T2, dT1/dl1, dT2/dl2 overflows first. Over a
+    /// grid of stretches (uniform R = lambda2, S' = 1/lambda1) each pattern of the guard occurs: T1
+    /// finite and T2 not, T1 and T2 finite and a derivative not, dT2/dl2 finite and another not.
+    #[test]
+    fn midpoint_reports_any_tension_overflow() {
+        let mat = Material { c1: 0.38, c2: 0.26, c3: 0.046 };
+        let dx = 1.0;
+        let mut patterns = [0usize; 3];
+        for i in 0..400 {
+            for j in 0..240 {
+                let (l1, l2) = (1.0 + 0.02 * i as f64, 0.5 + 0.05 * j as f64);
+                let (ya, yb) = (Vector4::new(0.0, 0.0, l2, 0.0), Vector4::new(0.0, 0.0, l2, dx / l1));
+                let (sl1, sl2) = crate::artery::physics::stretches(l2, 0.0, (yb[S] - ya[S]) / dx);
+                let t = crate::artery::physics::tensions(sl1, sl2, 1.0, &mat);
+                let fin = [t.t1.is_finite(), t.t2.is_finite(), t.t1_l1.is_finite(), t.t2_l2.is_finite()];
+                let r = midpoint(&ya, &yb, dx, 1.0, &mat, true);
+                if fin.iter().all(|&f| f) {
+                    assert!(r.is_ok(), "lambda = ({l1}, {l2}): {r:?}");
+                    continue;
+                }
+                let err = r.expect_err("a non-finite tension must be an error");
+                assert!(err.contains("tension overflow"), "{err}");
+                patterns[0] += usize::from(fin[0] && !fin[1]);
+                patterns[1] += usize::from(fin[0] && fin[1] && !(fin[2] && fin[3]));
+                patterns[2] += usize::from(fin[3] && !(fin[0] && fin[1] && fin[2]));
+            }
+        }
+        assert!(patterns.iter().all(|&k| k > 0), "overflow patterns met: {patterns:?}");
     }
 }

@@ -55,12 +55,9 @@ pub struct SolverStats {
     /// Jacobian evaluations + block factorisations (time steps and static solves)
     pub jacobians: u64,
     /// steps rejected by the local error test (error control, `rtol` > 0); included in `rejected_steps`
-    #[serde(default)]
     pub error_test_failures: u64,
     /// smallest and largest accepted internal step (s); 0 before the first step
-    #[serde(default)]
     pub smallest_step: f64,
-    #[serde(default)]
     pub largest_step: f64,
 }
 
@@ -163,13 +160,10 @@ pub struct Artery {
     /// size of the last accepted step (s); None after new/equilibrate (next step is BDF1)
     last_h: Option<f64>,
     /// error control: the step the controller proposes next (s); None after new/equilibrate
-    #[serde(default)]
     h_next: Option<f64>,
     /// the outflow of the last accepted step (m^3/s): the input Q_d, or the Windkessel's
-    #[serde(default)]
     q_out: f64,
     /// the outlet Windkessel's compliance pressure at the last two accepted steps (Pa): [now, before]
-    #[serde(default)]
     wk_pc: [f64; 2],
     /// net inflow int (Q_u - Q_d) dt since the last reset, accumulated with the scheme's own BDF weights (m^3)
     inflow: f64,

@@ -48,55 +48,39 @@ pub struct ArteryParams {
     /// Kelvin-Voigt wall viscosity eta_w (s), not in the paper: the circumferential tension gets the
     /// viscous part eta_w c0 dlambda2/dt. Default 0 (elastic wall, as in the paper). What it does to
     /// stented and unstented coupled runs, measured: docs/artery-numerics.md section 11.
-    #[serde(default)]
     pub eta_w: f64,
     /// Relative tolerance of the error-controlled time stepping, not in the paper. 0 (default):
     /// fixed internal steps of dt_max as in the paper (a communication step of h is
     /// ceil(h/dt_max) equal steps). > 0: the variable-step BDF2 controls its local error
     /// (predictor-corrector estimate, weighted RMS over all unknowns in the solver's units) to
     /// rtol |y| + atol, dt_max stays the largest step. docs/artery-numerics.md section 12.
-    #[serde(default)]
     pub rtol: f64,
     /// Absolute tolerance of the error control, in the solver's units (velocity in units of
     /// sqrt(c0/(rho R*)), pressure of c0/R*, R and S of R*: the unknowns are O(1) there).
     /// 0 (default): equal to rtol. Only with rtol > 0.
-    #[serde(default)]
     pub atol: f64,
     /// The wall law (not in the paper's model): the Zhou-Fung membrane (default) or the standard
     /// tube law of the 1D literature (Boileau et al. 2015; docs/benchmark.md).
-    #[serde(default)]
     pub wall_law: WallLaw,
     /// Tube law: Young's modulus E (Pa), wall thickness h (m), diastolic radius r_d (m) and pressure
     /// P_d (Pa): P = P_d + beta/A_d (sqrt(A) - sqrt(A_d)), beta = (4/3) sqrt(pi) E h, A_d = pi r_d^2.
-    #[serde(default = "tube_default_e")]
     pub e_wall: f64,
-    #[serde(default = "tube_default_h")]
     pub h_wall: f64,
-    #[serde(default = "tube_default_rd")]
     pub r_d: f64,
-    #[serde(default)]
     pub p_dia: f64,
     /// Tube law: friction -2 (zeta + 2) pi mu U per unit length (zeta = 2: Poiseuille, the membrane's).
-    #[serde(default = "tube_default_zeta")]
     pub zeta: f64,
     /// Tube law: momentum-flux coefficient alpha (1: flat profile).
-    #[serde(default = "tube_default_alpha")]
     pub alpha: f64,
     /// The inlet condition: the pressure p_u (the paper's) or a prescribed flow.
-    #[serde(default)]
     pub inlet: InletCondition,
     /// The outlet condition: the flow Q_d (the paper's) or a three-element Windkessel in the unit.
-    #[serde(default)]
     pub outlet: OutletCondition,
     /// The outlet Windkessel R1 - C - R2 to the pressure p_out (SI: Pa s/m^3, m^3/Pa, Pa s/m^3, Pa);
     /// C = 0 is the resistance R1 + R2.
-    #[serde(default)]
     pub wk_r1: f64,
-    #[serde(default)]
     pub wk_c: f64,
-    #[serde(default)]
     pub wk_r2: f64,
-    #[serde(default)]
     pub wk_p_out: f64,
 }
 

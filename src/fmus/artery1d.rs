@@ -271,17 +271,12 @@ pub struct Settings {
     /// `c_s` once set; until then it follows `c0` (the default is no stent, whatever c0 is).
     pub c_s: Option<f64>,
     /// `rtol` once set; until then the tolerance of fmi2SetupExperiment if any, else 0 (fixed steps).
-    #[serde(default)]
     pub rtol: Option<f64>,
     /// The tolerance of fmi2SetupExperiment (when the importer gives one).
-    #[serde(default)]
     pub experiment_tolerance: Option<f64>,
     /// `wall_law`, `inlet`, `outlet` as set through FMI (Integers, checked by [`Settings::resolved`]).
-    #[serde(default)]
     pub wall_law: i32,
-    #[serde(default)]
     pub inlet: i32,
-    #[serde(default)]
     pub outlet: i32,
 }
 

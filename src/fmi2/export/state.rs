@@ -14,7 +14,11 @@ pub const STATE_MAGIC: &[u8; 8] = b"ACFMUST\0";
 /// 4: the segment's grid carries the outlet impedance `zc` (the weak outlet, docs/stability.md section 7).
 /// 5: the input derivatives of every FMU (pending and last slopes) and the segment's Q_u of the two
 ///    internal steps before the last (its output derivatives).
-pub const STATE_FORMAT_VERSION: u32 = 5;
+/// 6: the segment's wall law, friction and momentum-flux coefficients, flow inlet and Windkessel outlet
+///    (issue 11; version 5 was left unbumped when they were added).
+/// postcard is not self-describing: a field missing from a payload is a decode error, never a serde
+/// default, so the structs of a state carry no `#[serde(default)]`, and every change of shape bumps this.
+pub const STATE_FORMAT_VERSION: u32 = 6;
 /// Marker at the start of every FMU-state box this layer hands out.
 const STATE_BOX_MAGIC: u64 = 0x4143_464d_5553_5431;
 
