@@ -906,8 +906,12 @@ mod tests {
     }
 
     fn check_jacobian(mode: Mode, g: &Grid) {
+        check_jacobian_at(mode, g, &test_state(g.n, g.dx));
+    }
+
+    fn check_jacobian_at(mode: Mode, g: &Grid, y: &[Vector4<f64>]) {
         let n = g.n;
-        let y = test_state(n, g.dx);
+        let y = y.to_vec();
         let mut sys = BlockTridiag::new(n + 1);
         let mut mids = Vec::new();
         assemble(g, mode, &y, &mut sys, &mut mids, true).unwrap();
@@ -945,6 +949,30 @@ mod tests {
             }
         }
         eprintln!("worst relative Jacobian mismatch {worst:e}");
+    }
+
+    /// A steep wall (R' up to 0.5, so that sqrt(1 + R'^2) is far from 1) and a large viscosity: the
+    /// terms that the gentle test state leaves near a factor 1 or near zero are checked too.
+    #[test]
+    fn jacobian_matches_finite_differences_steep_wall() {
+        let n = 12;
+        let g = test_grid(n, 0.1);
+        let y: Vec<Vector4<f64>> = (0..=n)
+            .map(|i| {
+                let x = i as f64 * g.dx;
+                Vector4::new(
+                    0.3 + 0.1 * (0.7 * x).sin(),
+                    0.4 + 0.05 * (1.3 * x).cos(),
+                    1.3 + 0.5 * (0.9 * x).sin(),
+                    x / 1.2 + 0.1 * (0.5 * x).sin(),
+                )
+            })
+            .collect();
+        let hist_u: Vec<f64> = (0..=n).map(|i| -0.3 - 0.02 * i as f64).collect();
+        let hist_a: Vec<f64> = (0..=n).map(|i| -1.7 + 0.05 * i as f64).collect();
+        let mode = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: None, wk: None };
+        check_jacobian_at(mode, &g, &y);
+        check_jacobian_at(Mode::Steady { p_u: 0.41, q_d: 0.3 }, &g, &y);
     }
 
     #[test]
@@ -1026,6 +1054,15 @@ mod tests {
         let m = midpoint(&y(1.0, 0.0), &y(1.0, 0.1), 0.1, 1.0, &mat, true).unwrap();
         let err = mirror_end(0.1, 0.0, 1.0, &m, 0.1).unwrap_err();
         assert!(err.contains("wall collapse at an end"), "{err}");
+        // the residual-only path (no Jacobian) makes the same checks: a negative mid-point radius is a
+        // collapse even where the tensions of a negative lambda2 would be finite
+        let g = Grid { c_mid: vec![1.0], dx: 0.1, eta_w: 0.0, ..test_grid(1, 0.0) };
+        let steady = Mode::Steady { p_u: 0.0, q_d: 0.0 };
+        for (ya, yb, what) in [(y(-0.5, 0.0), y(-0.5, 0.1), "wall collapse"), (y(1.0, 0.1), y(1.0, 0.0), "axial fold")] {
+            let mut mids = Vec::new();
+            let err = mid_tensions(&g, steady, &[ya, yb], &mut mids, false).unwrap_err();
+            assert!(err.contains(what), "{err}");
+        }
     }
 
     /// A tension overflow is an error whichever of T1, T2, dT1/dl1, dT2/dl2 overflows first. Over a
@@ -1035,6 +1072,10 @@ mod tests {
     fn midpoint_reports_any_tension_overflow() {
         let mat = Material { c1: 0.38, c2: 0.26, c3: 0.046 };
         let dx = 1.0;
+        // one cell of stiffness c0, for the residual-only path (mid_tensions without the Jacobian)
+        let g = Grid { c_mid: vec![1.0], dx, eta_w: 0.0, ..test_grid(1, 0.0) };
+        let steady = Mode::Steady { p_u: 0.0, q_d: 0.0 };
+        let mut mids = Vec::new();
         let mut patterns = [0usize; 3];
         for i in 0..400 {
             for j in 0..240 {
@@ -1044,6 +1085,11 @@ mod tests {
                 let t = crate::artery::physics::tensions(sl1, sl2, 1.0, &mat);
                 let fin = [t.t1.is_finite(), t.t2.is_finite(), t.t1_l1.is_finite(), t.t2_l2.is_finite()];
                 let r = midpoint(&ya, &yb, dx, 1.0, &mat, true);
+                // without the Jacobian only T1 and T2 are computed and checked
+                match mid_tensions(&g, steady, &[ya, yb], &mut mids, false) {
+                    Ok(()) => assert!(fin[0] && fin[1], "lambda = ({l1}, {l2}): T = ({}, {}) passed", t.t1, t.t2),
+                    Err(e) => assert!(!(fin[0] && fin[1]) && e.contains("tension overflow"), "lambda = ({l1}, {l2}): {e}"),
+                }
                 if fin.iter().all(|&f| f) {
                     assert!(r.is_ok(), "lambda = ({l1}, {l2}): {r:?}");
                     continue;

@@ -1,0 +1,167 @@
+#!/usr/bin/env bash
+# Mutation testing with cargo-mutants (docs/testing.md, "Mutation testing with cargo-mutants").
+#
+#   bash scripts/mutants.sh [--jobs N] [FILE ...]   every mutant of FILE (default: the four files of
+#                                                  issue 12: src/artery/{physics,discrete,numerics}.rs,
+#                                                  src/circulation/physics.rs)
+#   bash scripts/mutants.sh --since REV [FILE ...] only the mutants in lines changed since REV
+#   bash scripts/mutants.sh --ci                   the CI subset: a fixed core of the numerics, plus
+#                                                  the mutants in lines of the four files changed
+#                                                  since tests/mutants/base (at most MUTANTS_CAP, 30),
+#                                                  one job, the dependencies' build kept in
+#                                                  ~/.cache/artery-cosim-mutants between runs
+#
+# Each file is tested against the tests that check it (TESTS below: the library's unit tests plus
+# the integration tests that hold independent expected values). A missed mutant fails the run
+# unless tests/mutants/equivalent.txt names it (line and column stripped, as many times as it is
+# expected), with the reason. Results: target/mutants/<file>/mutants.out/{caught,missed,unviable}.txt.
+#
+# The build is the cost: with `--cargo-arg --lib` (and `--test NAME`) cargo-mutants builds only the
+# test targets it runs, 1-3 s a mutant in the `mutants` profile (Cargo.toml), after a baseline build
+# of about 90 s. Without it, cargo-mutants builds every test target for every mutant (25 s).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+CARGO_MUTANTS_VERSION=27.1.0
+FILES_DEFAULT=(src/artery/physics.rs src/artery/discrete.rs src/artery/numerics.rs src/circulation/physics.rs)
+# The core run in CI (one cargo-mutants run, one baseline build): the BDF coefficients of the
+# segment's variable-step BDF2 and the 0D valve drives (26 mutants).
+CI_CORE_RE='in (bdf_coefficients|valve_drives)$'
+CI_CORE_FILES=(src/artery/numerics.rs src/circulation/physics.rs)
+MUTANTS_CAP=${MUTANTS_CAP:-30}
+
+# Two stages a file: every mutant against the fast tests (stage 1), then the survivors against the
+# integration tests that hold independent expected values (stage 2, cargo-mutants --iterate), where a
+# mutant costs about 20 s (ten test binaries rebuilt and run) instead of 2.
+stage1_tests() {
+    case "$1" in
+        src/artery/physics.rs) echo "--lib --test artery_physics" ;;
+        *) echo "--lib" ;;
+    esac
+}
+stage2_tests() {
+    case "$1" in
+        src/artery/discrete.rs | src/artery/numerics.rs | src/artery/physics.rs)
+            echo "--lib --test tube_law --test artery_numerics --test artery_physics --test artery_stability --test artery_wall_viscosity --test artery_experiments --test substeps --test artery_error_control --test artery_coupled_outlet" ;;
+        src/circulation/*) echo "--lib --test circulation_api" ;;
+        *) echo "" ;;
+    esac
+}
+
+jobs=1
+since=""
+ci=0
+files=()
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --jobs) jobs=$2; shift 2 ;;
+        --since) since=$2; shift 2 ;;
+        --ci) ci=1; shift ;;
+        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+        -*) echo "mutants.sh: unknown option $1" >&2; exit 2 ;;
+        *) files+=("$1"); shift ;;
+    esac
+done
+[ ${#files[@]} -gt 0 ] || files=("${FILES_DEFAULT[@]}")
+
+if ! cargo mutants --version 2>/dev/null | grep -q "$CARGO_MUTANTS_VERSION"; then
+    echo "== installing cargo-mutants $CARGO_MUTANTS_VERSION (about 2 min)"
+    cargo install cargo-mutants --locked --version "$CARGO_MUTANTS_VERSION"
+fi
+
+# cargo-mutants builds in scratch copies under TMPDIR; the integration tests read the benchmark data
+# at CARGO_MANIFEST_DIR/../shared, so the scratch copies get a `shared` beside them.
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+[ -d "$root/../shared" ] && ln -s "$(cd "$root/../shared" && pwd)" "$scratch/shared"
+export TMPDIR=$scratch
+
+status=0
+cargs() { # cargs STAGE "FILE...": the --cargo-arg list that selects the stage's tests of the files
+    local stage=$1 tests="" f a
+    for f in $2; do
+        for a in $("stage${stage}_tests" "$f"); do
+            case " $tests " in *" $a "*) ;; *) tests="$tests $a" ;; esac
+        done
+    done
+    # `--test NAME` is two words; cargo-mutants takes each as its own --cargo-arg (build and test)
+    for a in $tests; do printf '%s\n' "--cargo-arg=$a"; done
+}
+
+count() { if [ -f "$1" ]; then wc -l <"$1"; else echo 0; fi; }
+
+run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the survivors judged
+    local name=$1 files=$2
+    shift 2
+    local out=$root/target/mutants/$name f
+    rm -rf "$out"
+    mkdir -p "$out"
+    local fargs=()
+    for f in $files; do fargs+=(-f "$f"); done
+    local t0=$SECONDS stage rc caught=0 unviable=0 timeouts=0
+    for stage in 1 2; do
+        mapfile -t targs < <(cargs "$stage" "$files")
+        [ ${#targs[@]} -gt 0 ] || break
+        local extra=()
+        if [ "$stage" = 2 ]; then
+            [ -s "$out/mutants.out/missed.txt" ] || break
+            extra=(--iterate)
+        fi
+        echo "== $name, stage $stage: cargo mutants ${fargs[*]} $* ${targs[*]}"
+        rc=0
+        cargo mutants "${fargs[@]}" --gitignore true --profile mutants -j "$jobs" --output "$out" \
+            "${targs[@]}" "${extra[@]}" "$@" || rc=$?
+        # 0: all caught; 2: some missed (judged below); 3: some timed out (a hang: caught, listed);
+        # anything else (4: the unmutated tests fail) is a failure of the run itself
+        if [ $rc -ne 0 ] && [ $rc -ne 2 ] && [ $rc -ne 3 ]; then
+            echo "== $name: cargo-mutants exited $rc (4: the unmutated tests fail)" >&2
+            status=1
+            return
+        fi
+        local mo=$out/mutants.out
+        caught=$((caught + $(count "$mo/caught.txt")))
+        unviable=$((unviable + $(count "$mo/unviable.txt")))
+        timeouts=$((timeouts + $(count "$mo/timeout.txt")))
+        if [ -s "$mo/timeout.txt" ]; then sed 's/^/   timed out (counted as caught): /' "$mo/timeout.txt"; fi
+        echo "== $name, stage $stage: $(count "$mo/caught.txt") caught, $(count "$mo/timeout.txt") timed out, $(count "$mo/missed.txt") missed, $(count "$mo/unviable.txt") unviable"
+    done
+    local mo=$out/mutants.out
+    echo "== $name: $caught caught, $timeouts timed out, $unviable unviable, $(count "$mo/missed.txt") missed, $((SECONDS - t0)) s"
+    python3 scripts/mutants_check.py "$mo/missed.txt" tests/mutants/equivalent.txt || status=1
+}
+
+slug() { echo "$1" | sed 's|^src/||; s|\.rs$||; s|/|_|g'; }
+
+if [ $ci -eq 1 ]; then
+    # one job and a target directory kept between CI runs: the dependencies are built once
+    jobs=1
+    export CARGO_TARGET_DIR=${MUTANTS_TARGET_DIR:-$HOME/.cache/artery-cosim-mutants}
+    run ci-core "${CI_CORE_FILES[*]}" --re "$CI_CORE_RE"
+    since=$(cat tests/mutants/base)
+    files=("${FILES_DEFAULT[@]}")
+fi
+
+if [ -n "$since" ]; then
+    git rev-parse --verify --quiet "$since^{commit}" >/dev/null || { echo "mutants.sh: $since is not a commit here" >&2; exit 2; }
+    for f in "${files[@]}"; do
+        diff=$scratch/$(slug "$f").diff
+        git diff "$since" -- "$f" >"$diff"
+        if [ ! -s "$diff" ]; then
+            echo "== $f: unchanged since $since"
+            continue
+        fi
+        n=$(cargo mutants -f "$f" --in-diff "$diff" --list 2>/dev/null | wc -l)
+        extra=()
+        if [ $ci -eq 1 ] && [ "$n" -gt "$MUTANTS_CAP" ]; then
+            # a round-robin shard of about MUTANTS_CAP mutants; the whole set is scripts/mutants.sh --since
+            k=$(((n + MUTANTS_CAP - 1) / MUTANTS_CAP))
+            echo "== $f: $n mutants in lines changed since $since; CI runs 1 in $k"
+            extra=(--shard "0/$k" --sharding round-robin)
+        fi
+        if [ "$n" -gt 0 ]; then run "since-$(slug "$f")" "$f" --in-diff "$diff" "${extra[@]}"; fi
+    done
+else
+    for f in "${files[@]}"; do run "$(slug "$f")" "$f"; done
+fi
+exit $status
