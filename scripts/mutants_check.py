@@ -11,6 +11,7 @@ Exit 1 (and the names) when a survivor is not in the list.
 import re
 import sys
 from collections import Counter
+from pathlib import Path
 
 LOC = re.compile(r"^(\S+?\.rs):\d+:\d+: ")
 
@@ -20,9 +21,9 @@ def key(line: str) -> str:
 
 
 def main(missed_path: str, equivalent_path: str) -> int:
-    missed = Counter(key(s) for s in open(missed_path) if s.strip())
+    missed = Counter(key(s) for s in Path(missed_path).read_text().splitlines() if s.strip())
     known = Counter()
-    for s in open(equivalent_path):
+    for s in Path(equivalent_path).read_text().splitlines():
         s = s.split("  #", 1)[0].strip()
         if s and not s.startswith("#"):
             known[key(s)] += 1
