@@ -1,7 +1,7 @@
 //! Physics checks of the 1D segment against closed-form results: (a) static Laplace state,
 //! (b) linear waves about the unstressed state, (c) linear waves about a prestressed Laplace state
 //! (speed derived in docs/artery-linearisation.md), (f) stent profile.
-use artery_cosim::artery::{Artery, ArteryParams};
+use artery_cosim::artery::{Artery, ArteryParams, WallLaw};
 use std::f64::consts::PI;
 
 use artery_cosim::units::MMHG;
@@ -39,6 +39,23 @@ fn laplace_radius_matches_an_independent_root() {
             assert!((r_lib / r_ind - 1.0).abs() < 1e-10, "L/L* = {lr}, p = {p}: library {r_lib} vs independent {r_ind}");
         }
     }
+}
+
+/// The scale of the outlet penalty (docs/stability.md section 7) is the characteristic impedance
+/// c/A (rho = 1) of the uniform state at 95 mmHg: in solver units c/U0 over (R/R*)^2, with R the
+/// independent Laplace root and U0 = sqrt(c0/(rho R*)). For the tube law, the diastolic state's:
+/// c^2 = beta sqrt(A_d)/(2 rho A_d) = 2 E h/(3 rho r_d) against U0^2 = E h/(rho r_d), so sqrt(2/3).
+#[test]
+fn outlet_impedance_is_that_of_the_uniform_state_at_95_mmhg() {
+    let prm = ArteryParams::default();
+    let p = 95.0 * 133.322387415;
+    let r = independent_laplace_radius(&prm, p);
+    let (c, _) = prm.laplace_wave_speed(p).unwrap();
+    let u0 = (prm.c0 / (prm.rho * prm.r_star)).sqrt();
+    let want = (c / u0) / (r / prm.r_star).powi(2);
+    assert!((prm.reference_impedance() / want - 1.0).abs() < 1e-10, "{} against {want}", prm.reference_impedance());
+    let tube = ArteryParams { wall_law: WallLaw::Tube, ..ArteryParams::default() };
+    assert!((tube.reference_impedance() - (2.0f64 / 3.0).sqrt()).abs() < 1e-12, "tube law: {}", tube.reference_impedance());
 }
 
 /// (a) constant p_u and Q_d = 0 with viscous damping: from the equilibrium at 6 kPa the inlet pressure

@@ -1103,4 +1103,96 @@ mod tests {
         }
         assert!(patterns.iter().all(|&k| k > 0), "overflow patterns met: {patterns:?}");
     }
+
+    /// A node whose radius is exactly 0 is a wall collapse named as such, at the ends and inside, for
+    /// the membrane and the tube law, with and without the Jacobian (not a non-finite residual found
+    /// later by the Newton iteration).
+    #[test]
+    fn assemble_names_a_collapsed_node() {
+        let n = 8;
+        let membrane = Grid { eta_w: 0.0, ..test_grid(n, 0.01) };
+        let tube = Grid { wall: Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 }, ..membrane.clone() };
+        let hist_u = vec![-0.1; n + 1];
+        let hist_a = vec![-1.7; n + 1];
+        let dynamic = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: None, wk: None };
+        for (g, wall) in [(&membrane, "membrane"), (&tube, "tube law")] {
+            for mode in [dynamic, Mode::Steady { p_u: 0.41, q_d: 0.3 }] {
+                for i in [0, 1, 4, n - 1, n] {
+                    for jac in [false, true] {
+                        let mut y = test_state(n, g.dx);
+                        y[i][R] = 0.0;
+                        let (mut sys, mut mids) = (BlockTridiag::new(n + 1), Vec::new());
+                        let r = assemble(g, mode, &y, &mut sys, &mut mids, jac);
+                        let err = r.expect_err(&format!("{wall}, R = 0 at node {i}: no error"));
+                        assert!(err.contains("wall collapse"), "{wall}, R = 0 at node {i}: {err}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The ends take their inputs with the coefficients of the documented rows (linear in each input,
+    /// so a unit change gives the coefficient exactly): the flow inlet's penalty 2 gamma (G_0 - Q_u/pi)/dx
+    /// with gamma = OUTLET_SAT zc and its half-cell mass balance (G_0 + G_1 - 2 Q_u/pi)/dx, the outlet's
+    /// 2 gamma (G_n - Q_d/pi)/dx and (2 Q_d/pi - G_{n-1} - G_n)/dx, the inlet pressure row p_0 + h(u_0)
+    /// - p_u, and the steady mass rows R^2 u - Q_d/pi at every node. No other row moves. (A wrong
+    /// gamma changes residual and Jacobian alike, which the finite-difference checks cannot see, and
+    /// the weakly imposed flow barely moves the solution.)
+    #[test]
+    fn boundary_rows_take_the_inputs_with_the_documented_coefficients() {
+        let n = 8;
+        let membrane = Grid { eta_w: 0.0, ..test_grid(n, 0.01) };
+        let tube = Grid { wall: Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 }, ..membrane.clone() };
+        let hist_u = vec![-0.1; n + 1];
+        let hist_a = vec![-1.7; n + 1];
+        for g in [&membrane, &tube] {
+            let y = test_state(n, g.dx);
+            let residual = |mode: Mode| {
+                let (mut sys, mut mids) = (BlockTridiag::new(n + 1), Vec::new());
+                assemble(g, mode, &y, &mut sys, &mut mids, false).unwrap();
+                sys.rhs.iter().map(|r| -r).collect::<Vec<Vector4<f64>>>()
+            };
+            let dynamic = |p_u: f64, q_d: f64, q_u: Option<f64>| Mode::Dynamic {
+                h: 0.06,
+                a0: 1.5,
+                hist_u: &hist_u,
+                hist_a: &hist_a,
+                p_u,
+                q_d,
+                q_u,
+                wk: None,
+            };
+            let (gam, dx) = (OUTLET_SAT * g.zc, g.dx);
+            // (mode at the input, mode at the input + 1, the expected change of each (node, row))
+            let cases: [(Mode, Mode, Vec<((usize, usize), f64)>); 5] = [
+                (
+                    dynamic(0.4, 0.3, Some(0.35)),
+                    dynamic(0.4, 0.3, Some(1.35)),
+                    vec![((0, 0), -2.0 * gam / (PI * dx)), ((0, 1), -2.0 / (PI * dx))],
+                ),
+                (dynamic(0.4, 0.3, None), dynamic(0.4, 1.3, None), vec![((n, 0), -2.0 * gam / (PI * dx)), ((n, 1), 2.0 / (PI * dx))]),
+                (
+                    dynamic(0.4, 0.3, Some(0.35)),
+                    dynamic(0.4, 1.3, Some(0.35)),
+                    vec![((n, 0), -2.0 * gam / (PI * dx)), ((n, 1), 2.0 / (PI * dx))],
+                ),
+                (dynamic(0.4, 0.3, None), dynamic(1.4, 0.3, None), vec![((0, 1), -1.0)]),
+                (Mode::Steady { p_u: 0.4, q_d: 0.3 }, Mode::Steady { p_u: 0.4, q_d: 1.3 }, (0..=n).map(|i| ((i, 0), -1.0 / PI)).collect()),
+            ];
+            for (k, (a, b, want)) in cases.into_iter().enumerate() {
+                let (fa, fb) = (residual(a), residual(b));
+                for i in 0..=n {
+                    for r in 0..4 {
+                        let d = fb[i][r] - fa[i][r];
+                        let w = want.iter().find(|(at, _)| *at == (i, r)).map_or(0.0, |(_, v)| *v);
+                        assert!(
+                            (d - w).abs() <= 1e-12 * (1.0 + w.abs() + fa[i][r].abs()),
+                            "{:?} case {k}: node {i} row {r} moved {d:e}, expected {w:e}",
+                            g.wall
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
