@@ -3,22 +3,27 @@
 #
 #   bash scripts/mutants.sh [--jobs N] [FILE ...]   every mutant of FILE (default: the four files of
 #                                                  issue 12: src/artery/{physics,discrete,numerics}.rs,
-#                                                  src/circulation/physics.rs)
+#                                                  src/circulation/physics.rs; src/cosim/* files run
+#                                                  against the master's FMU-loading tests)
 #   bash scripts/mutants.sh --since REV [FILE ...] only the mutants in lines changed since REV
+#   MUTANTS_ARGS="--shard 0/8" bash scripts/mutants.sh FILE
+#                                                  extra cargo-mutants arguments (--shard, --re, ...)
 #   bash scripts/mutants.sh --ci                   the CI subset: a fixed core of the numerics, plus
 #                                                  the mutants in lines of the four files changed
 #                                                  since tests/mutants/base (at most MUTANTS_CAP, 30),
 #                                                  one job, the dependencies' build kept in
 #                                                  ~/.cache/artery-cosim-mutants between runs
 #
-# Each file is tested against the tests that check it (TESTS below: the library's unit tests plus
-# the integration tests that hold independent expected values). A missed mutant fails the run
+# Each file is tested against the tests that check it (stage1_tests, stage2_tests below: the
+# library's unit tests, then the integration tests that hold independent expected values). A missed
+# mutant fails the run
 # unless tests/mutants/equivalent.txt names it (line and column stripped, as many times as it is
 # expected), with the reason. Results: target/mutants/<file>/mutants.out/{caught,missed,unviable}.txt.
 #
-# The build is the cost: with `--cargo-arg --lib` (and `--test NAME`) cargo-mutants builds only the
+# The build is the cost: with `--cargo-arg=--lib` (and `--test NAME`) cargo-mutants builds only the
 # test targets it runs, 1-3 s a mutant in the `mutants` profile (Cargo.toml), after a baseline build
-# of about 90 s. Without it, cargo-mutants builds every test target for every mutant (25 s).
+# of about 70 s. Trailing `-- --lib` filters only the test run: every test target is then built for
+# every mutant (24 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -37,6 +42,7 @@ MUTANTS_CAP=${MUTANTS_CAP:-30}
 stage1_tests() {
     case "$1" in
         src/artery/physics.rs) echo "--lib --test artery_physics" ;;
+        src/cosim/*) echo "--lib --test cosim_errors --test coupling" ;;
         *) echo "--lib" ;;
     esac
 }
@@ -45,6 +51,7 @@ stage2_tests() {
         src/artery/discrete.rs | src/artery/numerics.rs | src/artery/physics.rs)
             echo "--lib --test tube_law --test artery_numerics --test artery_physics --test artery_stability --test artery_wall_viscosity --test artery_experiments --test substeps --test artery_error_control --test artery_coupled_outlet" ;;
         src/circulation/*) echo "--lib --test circulation_api" ;;
+        src/cosim/*) echo "--lib --test cosim_errors --test coupling --test cosim_run --test periodic_state --test accuracy --test fmu_derivatives" ;;
         *) echo "" ;;
     esac
 }
@@ -77,16 +84,36 @@ trap 'rm -rf "$scratch"' EXIT
 [ -d "$root/../shared" ] && ln -s "$(cd "$root/../shared" && pwd)" "$scratch/shared"
 export TMPDIR=$scratch
 
+# The master's tests load the packaged FMUs from target/fmu, which cargo-mutants does not copy (it
+# skips what .gitignore names). For src/cosim files the run starts from a copy of the tracked files
+# with target/fmu (built here when missing; the FMU binaries do not contain the master) beside them.
+src_tree=$root
+needs_fmus() { case " $* " in *" src/cosim/"*) return 0 ;; *) return 1 ;; esac; }
+prepare_fmu_tree() {
+    [ "$src_tree" = "$root" ] || return 0
+    [ -f target/fmu/Artery1D.fmu ] || bash scripts/build-fmus.sh
+    src_tree=$scratch/tree
+    mkdir -p "$src_tree/target"
+    git ls-files -z | xargs -0 tar -cf - | tar -xf - -C "$src_tree"
+    cp -r target/fmu "$src_tree/target/fmu"
+}
+
 status=0
 cargs() { # cargs STAGE "FILE...": the --cargo-arg list that selects the stage's tests of the files
     local stage=$1 tests="" f a
     for f in $2; do
-        for a in $("stage${stage}_tests" "$f"); do
+        # `--test NAME` kept as one item (joined by '='), so that the union keeps every pair
+        for a in $("stage${stage}_tests" "$f" | sed 's/--test /--test=/g'); do
             case " $tests " in *" $a "*) ;; *) tests="$tests $a" ;; esac
         done
     done
-    # `--test NAME` is two words; cargo-mutants takes each as its own --cargo-arg (build and test)
-    for a in $tests; do printf '%s\n' "--cargo-arg=$a"; done
+    # cargo-mutants takes each word as its own --cargo-arg (used to build and to run the tests)
+    for a in $tests; do
+        case "$a" in
+            --test=*) printf '%s\n' "--cargo-arg=--test" "--cargo-arg=${a#--test=}" ;;
+            *) printf '%s\n' "--cargo-arg=$a" ;;
+        esac
+    done
 }
 
 count() { if [ -f "$1" ]; then wc -l <"$1"; else echo 0; fi; }
@@ -110,8 +137,13 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
         fi
         echo "== $name, stage $stage: cargo mutants ${fargs[*]} $* ${targs[*]}"
         rc=0
-        cargo mutants "${fargs[@]}" --gitignore true --profile mutants -j "$jobs" --output "$out" \
-            "${targs[@]}" "${extra[@]}" "$@" || rc=$?
+        local tree=$root gi=true
+        if needs_fmus "$files"; then
+            prepare_fmu_tree
+            tree=$src_tree gi=false
+        fi
+        cargo mutants -d "$tree" "${fargs[@]}" --gitignore "$gi" --profile mutants -j "$jobs" --output "$out" \
+            "${targs[@]}" "${extra[@]}" "$@" ${MUTANTS_ARGS:-} || rc=$?
         # 0: all caught; 2: some missed (judged below); 3: some timed out (a hang: caught, listed);
         # anything else (4: the unmutated tests fail) is a failure of the run itself
         if [ $rc -ne 0 ] && [ $rc -ne 2 ] && [ $rc -ne 3 ]; then
