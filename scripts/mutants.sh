@@ -85,13 +85,15 @@ trap 'rm -rf "$scratch"' EXIT
 export TMPDIR=$scratch
 
 # The master's tests load the packaged FMUs from target/fmu, which cargo-mutants does not copy (it
-# skips what .gitignore names). For src/cosim files the run starts from a copy of the tracked files
-# with target/fmu (built here when missing; the FMU binaries do not contain the master) beside them.
+# skips target/ and what .gitignore names). For src/cosim files the run starts from a copy of the
+# tracked files with target/fmu (built here first; the FMU binaries do not contain the master) and
+# copies that target/ too.
 src_tree=$root
 needs_fmus() { case " $* " in *" src/cosim/"*) return 0 ;; *) return 1 ;; esac; }
 prepare_fmu_tree() {
     [ "$src_tree" = "$root" ] || return 0
-    [ -f target/fmu/Artery1D.fmu ] || bash scripts/build-fmus.sh
+    # built from the tree as it is (the master reads the FMUs' states, whose format must be its own)
+    bash scripts/build-fmus.sh
     src_tree=$scratch/tree
     mkdir -p "$src_tree/target"
     git ls-files -z | xargs -0 tar -cf - | tar -xf - -C "$src_tree"
@@ -137,12 +139,13 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
         fi
         echo "== $name, stage $stage: cargo mutants ${fargs[*]} $* ${targs[*]}"
         rc=0
-        local tree=$root gi=true
+        local tree=$root copy=(--gitignore true)
         if needs_fmus "$files"; then
             prepare_fmu_tree
-            tree=$src_tree gi=false
+            # the tree holds the tracked files only, and its target/ the FMUs only
+            tree=$src_tree copy=(--copy-target true)
         fi
-        cargo mutants -d "$tree" "${fargs[@]}" --gitignore "$gi" --profile mutants -j "$jobs" --output "$out" \
+        cargo mutants -d "$tree" "${fargs[@]}" "${copy[@]}" --profile mutants -j "$jobs" --output "$out" \
             "${targs[@]}" "${extra[@]}" "$@" ${MUTANTS_ARGS:-} || rc=$?
         # 0: all caught; 2: some missed (judged below); 3: some timed out (a hang: caught, listed);
         # anything else (4: the unmutated tests fail) is a failure of the run itself
