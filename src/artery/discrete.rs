@@ -1134,10 +1134,13 @@ mod tests {
     /// The ends take their inputs with the coefficients of the documented rows (linear in each input,
     /// so a unit change gives the coefficient exactly): the flow inlet's penalty 2 gamma (G_0 - Q_u/pi)/dx
     /// with gamma = OUTLET_SAT zc and its half-cell mass balance (G_0 + G_1 - 2 Q_u/pi)/dx, the outlet's
-    /// 2 gamma (G_n - Q_d/pi)/dx and (2 Q_d/pi - G_{n-1} - G_n)/dx, the inlet pressure row p_0 + h(u_0)
-    /// - p_u, and the steady mass rows R^2 u - Q_d/pi at every node. No other row moves. (A wrong
-    /// gamma changes residual and Jacobian alike, which the finite-difference checks cannot see, and
-    /// the weakly imposed flow barely moves the solution.)
+    /// 2 gamma (G_n - Q_d/pi)/dx and (2 Q_d/pi - G_{n-1} - G_n)/dx, the inlet pressure row
+    /// p_0 + h(u_0) - p_u, and the steady mass rows R^2 u - Q_d/pi at every node. No other row moves.
+    /// (A wrong gamma changes residual and Jacobian alike, which the finite-difference checks cannot
+    /// see, and the weakly imposed flow barely moves the solution.)
+    /// the expected change of each ((node, row), value); rows not listed must not move
+    type Changes = Vec<((usize, usize), f64)>;
+
     #[test]
     fn boundary_rows_take_the_inputs_with_the_documented_coefficients() {
         let n = 8;
@@ -1164,7 +1167,7 @@ mod tests {
             };
             let (gam, dx) = (OUTLET_SAT * g.zc, g.dx);
             // (mode at the input, mode at the input + 1, the expected change of each (node, row))
-            let cases: [(Mode, Mode, Vec<((usize, usize), f64)>); 5] = [
+            let cases: [(Mode, Mode, Changes); 5] = [
                 (
                     dynamic(0.4, 0.3, Some(0.35)),
                     dynamic(0.4, 0.3, Some(1.35)),
