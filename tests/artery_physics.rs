@@ -48,7 +48,7 @@ fn laplace_radius_matches_an_independent_root() {
 #[test]
 fn outlet_impedance_is_that_of_the_uniform_state_at_95_mmhg() {
     let prm = ArteryParams::default();
-    let p = 95.0 * 133.322387415;
+    let p = 95.0 * MMHG;
     let r = independent_laplace_radius(&prm, p);
     let (c, _) = prm.laplace_wave_speed(p).unwrap();
     let u0 = (prm.c0 / (prm.rho * prm.r_star)).sqrt();
