@@ -194,7 +194,11 @@ if [ -n "$since" ]; then
             echo "== $f: $n mutants in lines changed since $since; CI runs 1 in $k"
             extra=(--shard "0/$k" --sharding round-robin)
         fi
-        if [ "$n" -gt 0 ]; then run "since-$(slug "$f")" "$f" --in-diff "$diff" "${extra[@]}"; fi
+        if [ "$n" -gt 0 ]; then
+            run "since-$(slug "$f")" "$f" --in-diff "$diff" "${extra[@]}"
+        else
+            echo "== $f: changed since $since, no mutants in the changed lines (tests or comments)"
+        fi
     done
 else
     for f in "${files[@]}"; do run "$(slug "$f")" "$f"; done
