@@ -1110,8 +1110,7 @@ mod tests {
     #[test]
     fn assemble_names_a_collapsed_node() {
         let n = 8;
-        let membrane = Grid { eta_w: 0.0, ..test_grid(n, 0.01) };
-        let tube = Grid { wall: Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 }, ..membrane.clone() };
+        let [membrane, tube] = membrane_and_tube(n);
         let hist_u = vec![-0.1; n + 1];
         let hist_a = vec![-1.7; n + 1];
         let dynamic = Mode::Dynamic { h: 0.06, a0: 1.5, hist_u: &hist_u, hist_a: &hist_a, p_u: 0.41, q_d: 0.3, q_u: None, wk: None };
@@ -1131,6 +1130,16 @@ mod tests {
         }
     }
 
+    /// The expected change of each ((node, row), value); rows not listed must not move.
+    type Changes = Vec<((usize, usize), f64)>;
+
+    /// The elastic membrane grid of n cells and the same grid with the tube law.
+    fn membrane_and_tube(n: usize) -> [Grid; 2] {
+        let membrane = Grid { eta_w: 0.0, ..test_grid(n, 0.01) };
+        let tube = Grid { wall: Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 }, ..membrane.clone() };
+        [membrane, tube]
+    }
+
     /// The ends take their inputs with the coefficients of the documented rows (linear in each input,
     /// so a unit change gives the coefficient exactly): the flow inlet's penalty 2 gamma (G_0 - Q_u/pi)/dx
     /// with gamma = OUTLET_SAT zc and its half-cell mass balance (G_0 + G_1 - 2 Q_u/pi)/dx, the outlet's
@@ -1138,17 +1147,12 @@ mod tests {
     /// p_0 + h(u_0) - p_u, and the steady mass rows R^2 u - Q_d/pi at every node. No other row moves.
     /// (A wrong gamma changes residual and Jacobian alike, which the finite-difference checks cannot
     /// see, and the weakly imposed flow barely moves the solution.)
-    /// the expected change of each ((node, row), value); rows not listed must not move
-    type Changes = Vec<((usize, usize), f64)>;
-
     #[test]
     fn boundary_rows_take_the_inputs_with_the_documented_coefficients() {
         let n = 8;
-        let membrane = Grid { eta_w: 0.0, ..test_grid(n, 0.01) };
-        let tube = Grid { wall: Wall::Tube { k: 4.0 / 3.0, rd: 1.25, pd: 0.2 }, ..membrane.clone() };
         let hist_u = vec![-0.1; n + 1];
         let hist_a = vec![-1.7; n + 1];
-        for g in [&membrane, &tube] {
+        for g in &membrane_and_tube(n) {
             let y = test_state(n, g.dx);
             let residual = |mode: Mode| {
                 let (mut sys, mut mids) = (BlockTridiag::new(n + 1), Vec::new());
