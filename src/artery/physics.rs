@@ -302,7 +302,7 @@ mod tests {
                 let l2 = root.unwrap_or_else(|| panic!("no root at p = {p}, l1 = {l1}"));
                 let t = tensions(l1, l2, 1.0, &M);
                 assert!((l2 * p - t.t2).abs() <= 3e-14 * t.t2.abs().max(1.0), "p = {p}, l1 = {l1}: R p - T2 = {:e}", l2 * p - t.t2);
-                // two evaluations bracket a root below 1, at least one is Newton's
+                // the bracket takes at least two evaluations (h(1e-9), h(1)), Newton at least one
                 assert!(n >= 3, "p = {p}, l1 = {l1}: {n} tension evaluations counted");
                 worst = worst.max(n);
             }
