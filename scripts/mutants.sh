@@ -42,6 +42,11 @@ MUTANTS_CAP=${MUTANTS_CAP:-30}
 stage1_tests() {
     case "$1" in
         src/artery/physics.rs) echo "--lib --test artery_physics" ;;
+        src/artery/stability.rs) echo "--lib --test artery_stability" ;;
+        src/artery/discrete.rs | src/artery/numerics.rs) echo "--lib" ;;
+        src/artery/*) echo "--lib --test artery_numerics --test artery_error_control --test artery_physics" ;;
+        src/circulation/physics.rs) echo "--lib" ;;
+        src/circulation/*) echo "--lib --test circulation_api" ;;
         src/cosim/*) echo "--lib --test cosim_errors --test coupling" ;;
         *) echo "--lib" ;;
     esac
@@ -50,7 +55,14 @@ stage2_tests() {
     case "$1" in
         src/artery/discrete.rs | src/artery/numerics.rs | src/artery/physics.rs)
             echo "--lib --test tube_law --test artery_numerics --test artery_physics --test artery_stability --test artery_wall_viscosity --test artery_experiments --test substeps --test artery_error_control --test artery_coupled_outlet" ;;
-        src/circulation/*) echo "--lib --test circulation_api" ;;
+        src/artery/stability.rs) echo "" ;;
+        # the rest of the segment (stepper, parameters, equilibrium, Newton): also the in-process
+        # FMUs (fmu_derivatives, coupled_periodic) and the parameters' documented ranges
+        src/artery/*)
+            echo "--lib --test tube_law --test artery_numerics --test artery_physics --test artery_stability --test artery_wall_viscosity --test artery_experiments --test substeps --test artery_error_control --test artery_coupled_outlet --test fmu_derivatives --test coupled_periodic --test model_description" ;;
+        src/circulation/physics.rs) echo "--lib --test circulation_api" ;;
+        # the 0D model's stepper and parameters: also the tests that run it in-process
+        src/circulation/*) echo "--lib --test circulation_api --test substeps --test fmu_derivatives --test coupled_periodic --test model_description" ;;
         src/cosim/*) echo "--lib --test cosim_errors --test coupling --test cosim_run --test periodic_state --test accuracy --test fmu_derivatives" ;;
         *) echo "" ;;
     esac
