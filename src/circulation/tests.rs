@@ -522,3 +522,63 @@ fn non_finite_time_refused() {
     c.set_time(f64::NAN);
     assert!(matches!(c.advance(1e-4, None), Err(CirculationError::Input { name, .. }) if name == "time"));
 }
+
+/// The outputs against (4.2)-(4.4) written out here from the parameters and the state, at every
+/// millisecond of two beats: a(t) = (1 - cos(2 pi t'/t_s))/2 in systole and 0 in diastole, P_v =
+/// U0 a + (Ed + Es a)(V - V0), the drives z1..z4, the flows max(z, 0)/R and p_v = P_v - R_v q.
+#[test]
+fn valve_flows_and_ventricular_pressures_follow_the_paper_through_two_beats() {
+    let mut c = default_circ();
+    let p = c.params().clone();
+    let (mut open, mut systolic) = ([0usize; 4], 0usize);
+    for k in 1..=1600 {
+        c.advance(1.0e-3, None).unwrap();
+        let (t, x) = (c.time(), *c.state());
+        assert!((t - k as f64 * 1.0e-3).abs() < 1e-12);
+        let tau = t - (t / p.t_c).floor() * p.t_c;
+        let a = if tau < p.t_s { 0.5 * (1.0 - (2.0 * std::f64::consts::PI * tau / p.t_s).cos()) } else { 0.0 };
+        systolic += usize::from(a > 0.0);
+        let pl = p.u0_l * a + (p.ed_l + p.es_l * a) * (x[11] - p.v0_l);
+        let pr = p.u0_r * a + (p.ed_r + p.es_r * a) * (x[5] - p.v0_r);
+        let q = |z: f64, r: f64| if z > 0.0 { z / r } else { 0.0 };
+        let expected = [
+            q(pl - x[0], p.r_l + p.r1), // aortic
+            q(x[4] - pr, p.r4),         // tricuspid
+            q(pr - x[6], p.r_r + p.r5), // pulmonary
+            q(x[10] - pl, p.r8),        // mitral
+        ];
+        let got = [c.q_ao(), c.q_tv(), c.q_pv(), c.q_mv()];
+        assert_eq!(got, c.valve_flows());
+        for i in 0..4 {
+            assert!((got[i] - expected[i]).abs() <= 1e-12 * expected[i].abs() + 1e-18, "t = {t}: valve {i}: {} vs {}", got[i], expected[i]);
+            open[i] += usize::from(expected[i] > 0.0);
+            assert_eq!(c.valves_open()[i], expected[i] > 0.0, "t = {t}: valve {i}");
+        }
+        let (plv, prv) = (pl - p.r_l * expected[0], pr - p.r_r * expected[2]);
+        assert!((c.p_lv() - plv).abs() <= 1e-9 * plv.abs().max(MMHG), "t = {t}: p_lv {} vs {plv}", c.p_lv());
+        assert!((c.p_rv() - prv).abs() <= 1e-9 * prv.abs().max(MMHG), "t = {t}: p_rv {} vs {prv}", c.p_rv());
+    }
+    println!("open samples (aortic, tricuspid, pulmonary, mitral): {open:?}; systolic samples {systolic}");
+    // every valve opens and closes, and systole is t_s / t_c of the samples
+    assert!(open.iter().all(|&n| n > 100 && n < 1500), "{open:?}");
+    assert_eq!(systolic, 2 * (p.t_s / 1.0e-3).round() as usize - 2);
+}
+
+/// The internal step count: each smooth piece of the beat (systole, diastole) is cut into
+/// ceil(span / dt_max) steps, and a located valve crossing adds at most one step.
+#[test]
+fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
+    let mut p = CirculationParams::default();
+    p.dt_max = 2.0e-3;
+    p.r1 *= 1.5;
+    let mut c = Circulation::new(p.clone()).unwrap();
+    assert_eq!(c.params().r1, p.r1);
+    assert_eq!(c.params().dt_max, 2.0e-3);
+    assert_eq!(c.step_count(), 0);
+    c.advance(p.t_c, None).unwrap();
+    let pieces = (p.t_s / p.dt_max).ceil() as u64 + ((p.t_c - p.t_s) / p.dt_max).ceil() as u64;
+    let (steps, events) = (c.step_count(), c.switch_count());
+    println!("one beat at dt_max = 2 ms: {steps} steps, {events} switchings, {pieces} without switchings");
+    assert_eq!(events, 8);
+    assert!(steps >= pieces && steps <= pieces + events, "{steps} steps, {pieces} pieces, {events} switchings");
+}
