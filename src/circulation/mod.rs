@@ -68,6 +68,10 @@ pub struct Circulation {
     events: u64,
     /// Number of internal RK4 steps accepted (diagnostic).
     steps: u64,
+    /// Evaluations of the valve drives spent locating switching points (diagnostic of the Illinois
+    /// iteration; not part of the saved state: counted since construction or restore).
+    #[serde(skip)]
+    locate_evaluations: u64,
     /// Locate valve switching inside steps (always true in use; false only to measure what the
     /// location buys, in the tests).
     #[serde(skip, default = "yes")]
@@ -82,7 +86,7 @@ impl Circulation {
     /// Validates the parameters and starts at time 0 with state `params.x0`.
     pub fn new(params: CirculationParams) -> Result<Self, CirculationError> {
         params.validate()?;
-        Ok(Self { x: params.x0, params, time: 0.0, exchanged: 0.0, events: 0, steps: 0, locate_switches: true })
+        Ok(Self { x: params.x0, params, time: 0.0, exchanged: 0.0, events: 0, steps: 0, locate_evaluations: 0, locate_switches: true })
     }
 
     /// The parameters.
@@ -137,6 +141,12 @@ impl Circulation {
     /// Number of internal steps accepted so far.
     pub fn step_count(&self) -> u64 {
         self.steps
+    }
+
+    /// Evaluations of the valve drives spent locating switching points since construction (or
+    /// since the state was restored): the cost of the event location, a few per switching point.
+    pub fn locate_evaluations(&self) -> u64 {
+        self.locate_evaluations
     }
 
     /// Advances by `h` > 0 with internal steps of at most `dt_max`, landing exactly on time + h.
@@ -295,6 +305,7 @@ impl Circulation {
         // Locate each violated valve's crossing; f(theta) <= 0 on the good side, > 0 (closed valve)
         // or >= 0 (open valve) on the violated side.
         let mut theta_min = 1.0_f64;
+        let mut evaluations = 0u64;
         for &i in &violated {
             let sign = if s[i] { -1.0 } else { 1.0 };
             let is_violated = |f: f64| if s[i] { f >= 0.0 } else { f > 0.0 };
@@ -311,6 +322,7 @@ impl Circulation {
                     m = 0.5 * (lo + hi);
                 }
                 let f_m = sign * drives_at(m).2[i];
+                evaluations += 1;
                 if is_violated(f_m) {
                     hi = m;
                     f_hi = f_m;
@@ -340,6 +352,7 @@ impl Circulation {
             let t_ev = t_ev.min(t_next);
             (t_ev, state_after(t_ev - t0))
         };
+        self.locate_evaluations += evaluations;
         check(&x)?;
         self.x = x;
         self.exchanged += ex;

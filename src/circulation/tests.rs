@@ -581,4 +581,107 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
     println!("one beat at dt_max = 2 ms: {steps} steps, {events} switchings, {pieces} without switchings");
     assert_eq!(events, 8);
     assert!(steps >= pieces && steps <= pieces + events, "{steps} steps, {pieces} pieces, {events} switchings");
+    // Then 10 beats in advances of 10 dt_max from t_k = k 20 ms (rounded; set_time, as a master
+    // does): an advance with no switching is exactly 10 steps, also where it ends on a beat's end or
+    // on t_s (multiples of 20 ms, a few ulp off t_k), and a switching adds at most one step. A
+    // spurious sliver of a step at a rounded beat end, or a step count off by the relative
+    // tolerance, would show here. (Times summed over many advances drift further than time_eps, 16
+    // ulp: then a sliver step of ~1e-14 s at a beat's end is correct and harmless.)
+    let (mut quiet, mut with_switch) = (0, 0);
+    for k in 40..440 {
+        c.set_time(k as f64 * (10.0 * p.dt_max));
+        let (s0, e0) = (c.step_count(), c.switch_count());
+        c.advance(10.0 * p.dt_max, None).unwrap();
+        let (ds, de) = (c.step_count() - s0, c.switch_count() - e0);
+        if de == 0 {
+            assert_eq!(ds, 10, "t = {}: {ds} steps in an advance of 10 dt_max", c.time());
+            quiet += 1;
+        } else {
+            assert!(ds >= 10 && ds <= 10 + de, "t = {}: {ds} steps, {de} switchings", c.time());
+            with_switch += 1;
+        }
+    }
+    println!("{quiet} advances without switching, {with_switch} with; {} switchings", c.switch_count());
+    assert!(c.switch_count() >= 88);
+    assert!(quiet > 300 && with_switch >= 40, "{quiet} advances without switching, {with_switch} with");
+}
+
+/// [`Circulation::rates`] against second-order one-sided differences of the stepped outputs
+/// (h = 1e-6 s, one RK4 step each; measured agreement 6e-6, asserted 5e-5), at every 10 ms of the second beat, standalone and coupled: the
+/// states, the valve flows, the ventricular pressures and V_total (+ exchanged volume coupled).
+/// Samples where a valve switches inside [t, t + 2h] are skipped.
+#[test]
+fn rates_are_the_time_derivatives_of_the_outputs() {
+    let mut c = default_circ();
+    c.advance(0.8, None).unwrap();
+    let h = 1.0e-6;
+    let outputs = |c: &Circulation| -> Vec<f64> {
+        let mut v: Vec<f64> = c.state().to_vec();
+        v.extend(c.valve_flows());
+        v.extend([c.p_lv(), c.p_rv(), c.v_total() + c.exchanged_volume()]);
+        v
+    };
+    // each output's largest size over the beat
+    let mut size = outputs(&c).iter().map(|v| v.abs()).collect::<Vec<_>>();
+    let mut probe = c.clone();
+    for _ in 0..80 {
+        probe.advance(0.01, None).unwrap();
+        for (s, v) in size.iter_mut().zip(outputs(&probe)) {
+            *s = s.max(v.abs());
+        }
+    }
+    let (mut checked, mut worst) = (0, 0.0_f64);
+    for coupling in [None, Some((80.0 * ML, 90.0 * MMHG))] {
+        let mut base = c.clone();
+        for _ in 0..80 {
+            base.advance(0.01, coupling).unwrap();
+            let r = base.rates(coupling);
+            let mut got: Vec<f64> = r.dx.to_vec();
+            got.extend(r.dq_valves);
+            got.extend([r.dp_lv, r.dp_rv, r.dv_total]);
+            if let Some((q_u, _)) = coupling {
+                // V_total + exchanged is invariant: its rate is dV_total/dt + (q_u - x4)
+                let last = got.len() - 1;
+                got[last] += q_u - base.q_d();
+            }
+            let (mut c1, e0) = (base.clone(), base.switch_count());
+            c1.advance(h, coupling).unwrap();
+            let mut c2 = c1.clone();
+            c2.advance(h, coupling).unwrap();
+            if c2.switch_count() != e0 {
+                continue;
+            }
+            let (y0, y1, y2) = (outputs(&base), outputs(&c1), outputs(&c2));
+            for i in 0..got.len() {
+                let fd = (-3.0 * y0[i] + 4.0 * y1[i] - y2[i]) / (2.0 * h);
+                // relative, with a floor of 1e-4 of the output's largest size over the beat (per second)
+                let scale = got[i].abs().max(fd.abs()).max(1e-4 * size[i]);
+                let err = (got[i] - fd).abs();
+                worst = worst.max(err / scale);
+                assert!(err <= 5e-5 * scale, "t = {}, output {i}: rate {} vs difference {fd}", base.time(), got[i]);
+            }
+            checked += 1;
+        }
+    }
+    println!("rates checked at {checked} times; worst relative difference {worst:.2e}");
+    assert!(checked >= 140, "{checked}");
+}
+
+/// The Illinois iteration locates each valve crossing in a few drive evaluations (superlinear
+/// convergence; measured 5.1 and 5.9 on average, asserted at most 7), not the ~43 halvings bisection would need to reach THETA_TOL from [0, 1]; the
+/// located point is then a switching point to round-off: the valve switches once per crossing.
+#[test]
+fn valve_crossings_are_located_in_a_few_evaluations() {
+    for dt_max in [1.0e-4, 1.0e-3] {
+        let mut p = CirculationParams::default();
+        p.dt_max = dt_max;
+        let mut c = Circulation::new(p).unwrap();
+        for _ in 0..5 {
+            c.advance(0.8, None).unwrap();
+        }
+        let (events, evals) = (c.switch_count(), c.locate_evaluations());
+        println!("dt_max = {dt_max}: {events} switchings located in {evals} drive evaluations ({:.1} each)", evals as f64 / events as f64);
+        assert_eq!(events, 40);
+        assert!(evals >= events && evals <= 7 * events, "{evals} evaluations for {events} switchings");
+    }
 }
