@@ -685,3 +685,58 @@ fn valve_crossings_are_located_in_a_few_evaluations() {
         assert!(evals >= events && evals <= 7 * events, "{evals} evaluations for {events} switchings");
     }
 }
+
+/// validate() at the boundaries of every documented range, parameter by parameter: R1..R8,
+/// C1..C6, L1..L4 refused at 0 and accepted just above; R_l, R_r, U0, Es, Ed, V0 accepted at 0 and
+/// refused just below; every value refused as NaN and infinite; t_s refused at 0 and at t_c, and
+/// x6, x12 accepted at 0, refused just below. Each refusal names the parameter.
+#[test]
+fn every_parameter_range_is_checked_at_its_boundary() {
+    let refused = |p: &CirculationParams, name: &str| match p.validate() {
+        Err(CirculationError::Parameter { name: n, .. }) => assert_eq!(n, name),
+        other => panic!("{name}: expected a refusal, got {other:?}"),
+    };
+    let names: Vec<&str> = CirculationParams::default().named_values().iter().map(|(n, _)| *n).collect();
+    for name in names {
+        let with = |v: f64| {
+            let mut p = CirculationParams::default();
+            p.set(name, v).unwrap();
+            p
+        };
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            refused(&with(v), name);
+        }
+        match name {
+            "t_s" | "t_c" | "dt_max" => {}
+            "R_l" | "R_r" | "U0_l" | "Es_l" | "Ed_l" | "V0_l" | "U0_r" | "Es_r" | "Ed_r" | "V0_r" => {
+                assert!(with(0.0).validate().is_ok(), "{name} = 0");
+                refused(&with(-1e-300), name);
+            }
+            _ => {
+                refused(&with(0.0), name);
+                refused(&with(-1.0), name);
+                assert!(with(1e-300).validate().is_ok(), "{name} = 1e-300");
+            }
+        }
+    }
+    let d = CirculationParams::default;
+    refused(&CirculationParams { t_s: 0.0, ..d() }, "t_s");
+    refused(&CirculationParams { t_s: d().t_c, ..d() }, "t_s");
+    assert!(CirculationParams { t_s: d().t_c * (1.0 - 1e-15), ..d() }.validate().is_ok());
+    assert!(CirculationParams { t_s: 1e-300, ..d() }.validate().is_ok());
+    refused(&CirculationParams { t_c: 0.0, t_s: -1.0, ..d() }, "t_c");
+    refused(&CirculationParams { dt_max: 0.0, ..d() }, "dt_max");
+    assert!(CirculationParams { dt_max: 1e-300, ..d() }.validate().is_ok());
+    for (i, name) in [(5, "x6"), (11, "x12")] {
+        let mut p = d();
+        p.x0[i] = 0.0;
+        assert!(p.validate().is_ok(), "{name} = 0");
+        p.x0[i] = -1e-300;
+        refused(&p, name);
+    }
+    for (i, name) in STATE_NAMES.iter().enumerate() {
+        let mut p = d();
+        p.x0[i] = f64::INFINITY;
+        refused(&p, name);
+    }
+}
