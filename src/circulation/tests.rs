@@ -740,3 +740,92 @@ fn every_parameter_range_is_checked_at_its_boundary() {
         refused(&p, name);
     }
 }
+
+/// beat_metrics on synthetic samples with known answers: each output a different offset plus a
+/// sinusoid over the period T (the trapezoid mean of equally spaced samples of a full period is
+/// exact for it), so that each figure is told apart from the others.
+#[test]
+fn beat_metrics_of_known_signals() {
+    use std::f64::consts::PI;
+    let (period, n) = (0.75, 300);
+    let wave = |mean: f64, amp: f64, t: f64| mean + amp * (2.0 * PI * t / period).sin();
+    let samples: Vec<BeatSample> = (0..=n)
+        .map(|k| {
+            let t = 2.0 + period * k as f64 / n as f64;
+            BeatSample {
+                t,
+                p_ao: wave(93.0, 27.0, t) * MMHG,
+                p_u: wave(91.0, 25.0, t) * MMHG,
+                p_lv: wave(60.0, 61.0, t) * MMHG,
+                v_lv: wave(100.0, 30.0, t) * ML,
+                p_rv: wave(12.0, 13.0, t) * MMHG,
+                v_rv: wave(110.0, 20.0, t) * ML,
+                p_pa: wave(15.0, 5.0, t) * MMHG,
+                p_sv: wave(4.0, 1.5, t) * MMHG,
+                p_pv: wave(8.0, 0.5, t) * MMHG,
+                // open (positive) over the first third of the beat: 100 samples intervals
+                q_ao: if k <= n / 3 { (400.0 * (3.0 * PI * (t - 2.0) / period).sin()).max(1e-9) * ML } else { 0.0 },
+            }
+        })
+        .collect();
+    let m = beat_metrics(&samples);
+    let close = |got: f64, want: f64, what: &str| assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{what}: {got} vs {want}");
+    close(m.p_ao_sys, 120.0, "p_ao_sys");
+    close(m.p_ao_dia, 66.0, "p_ao_dia");
+    close(m.p_ao_mean, 93.0, "p_ao_mean");
+    close(m.p_u_sys, 116.0, "p_u_sys");
+    close(m.p_u_dia, 66.0, "p_u_dia");
+    close(m.p_u_mean, 91.0, "p_u_mean");
+    close(m.p_lv_max, 121.0, "p_lv_max");
+    close(m.edv, 130.0, "edv");
+    close(m.esv, 70.0, "esv");
+    close(m.sv, 60.0, "sv");
+    close(m.ef, 60.0 / 130.0, "ef");
+    close(m.co, 60.0e-3 * 60.0 / period, "co");
+    close(m.rv_edv, 130.0, "rv_edv");
+    close(m.rv_esv, 90.0, "rv_esv");
+    close(m.rv_ef, 40.0 / 130.0, "rv_ef");
+    close(m.p_rv_max, 25.0, "p_rv_max");
+    close(m.p_pa_sys, 20.0, "p_pa_sys");
+    close(m.p_pa_dia, 10.0, "p_pa_dia");
+    close(m.p_pa_mean, 15.0, "p_pa_mean");
+    close(m.p_sv_mean, 4.0, "p_sv_mean");
+    close(m.p_sv_min, 2.5, "p_sv_min");
+    close(m.p_sv_max, 5.5, "p_sv_max");
+    close(m.p_pv_mean, 8.0, "p_pv_mean");
+    close(m.q_ao_max, 400.0, "q_ao_max");
+    // intervals with both ends open: samples 0..=100, so 100 intervals of T/n
+    close(m.ejection_time, 100.0 * period / n as f64, "ejection_time");
+}
+
+#[test]
+#[should_panic(expected = "at least two samples")]
+fn beat_metrics_refuses_one_sample() {
+    let c = default_circ();
+    beat_metrics(&[BeatSample::of(&c)]);
+}
+
+#[test]
+#[should_panic(expected = "span no time")]
+fn beat_metrics_refuses_samples_that_span_no_time() {
+    let c = default_circ();
+    beat_metrics(&[BeatSample::of(&c), BeatSample::of(&c)]);
+}
+
+/// measure_beat samples one period in n equal steps from the current time, both ends included,
+/// and leaves the circulation one period later; n is at least 2.
+#[test]
+fn measure_beat_samples_one_period() {
+    let mut c = default_circ();
+    c.advance(0.3, None).unwrap();
+    let (m, s) = measure_beat(&mut c, 160).unwrap();
+    assert_eq!(s.len(), 161);
+    assert!((c.time() - (0.3 + 0.8)).abs() < 1e-12);
+    assert!((s[0].t - 0.3).abs() < 1e-15 && (s[160].t - 1.1).abs() < 1e-12);
+    for w in s.windows(2) {
+        assert!((w[1].t - w[0].t - 0.8 / 160.0).abs() < 1e-12);
+    }
+    assert_eq!(m, beat_metrics(&s));
+    let (_, s2) = measure_beat(&mut c, 0).unwrap();
+    assert_eq!(s2.len(), 3);
+}
