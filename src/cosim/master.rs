@@ -1347,3 +1347,54 @@ pub struct Saved {
     range: Vec<Range>,
     time: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The summary line that `cosim run` prints: every figure in its place, the real-time factor
+    /// the simulated span over the wall time, the master's time the wall time less the FMUs'.
+    #[test]
+    fn summary_reports_the_run_with_its_real_time_factor() {
+        let mut s = Summary {
+            algorithm: Algorithm::Iterative,
+            steps: 200,
+            start: 1.0,
+            end: 3.0,
+            step: 0.01,
+            wall: Duration::from_millis(4000),
+            busy: vec![("heart".into(), Duration::from_millis(1000)), ("aorta".into(), Duration::from_millis(2500))],
+            iterations: Some(IterationStats { sweeps: 500, max: 7, not_converged: 2, worst_change: 1.5e-3 }),
+            coupling: CouplingStats { worst: 2.5e-4, time: 2.25, connection: "aorta.p_u".into() },
+            adaptive: Some(AdaptiveStats {
+                accepted: 200,
+                rejected: 3,
+                min_step: 1e-4,
+                max_step: 2e-2,
+                tolerance: 1e-3,
+                at_min_step_above_tolerance: 1,
+            }),
+        };
+        assert_eq!(s.real_time_factor(), 0.5);
+        assert_eq!(
+            s.to_string(),
+            "simulated 2 s (200 steps of 0.01 s, iterative) in 4.000 s wall (0.500 x real time); time in FMUs: \
+             heart 1.000 s, aorta 2.500 s; master 0.500 s; adaptive (tolerance 1e-3): 200 steps accepted, 3 rejected, \
+             step 1.000e-4 ... 2.000e-2 s, 1 steps at the smallest step above the tolerance; largest coupling-error \
+             estimate 2.50e-4 (aorta.p_u at t = 2.25 s); iterations per step: mean 2.50, max 7 (2 steps not converged, \
+             largest final change 1.500e-3)"
+        );
+        s.algorithm = Algorithm::GaussSeidel;
+        s.wall = Duration::from_millis(500);
+        s.iterations = None;
+        s.adaptive = None;
+        s.coupling = CouplingStats::default();
+        assert_eq!(s.real_time_factor(), 4.0);
+        assert_eq!(
+            s.to_string(),
+            "simulated 2 s (200 steps of 0.01 s, gauss-seidel) in 0.500 s wall (4.000 x real time); time in FMUs: \
+             heart 1.000 s, aorta 2.500 s; master 0.000 s; largest coupling-error estimate 0.00e0 (- at t = 0 s)"
+        );
+        assert_eq!(Algorithm::Jacobi.name(), "jacobi");
+    }
+}
