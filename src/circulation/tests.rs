@@ -604,6 +604,34 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
     println!("{quiet} advances without switching, {with_switch} with; {} switchings", c.switch_count());
     assert!(c.switch_count() >= 88);
     assert!(quiet > 300 && with_switch >= 40, "{quiet} advances without switching, {with_switch} with");
+    // Advances of 3.5 dt_max from an odd start straddle t_s and the beat ends: with no switching the
+    // count is the pieces' between the breakpoints k t_c and k t_c + t_s, each ceil(length/dt_max).
+    let h = 3.5 * p.dt_max;
+    let (mut across_t_s, mut across_beat_end, mut checked) = (0, 0, 0);
+    for k in 0..2000 {
+        let a = 8.8 + 0.25 * p.dt_max + k as f64 * h;
+        c.set_time(a);
+        let (s0, e0) = (c.step_count(), c.switch_count());
+        c.advance(h, None).unwrap();
+        if c.switch_count() != e0 {
+            continue;
+        }
+        let b = a + h;
+        let mut cuts = vec![a];
+        let beat = (a / p.t_c).floor();
+        for (t, at_beat_end) in [(beat * p.t_c + p.t_s, false), ((beat + 1.0) * p.t_c, true), ((beat + 1.0) * p.t_c + p.t_s, false)] {
+            if t > a && t < b {
+                cuts.push(t);
+                *(if at_beat_end { &mut across_beat_end } else { &mut across_t_s }) += 1;
+            }
+        }
+        cuts.push(b);
+        let expected: u64 = cuts.windows(2).map(|w| ((w[1] - w[0]) / p.dt_max).ceil() as u64).sum();
+        assert_eq!(c.step_count() - s0, expected, "advance [{a}, {b}] cut at {cuts:?}");
+        checked += 1;
+    }
+    println!("{checked} advances of 3.5 dt_max without switching: {across_t_s} across t_s, {across_beat_end} across a beat end");
+    assert!(checked > 1800 && across_t_s >= 5 && across_beat_end >= 3, "{checked}, {across_t_s}, {across_beat_end}");
 }
 
 /// [`Circulation::rates`] against second-order one-sided differences of the stepped outputs
