@@ -588,7 +588,8 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
     // tolerance, would show here. (Times summed over many advances drift further than time_eps, 16
     // ulp: then a sliver step of ~1e-14 s at a beat's end is correct and harmless.)
     let (mut quiet, mut with_switch) = (0, 0);
-    for k in 40..440 {
+    // (and again 1000 beats later, where k 20 ms and n t_c round differently by some ulp)
+    for k in (40..440).chain(40040..40440) {
         c.set_time(k as f64 * (10.0 * p.dt_max));
         let (s0, e0) = (c.step_count(), c.switch_count());
         c.advance(10.0 * p.dt_max, None).unwrap();
@@ -602,8 +603,8 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
         }
     }
     println!("{quiet} advances without switching, {with_switch} with; {} switchings", c.switch_count());
-    assert!(c.switch_count() >= 88);
-    assert!(quiet > 300 && with_switch >= 40, "{quiet} advances without switching, {with_switch} with");
+    assert!(c.switch_count() >= 168);
+    assert!(quiet > 600 && with_switch >= 80, "{quiet} advances without switching, {with_switch} with");
     // Advances of 3.5 dt_max from an odd start straddle t_s and the beat ends: with no switching the
     // count is the pieces' between the breakpoints k t_c and k t_c + t_s, each ceil(length/dt_max).
     let h = 3.5 * p.dt_max;
@@ -640,7 +641,9 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
 /// Samples where a valve switches inside [t, t + 2h] are skipped.
 #[test]
 fn rates_are_the_time_derivatives_of_the_outputs() {
-    let mut c = default_circ();
+    // t_s = 0.35 s: with the default t_s = t_c/2 a phase error of 2 t_c (t' = t + t_c for t - t_c
+    // in the second beat) would be a whole number of activation periods and go unseen
+    let mut c = Circulation::new(CirculationParams { t_s: 0.35, ..CirculationParams::default() }).unwrap();
     c.advance(0.8, None).unwrap();
     let h = 1.0e-6;
     let outputs = |c: &Circulation| -> Vec<f64> {
