@@ -794,8 +794,8 @@ fn beat_metrics_of_known_signals() {
                 p_pa: wave(15.0, 5.0, t) * MMHG,
                 p_sv: wave(4.0, 1.5, t) * MMHG,
                 p_pv: wave(8.0, 0.5, t) * MMHG,
-                // open (positive) over the first third of the beat: 100 samples intervals
-                q_ao: if k <= n / 3 { (400.0 * (3.0 * PI * (t - 2.0) / period).sin()).max(1e-9) * ML } else { 0.0 },
+                // closed (0), then open (positive) at samples 20..=120, a third of the beat, then closed
+                q_ao: if (20..=120).contains(&k) { (400.0 * (3.0 * PI * (k - 20) as f64 / n as f64).sin()).max(1e-9) * ML } else { 0.0 },
             }
         })
         .collect();
@@ -825,7 +825,7 @@ fn beat_metrics_of_known_signals() {
     close(m.p_sv_max, 5.5, "p_sv_max");
     close(m.p_pv_mean, 8.0, "p_pv_mean");
     close(m.q_ao_max, 400.0, "q_ao_max");
-    // intervals with both ends open: samples 0..=100, so 100 intervals of T/n
+    // intervals with both ends open: samples 20..=120, so 100 intervals of T/n
     close(m.ejection_time, 100.0 * period / n as f64, "ejection_time");
 }
 
