@@ -114,22 +114,6 @@ pub enum OutletCondition {
     Windkessel,
 }
 
-fn tube_default_e() -> f64 {
-    400e3
-}
-fn tube_default_h() -> f64 {
-    1.5e-3
-}
-fn tube_default_rd() -> f64 {
-    0.01
-}
-fn tube_default_zeta() -> f64 {
-    2.0
-}
-fn tube_default_alpha() -> f64 {
-    1.0
-}
-
 impl Default for ArteryParams {
     fn default() -> Self {
         ArteryParams {
@@ -152,12 +136,12 @@ impl Default for ArteryParams {
             rtol: 0.0,
             atol: 0.0,
             wall_law: WallLaw::Membrane,
-            e_wall: tube_default_e(),
-            h_wall: tube_default_h(),
-            r_d: tube_default_rd(),
+            e_wall: 400e3,
+            h_wall: 1.5e-3,
+            r_d: 0.01,
             p_dia: 0.0,
-            zeta: tube_default_zeta(),
-            alpha: tube_default_alpha(),
+            zeta: 2.0,
+            alpha: 1.0,
             inlet: InletCondition::Pressure,
             outlet: OutletCondition::Flow,
             wk_r1: 0.0,
