@@ -1,7 +1,7 @@
 //! Numerical checks of the 1D segment: (d) discrete mass conservation, (e) observed orders of
 //! convergence in dt and dx, (h) refused parameters and inputs, wall collapse as a clean error, state
 //! cloning and serialisation.
-use artery_cosim::artery::{Artery, ArteryError, ArteryParams};
+use artery_cosim::artery::{Artery, ArteryError, ArteryParams, OutletCondition, WallLaw};
 use std::f64::consts::PI;
 
 use artery_cosim::units::MMHG;
@@ -168,6 +168,127 @@ fn bad_parameters_are_refused_by_name() {
     expect_param(ArteryParams { eta_w: f64::NAN, ..d() }, "eta_w");
     let e = Artery::new(ArteryParams { n_cells: 2, ..d() }).unwrap_err();
     assert!(e.to_string().starts_with("invalid parameter n_cells:"), "{e}");
+}
+
+/// (h) `ArteryParams::validate` at the boundary of every documented range: each real refused as
+/// NaN by its name; n_cells in [4, 1e6]; c0, c1, R_star, L, L_star, rho, dt_max, c_s, sigma refused
+/// at 0; input_ramp, eta_w, mu accepted at 0 and refused just below; rtol, atol in [0, 0.1], atol
+/// only with rtol > 0; x_star in [0, L]; convexity c1 c2 > c3^2; the tube law's E, h, r_d > 0,
+/// zeta > -1, alpha in [1, 4/3], no stent and no wall viscosity; zeta and alpha at their defaults
+/// with the membrane; the Windkessel's R1 > 0 and C, R2 >= 0.
+#[test]
+fn every_parameter_range_is_checked_at_its_boundary() {
+    type Set = fn(&mut ArteryParams, f64);
+    let d = ArteryParams::default;
+    let refused = |p: ArteryParams, name: &str| match p.validate() {
+        Err(ArteryError::Parameter { name: got, message }) => assert_eq!(got, name, "{message}"),
+        other => panic!("{name}: expected a refusal, got {other:?}"),
+    };
+    let ok = |p: ArteryParams, what: &str| assert!(p.validate().is_ok(), "{what}: {:?}", p.validate());
+    let reals: [(&str, Set); 27] = [
+        ("c0", |p, v| p.c0 = v),
+        ("c1", |p, v| p.c1 = v),
+        ("c2", |p, v| p.c2 = v),
+        ("c3", |p, v| p.c3 = v),
+        ("R_star", |p, v| p.r_star = v),
+        ("L", |p, v| p.length = v),
+        ("L_star", |p, v| p.l_star = v),
+        ("rho", |p, v| p.rho = v),
+        ("mu", |p, v| p.mu = v),
+        ("dt_max", |p, v| p.dt_max = v),
+        ("c_s", |p, v| p.c_s = v),
+        ("x_star", |p, v| p.x_star = v),
+        ("sigma", |p, v| p.sigma = v),
+        ("input_ramp", |p, v| p.input_ramp = v),
+        ("eta_w", |p, v| p.eta_w = v),
+        ("rtol", |p, v| p.rtol = v),
+        ("atol", |p, v| p.atol = v),
+        ("E", |p, v| p.e_wall = v),
+        ("h", |p, v| p.h_wall = v),
+        ("r_d", |p, v| p.r_d = v),
+        ("P_dia", |p, v| p.p_dia = v),
+        ("zeta", |p, v| p.zeta = v),
+        ("alpha", |p, v| p.alpha = v),
+        ("R1", |p, v| p.wk_r1 = v),
+        ("C", |p, v| p.wk_c = v),
+        ("R2", |p, v| p.wk_r2 = v),
+        ("p_out", |p, v| p.wk_p_out = v),
+    ];
+    let with = |set: Set, v: f64| {
+        let mut p = d();
+        set(&mut p, v);
+        p
+    };
+    for (name, set) in reals {
+        refused(with(set, f64::NAN), name);
+        refused(with(set, f64::INFINITY), name);
+    }
+    ok(d(), "the defaults");
+    for (n, good) in [(3, false), (4, true), (1_000_000, true), (1_000_001, false)] {
+        let p = ArteryParams { n_cells: n, ..d() };
+        if good { ok(p, "n_cells") } else { refused(p, "n_cells") }
+    }
+    for (name, set) in reals.iter().filter(|(n, _)| ["c0", "c1", "R_star", "L", "L_star", "rho", "dt_max", "c_s", "sigma"].contains(n)) {
+        refused(with(*set, 0.0), name);
+        refused(with(*set, -1.0), name);
+    }
+    for (name, set) in reals.iter().filter(|(n, _)| ["input_ramp", "eta_w", "mu"].contains(n)) {
+        ok(with(*set, 0.0), name);
+        refused(with(*set, -1e-300), name);
+    }
+    for (rtol, atol, good, name) in [
+        (0.0, 0.0, true, ""),
+        (0.1, 0.0, true, ""),
+        (0.1, 0.1, true, ""),
+        (1e-3, 1e-300, true, ""),
+        (0.1 * (1.0 + f64::EPSILON), 0.0, false, "rtol"),
+        (-1e-300, 0.0, false, "rtol"),
+        (1e-3, 0.1 * (1.0 + f64::EPSILON), false, "atol"),
+        (1e-3, -1e-300, false, "atol"),
+        (0.0, 1e-300, false, "atol"),
+    ] {
+        let p = ArteryParams { rtol, atol, ..d() };
+        if good { ok(p, "rtol, atol") } else { refused(p, name) }
+    }
+    let l = d().length;
+    ok(ArteryParams { x_star: 0.0, ..d() }, "x_star = 0");
+    ok(ArteryParams { x_star: l, ..d() }, "x_star = L");
+    refused(ArteryParams { x_star: l * (1.0 + f64::EPSILON), ..d() }, "x_star");
+    refused(ArteryParams { x_star: -1e-300, ..d() }, "x_star");
+    let (c1, c2) = (d().c1, d().c2);
+    let c3 = (c1 * c2).sqrt();
+    refused(ArteryParams { c3: c3 * (1.0 + 1e-12), ..d() }, "c3");
+    refused(ArteryParams { c3: -c3 * (1.0 + 1e-12), ..d() }, "c3");
+    ok(ArteryParams { c3: c3 * (1.0 - 1e-12), ..d() }, "c3 just convex");
+    // the tube law
+    let t = || ArteryParams { wall_law: WallLaw::Tube, ..d() };
+    ok(t(), "the tube law's defaults");
+    for (name, set) in reals.iter().filter(|(n, _)| ["E", "h", "r_d"].contains(n)) {
+        let mut p = t();
+        set(&mut p, 0.0);
+        refused(p, name);
+    }
+    refused(ArteryParams { zeta: -1.0, ..t() }, "zeta");
+    ok(ArteryParams { zeta: -1.0 + 1e-12, ..t() }, "zeta just above -1");
+    ok(ArteryParams { alpha: 1.0, ..t() }, "alpha = 1");
+    ok(ArteryParams { alpha: 4.0 / 3.0, ..t() }, "alpha = 4/3");
+    refused(ArteryParams { alpha: 1.0 - 1e-12, ..t() }, "alpha");
+    refused(ArteryParams { alpha: 4.0 / 3.0 + 1e-12, ..t() }, "alpha");
+    refused(ArteryParams { c_s: 2.0 * d().c0, ..t() }, "c_s");
+    refused(ArteryParams { eta_w: 1e-4, ..t() }, "eta_w");
+    // the membrane ignores the tube law's friction and profile, so it refuses other values
+    refused(ArteryParams { zeta: 3.0, ..d() }, "zeta");
+    refused(ArteryParams { alpha: 1.1, ..d() }, "alpha");
+    ok(ArteryParams { e_wall: 1.0, h_wall: 1.0, r_d: 1.0, ..d() }, "the membrane ignores E, h, r_d");
+    // the Windkessel outlet
+    let w = |r1: f64, c: f64, r2: f64| ArteryParams { outlet: OutletCondition::Windkessel, wk_r1: r1, wk_c: c, wk_r2: r2, ..d() };
+    ok(w(1e7, 1e-9, 1e8), "a Windkessel");
+    ok(w(1e7, 0.0, 0.0), "C = R2 = 0");
+    refused(w(0.0, 1e-9, 1e8), "R1");
+    refused(w(-1.0, 1e-9, 1e8), "R1");
+    refused(w(1e7, -1e-300, 1e8), "C");
+    refused(w(1e7, 1e-9, -1e-300), "R2");
+    ok(ArteryParams { wk_r1: -1.0, wk_c: -1.0, wk_r2: -1.0, ..d() }, "the flow outlet ignores the Windkessel's values");
 }
 
 /// (h) NaN/inf inputs and non-positive step sizes are refused (Input error, state untouched).
