@@ -219,6 +219,7 @@ fn extrapolating_gauss_seidel_iterative_and_adaptive_at_large_steps_against_the_
         "FIGURE adaptive 1e-3: {} steps ({} rejected), H {:.1e} ... {:.1e} s, p_mid {ap:.2e}, Q_u {aq:.2e}",
         stats.accepted, stats.rejected, stats.min_step, stats.max_step
     );
+    assert_eq!(stats.tolerance, 1e-3, "the summary reports the tolerance the run used");
     assert!(stats.accepted * 5 <= 16000, "{} exchanges", stats.accepted);
     assert!(stats.rejected > 0 && stats.max_step > 1e-3, "the step moves: {stats:?}");
     assert!(ap < 2e-3 && aq < 2e-2, "p_mid {ap:.2e}, Q_u {aq:.2e}");

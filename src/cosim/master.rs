@@ -1384,6 +1384,9 @@ mod tests {
              estimate 2.50e-4 (aorta.p_u at t = 2.25 s); iterations per step: mean 2.50, max 7 (2 steps not converged, \
              largest final change 1.500e-3)"
         );
+        // no step ended at the smallest step above the tolerance: that part is left out
+        s.adaptive.as_mut().unwrap().at_min_step_above_tolerance = 0;
+        assert!(s.to_string().contains("step 1.000e-4 ... 2.000e-2 s; largest coupling-error"), "{s}");
         s.algorithm = Algorithm::GaussSeidel;
         s.wall = Duration::from_millis(500);
         s.iterations = None;
