@@ -568,9 +568,8 @@ fn valve_flows_and_ventricular_pressures_follow_the_paper_through_two_beats() {
 /// ceil(span / dt_max) steps, and a located valve crossing adds at most one step.
 #[test]
 fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
-    let mut p = CirculationParams::default();
-    p.dt_max = 2.0e-3;
-    p.r1 *= 1.5;
+    let d = CirculationParams::default();
+    let p = CirculationParams { dt_max: 2.0e-3, r1: 1.5 * d.r1, ..d };
     let mut c = Circulation::new(p.clone()).unwrap();
     assert_eq!(c.params().r1, p.r1);
     assert_eq!(c.params().dt_max, 2.0e-3);
@@ -704,9 +703,7 @@ fn rates_are_the_time_derivatives_of_the_outputs() {
 #[test]
 fn valve_crossings_are_located_in_a_few_evaluations() {
     for dt_max in [1.0e-4, 1.0e-3] {
-        let mut p = CirculationParams::default();
-        p.dt_max = dt_max;
-        let mut c = Circulation::new(p).unwrap();
+        let mut c = Circulation::new(CirculationParams { dt_max, ..CirculationParams::default() }).unwrap();
         for _ in 0..5 {
             c.advance(0.8, None).unwrap();
         }
