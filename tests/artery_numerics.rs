@@ -260,6 +260,8 @@ fn every_parameter_range_is_checked_at_its_boundary() {
     refused(ArteryParams { c3: c3 * (1.0 + 1e-12), ..d() }, "c3");
     refused(ArteryParams { c3: -c3 * (1.0 + 1e-12), ..d() }, "c3");
     ok(ArteryParams { c3: c3 * (1.0 - 1e-12), ..d() }, "c3 just convex");
+    // c1 c2 - c3^2 exactly 0 (0.25 * 1 - 0.5^2, exact in binary): not convex
+    refused(ArteryParams { c1: 0.25, c2: 1.0, c3: 0.5, ..d() }, "c3");
     // the tube law
     let t = || ArteryParams { wall_law: WallLaw::Tube, ..d() };
     ok(t(), "the tube law's defaults");
