@@ -291,6 +291,11 @@ fn every_parameter_range_is_checked_at_its_boundary() {
     refused(w(1e7, -1e-300, 1e8), "C");
     refused(w(1e7, 1e-9, -1e-300), "R2");
     ok(ArteryParams { wk_r1: -1.0, wk_c: -1.0, wk_r2: -1.0, ..d() }, "the flow outlet ignores the Windkessel's values");
+    // the derived values: the error control's absolute tolerance, the stent contrast of (7.1)
+    assert_eq!(ArteryParams { rtol: 1e-3, atol: 0.0, ..d() }.atol_effective(), 1e-3);
+    assert_eq!(ArteryParams { rtol: 1e-3, atol: 1e-6, ..d() }.atol_effective(), 1e-6);
+    assert_eq!(ArteryParams { c0: 200.0, c_s: 300.0, ..d() }.stent_delta(), 0.5);
+    assert_eq!(ArteryParams { c0: 200.0, c_s: 200.0, ..d() }.stent_delta(), 0.0);
 }
 
 /// (h) NaN/inf inputs and non-positive step sizes are refused (Input error, state untouched).

@@ -41,6 +41,23 @@ fn laplace_radius_matches_an_independent_root() {
     }
 }
 
+/// The axial tension that `laplace_wave_speed` returns with the speed: at L = L* (lambda1 = 1,
+/// E1 = 0) (2.9) reads T1 = 2 c0 e^Q c3 E2 / lambda2 with E2 = (lambda2^2 - 1)/2, Q = c2 E2^2,
+/// written out here about the independent Laplace root at 95 mmHg (and T2 = R p checked with it).
+#[test]
+fn laplace_wave_speed_returns_the_axial_tension_of_the_state() {
+    let prm = ArteryParams::default();
+    let p = 95.0 * MMHG;
+    let r = independent_laplace_radius(&prm, p);
+    let l2 = r / prm.r_star;
+    let e2 = 0.5 * (l2 * l2 - 1.0);
+    let eq = (prm.c2 * e2 * e2).exp();
+    let (t1, t2) = (2.0 * prm.c0 * eq * prm.c3 * e2 / l2, 2.0 * prm.c0 * eq * prm.c2 * e2 * l2);
+    assert!((t2 - r * p).abs() <= 1e-9 * t2, "Laplace: T2 = {t2} N/m, R p = {} N/m", r * p);
+    let (_, t1_rust) = prm.laplace_wave_speed(p).unwrap();
+    assert!((t1_rust - t1).abs() <= 1e-9 * t1, "T1 {t1_rust} N/m vs {t1} N/m");
+}
+
 /// The scale of the outlet penalty (docs/stability.md section 7) is the characteristic impedance
 /// c/A (rho = 1) of the uniform state at 95 mmHg: in solver units c/U0 over (R/R*)^2, with R the
 /// independent Laplace root and U0 = sqrt(c0/(rho R*)). For the tube law, the diastolic state's:
