@@ -635,9 +635,10 @@ fn step_count_is_the_pieces_over_dt_max_plus_at_most_one_a_switch() {
 }
 
 /// [`Circulation::rates`] against second-order one-sided differences of the stepped outputs
-/// (h = 1e-6 s, one RK4 step each; measured agreement 6e-6, asserted 5e-5), at every 10 ms of the second beat, standalone and coupled: the
-/// states, the valve flows, the ventricular pressures and V_total (+ exchanged volume coupled).
-/// Samples where a valve switches inside [t, t + 2h] are skipped.
+/// (h = 1e-6 s, one RK4 step each; measured agreement 6e-6, asserted 5e-5), at every 10 ms of the
+/// second beat, standalone and coupled: the states, the valve flows, the ventricular pressures and
+/// V_total (+ exchanged volume coupled). Samples where a valve switches inside [t, t + 2h] are
+/// skipped.
 #[test]
 fn rates_are_the_time_derivatives_of_the_outputs() {
     // t_s = 0.35 s: with the default t_s = t_c/2 a phase error of 2 t_c (t' = t + t_c for t - t_c
