@@ -699,8 +699,9 @@ fn rates_are_the_time_derivatives_of_the_outputs() {
 }
 
 /// The Illinois iteration locates each valve crossing in a few drive evaluations (superlinear
-/// convergence; measured 5.1 and 5.9 on average, asserted at most 7), not the ~43 halvings bisection would need to reach THETA_TOL from [0, 1]; the
-/// located point is then a switching point to round-off: the valve switches once per crossing.
+/// convergence; measured 5.1 and 5.9 on average, asserted at most 7), not the ~43 halvings that
+/// bisection would need to reach THETA_TOL from [0, 1]; and each valve switches once per crossing
+/// (8 a beat).
 #[test]
 fn valve_crossings_are_located_in_a_few_evaluations() {
     for dt_max in [1.0e-4, 1.0e-3] {
