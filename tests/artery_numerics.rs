@@ -180,10 +180,8 @@ fn bad_parameters_are_refused_by_name() {
 fn every_parameter_range_is_checked_at_its_boundary() {
     type Set = fn(&mut ArteryParams, f64);
     let d = ArteryParams::default;
-    let refused = |p: ArteryParams, name: &str| match p.validate() {
-        Err(ArteryError::Parameter { name: got, message }) => assert_eq!(got, name, "{message}"),
-        other => panic!("{name}: expected a refusal, got {other:?}"),
-    };
+    // refusals through Artery::new (expect_param), which validates before it allocates
+    let refused = expect_param;
     let ok = |p: ArteryParams, what: &str| assert!(p.validate().is_ok(), "{what}: {:?}", p.validate());
     let reals: [(&str, Set); 27] = [
         ("c0", |p, v| p.c0 = v),
