@@ -227,3 +227,331 @@ impl NewtonWork {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The solver against a plain Newton iteration written out here (fresh Jacobian, full steps, to
+    //! round-off): its answer to the tolerance, and its cost against the rules of the module's doc
+    //! (which corrections reuse the kept factors, when the first correction is accepted on the kept
+    //! rate, when the Jacobian is refreshed, how steps are damped).
+    use super::*;
+    use crate::artery::discrete::Wall;
+    use crate::artery::physics::{Material, stent_profile};
+
+    const N: usize = 16;
+    const TOL: f64 = 1e-10;
+
+    /// A stented, viscous segment of 16 cells (solver units).
+    fn grid() -> Grid {
+        let dx = 10.0 / N as f64;
+        Grid {
+            n: N,
+            dx,
+            c_mid: (0..N).map(|j| stent_profile((j as f64 + 0.5) * dx, 4.0, 5.0, 1.25)).collect(),
+            c_end: [1.0, 1.0],
+            mu: 0.05,
+            l_star: 10.0 / 1.2,
+            mat: Material { c1: 0.38, c2: 0.26, c3: 0.046 },
+            eta_w: 0.0,
+            zc: 0.7,
+            wall: Wall::Membrane,
+            fric: 8.0,
+            alpha: 1.0,
+        }
+    }
+
+    /// The state of the previous time level, and the start of every solve: smooth, non-uniform,
+    /// moving, far from the step's solution (0.25-0.4 in the max-norm).
+    fn previous(g: &Grid) -> Vec<Vector4<f64>> {
+        (0..=g.n)
+            .map(|i| {
+                let x = i as f64 * g.dx;
+                Vector4::new(0.1 + 0.05 * (0.7 * x).sin(), 0.4 + 0.02 * (1.3 * x).cos(), 1.3 + 0.1 * (0.9 * x).sin(), x / 1.2)
+            })
+            .collect()
+    }
+
+    /// The BDF1 step of size h from `prev` (hist = -y^n) with the inlet pressure p_u.
+    struct Step {
+        h: f64,
+        p_u: f64,
+        hist_u: Vec<f64>,
+        hist_a: Vec<f64>,
+    }
+
+    impl Step {
+        fn new(prev: &[Vector4<f64>], h: f64, p_u: f64) -> Self {
+            Step { h, p_u, hist_u: prev.iter().map(|y| -y[0]).collect(), hist_a: prev.iter().map(|y| -y[2] * y[2]).collect() }
+        }
+        fn mode(&self) -> Mode<'_> {
+            Mode::Dynamic { h: self.h, a0: 1.0, hist_u: &self.hist_u, hist_a: &self.hist_a, p_u: self.p_u, q_d: 0.05, q_u: None, wk: None }
+        }
+    }
+
+    /// Steps whose full Newton steps are all accepted (no damping), from `previous`.
+    const UNDAMPED: [(f64, f64); 5] = [(0.01, 0.41), (1.0, 0.5), (10.0, 0.6), (10.0, 0.1), (10.0, -0.2)];
+
+    fn opts(tol: f64, reuse: bool) -> NewtonOptions {
+        NewtonOptions { max_evals: 60, tol, reuse }
+    }
+
+    fn max_norm(v: &[Vector4<f64>]) -> f64 {
+        v.iter().map(|d| d.abs().max()).fold(0.0, f64::max)
+    }
+
+    fn max_diff(a: &[Vector4<f64>], b: &[Vector4<f64>]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs().max()).fold(0.0, f64::max)
+    }
+
+    /// The Newton correction -J(y)^{-1} F(y) with a fresh Jacobian, by the plain assembly and solve.
+    fn newton_correction(g: &Grid, mode: Mode, y: &[Vector4<f64>]) -> Result<Vec<Vector4<f64>>, String> {
+        let mut sys = BlockTridiag::new(y.len());
+        discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), true)?;
+        if !sys.solve_in_place() {
+            return Err("singular".into());
+        }
+        Ok(sys.rhs)
+    }
+
+    /// Plain Newton: a fresh Jacobian and a full step every iteration, until the correction is at
+    /// round-off (1e-14). The root and the number of corrections not below `tol`; Err if it fails.
+    fn plain_newton(g: &Grid, mode: Mode, y0: &[Vector4<f64>], tol: f64) -> Result<(Vec<Vector4<f64>>, usize), String> {
+        let mut y = y0.to_vec();
+        let mut above = 0;
+        for _ in 0..30 {
+            let d = newton_correction(g, mode, &y)?;
+            let nd = max_norm(&d);
+            add(&mut y, &d);
+            above += usize::from(nd >= tol);
+            if nd < 1e-14 {
+                return Ok((y, above));
+            }
+        }
+        Err("plain Newton did not converge in 30 iterations".into())
+    }
+
+    /// The error of `y` as a root: its distance to plain Newton's root from `y`.
+    fn root_error(g: &Grid, mode: Mode, y: &[Vector4<f64>]) -> f64 {
+        let (root, _) = plain_newton(g, mode, y, TOL).unwrap();
+        max_diff(y, &root)
+    }
+
+    /// The solver's decisions with a fresh Jacobian at every iterate (`reuse` false) and full steps,
+    /// written out from the module doc with the plain assembly: correction d at y (fresh), accepted
+    /// at once if |d| < tol; else the trial y + d and its simplified correction dbar with the same
+    /// Jacobian, theta = |dbar|/|d| (the test of monotonicity theta <= 3/4 must hold: the scenario is
+    /// outside this reference otherwise); y + d is kept, and y + d + dbar is the answer if |dbar| < tol
+    /// or theta/(1 - theta) |dbar| < tol (theta < 1/2). Returns the answer and its cost.
+    fn fresh_reference(g: &Grid, mode: Mode, y0: &[Vector4<f64>], tol: f64) -> (Vec<Vector4<f64>>, NewtonCount, f64) {
+        let mut y = y0.to_vec();
+        let mut count = NewtonCount::default();
+        loop {
+            let mut sys = BlockTridiag::new(y.len());
+            discrete::assemble(g, mode, &y, &mut sys, &mut Vec::new(), true).unwrap();
+            assert!(sys.factor());
+            let mut d = sys.rhs.clone();
+            assert!(sys.solve_factored(&mut d));
+            count.evals += 1;
+            count.factorisations += 1;
+            let nd = max_norm(&d);
+            add(&mut y, &d);
+            if nd < tol {
+                return (y, count, f64::NAN);
+            }
+            let mut res = BlockTridiag::new(y.len());
+            discrete::assemble(g, mode, &y, &mut res, &mut Vec::new(), false).unwrap();
+            let mut dbar = res.rhs.clone();
+            assert!(sys.solve_factored(&mut dbar));
+            count.evals += 1;
+            let nbar = max_norm(&dbar);
+            let theta = nbar / nd;
+            assert!(theta <= 0.75, "the full step is not monotone (theta {theta}): a scenario for the damped tests");
+            if nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol) {
+                add(&mut y, &dbar);
+                return (y, count, theta);
+            }
+        }
+    }
+
+    /// The answer is a root to the tolerance, from far and from near, with fresh and with kept
+    /// factors. The tolerance bounds the correction, and the remaining error is an estimate
+    /// (theta/(1 - theta) |dbar|): it is allowed 10 tol, and the worst seen is printed.
+    #[test]
+    fn the_answer_is_a_root_to_the_tolerance() {
+        let g = grid();
+        let prev = previous(&g);
+        let mut worst: f64 = 0.0;
+        for (h, p_u) in UNDAMPED.into_iter().chain([(10.0, 1.0), (10.0, 2.0), (100.0, 3.0), (100.0, 30.0)]) {
+            let st = Step::new(&prev, h, p_u);
+            for reuse in [false, true] {
+                let mut w = NewtonWork::new(N + 1);
+                let mut y = prev.clone();
+                w.solve(&g, st.mode(), &mut y, &opts(TOL, reuse)).unwrap();
+                assert!(max_diff(&y, &prev) > 0.1, "h {h}, p_u {p_u}: the solve starts far from its answer");
+                let e = root_error(&g, st.mode(), &y);
+                assert!(e <= 10.0 * TOL, "h {h}, p_u {p_u}, reuse {reuse}: error {e:e}");
+                worst = worst.max(e / TOL);
+                // the next solves start from this answer with the kept factors (reuse: true) or not
+                for f in [1.01, 1.1, 1.5] {
+                    let st2 = Step::new(&prev, h, p_u * f);
+                    let (mut w2, mut y2) = (w.clone(), y.clone());
+                    w2.solve(&g, st2.mode(), &mut y2, &opts(TOL, reuse)).unwrap();
+                    let e = root_error(&g, st2.mode(), &y2);
+                    assert!(e <= 10.0 * TOL, "h {h}, p_u {p_u} x {f}, reuse {reuse}: error {e:e}");
+                    worst = worst.max(e / TOL);
+                }
+            }
+        }
+        eprintln!("largest error of an answer: {worst:.2} tol");
+    }
+
+    /// Without reuse every correction is fresh: the solver makes the decisions of
+    /// [`fresh_reference`], with the same answer (to round-off) and the same cost, and it costs no
+    /// more factorisations than plain Newton has corrections above the tolerance. Also after a solve
+    /// that left factors behind (which a solve without reuse must not use).
+    #[test]
+    fn without_reuse_the_cost_is_that_of_newton_with_a_simplified_correction() {
+        let g = grid();
+        let prev = previous(&g);
+        for (h, p_u) in UNDAMPED {
+            let st = Step::new(&prev, h, p_u);
+            // a solve that leaves factors behind, and its answer: the near start of the next solve
+            let mut used = NewtonWork::new(N + 1);
+            let mut near = prev.clone();
+            used.solve(&g, Step::new(&prev, h, 1.01 * p_u).mode(), &mut near, &opts(TOL, true)).unwrap();
+            assert!(used.factored);
+            for start in [&prev, &near] {
+                for mut w in [NewtonWork::new(N + 1), used.clone()] {
+                    let (expected, cost, theta) = fresh_reference(&g, st.mode(), start, TOL);
+                    let mut ys = start.clone();
+                    let c = w.solve(&g, st.mode(), &mut ys, &opts(TOL, false)).unwrap();
+                    assert_eq!(c, cost, "h {h}, p_u {p_u}");
+                    assert!(max_diff(&ys, &expected) <= 1e-14, "h {h}, p_u {p_u}: {:e}", max_diff(&ys, &expected));
+                    if theta.is_finite() {
+                        assert_eq!(w.theta, theta, "h {h}, p_u {p_u}: the kept rate is the last full step's");
+                    }
+                    let (_, plain) = plain_newton(&g, st.mode(), start, TOL).unwrap();
+                    assert!(c.factorisations as usize <= plain, "h {h}, p_u {p_u}: {c:?}, plain Newton {plain}");
+                }
+            }
+        }
+    }
+
+    /// The first correction with the kept factors is accepted when the kept rate theta says the
+    /// remaining error, theta/(1 - theta) |d|, is below the tolerance, and only then; never with fresh
+    /// factors (the kept rate is not theirs) nor without reuse.
+    #[test]
+    fn the_first_correction_is_accepted_on_the_kept_rate() {
+        let g = grid();
+        let prev = previous(&g);
+        let st = Step::new(&prev, 1.0, 0.45);
+        let mut w = NewtonWork::new(N + 1);
+        let mut y0 = prev.clone();
+        w.solve(&g, st.mode(), &mut y0, &opts(TOL, true)).unwrap();
+        // the next step's problem, and its first correction with the kept factors
+        let st2 = Step::new(&prev, 1.0, 0.46);
+        let mut d_kept = y0.clone();
+        let c = w.clone().solve(&g, st2.mode(), &mut d_kept, &opts(1.0, true)).unwrap();
+        assert_eq!(c, NewtonCount { evals: 1, factorisations: 0 });
+        let nd = max_diff(&d_kept, &y0);
+        assert!(nd > 1e-4, "a first correction of {nd:e}");
+        for theta in [0.4, 0.05] {
+            let eta = theta / (1.0 - theta);
+            w.theta = theta;
+            // just below the tolerance: accepted, the kept-factor correction is the answer
+            let mut y = y0.clone();
+            let c = w.clone().solve(&g, st2.mode(), &mut y, &opts(1.01 * eta * nd, true)).unwrap();
+            assert_eq!(c, NewtonCount { evals: 1, factorisations: 0 }, "theta {theta}");
+            assert_eq!(y, d_kept);
+            // just above: iterated
+            let mut y = y0.clone();
+            let c = w.clone().solve(&g, st2.mode(), &mut y, &opts(0.99 * eta * nd, true)).unwrap();
+            assert!(c.evals > 1, "theta {theta}: {c:?}");
+            // without reuse, or with fresh factors: iterated, whatever the kept rate
+            for (factored, reuse) in [(true, false), (false, true)] {
+                let mut fresh = w.clone();
+                fresh.factored = factored;
+                let nd_fresh = max_norm(&newton_correction(&g, st2.mode(), &y0).unwrap());
+                let mut y = y0.clone();
+                let c = fresh.solve(&g, st2.mode(), &mut y, &opts(1.01 * eta * nd_fresh.max(nd), reuse)).unwrap();
+                assert_eq!(c.factorisations, 1, "theta {theta}, factored {factored}, reuse {reuse}");
+                assert!(c.evals > 1, "theta {theta}, factored {factored}, reuse {reuse}: {c:?}");
+            }
+        }
+        // a first correction below the tolerance is the answer, fresh or kept
+        for (factored, reuse) in [(true, true), (false, true), (true, false)] {
+            let mut v = w.clone();
+            v.factored = factored;
+            let mut y = y0.clone();
+            let c = v
+                .solve(&g, st2.mode(), &mut y, &opts(1.01 * nd.max(max_norm(&newton_correction(&g, st2.mode(), &y0).unwrap())), reuse))
+                .unwrap();
+            assert_eq!(c.evals, 1, "factored {factored}, reuse {reuse}");
+            assert_eq!(c.factorisations, u64::from(!factored || !reuse), "factored {factored}, reuse {reuse}");
+        }
+    }
+
+    /// Kept factors that contract faster than REFRESH_RATE are kept: the next steps' solves (the
+    /// stepper's common case) factor nothing, and each of their iterations is one evaluation; a fresh
+    /// factorisation after a stale one happens only when the kept rate exceeds REFRESH_RATE.
+    #[test]
+    fn kept_factors_are_kept_while_they_contract() {
+        let g = grid();
+        let prev = previous(&g);
+        for (h, p_u) in UNDAMPED {
+            let st = Step::new(&prev, h, p_u);
+            let mut w = NewtonWork::new(N + 1);
+            let mut y = prev.clone();
+            w.solve(&g, st.mode(), &mut y, &opts(TOL, true)).unwrap();
+            let st2 = Step::new(&prev, h, p_u * 1.01);
+            let mut y2 = y.clone();
+            let c = w.solve(&g, st2.mode(), &mut y2, &opts(TOL, true)).unwrap();
+            assert_eq!(c.factorisations, 0, "h {h}, p_u {p_u}: {c:?}");
+            assert!(w.theta < REFRESH_RATE, "h {h}, p_u {p_u}: kept rate {}", w.theta);
+            // linear convergence at a rate below REFRESH_RATE from the first correction nd0: the
+            // evaluations are at most 1 + log(tol/nd0)/log(REFRESH_RATE) (+1, the last trial)
+            let nd0 = max_norm(&newton_correction(&g, st2.mode(), &y).unwrap());
+            let bound = 2.0 + (TOL / nd0).ln() / REFRESH_RATE.ln();
+            assert!((c.evals as f64) <= bound, "h {h}, p_u {p_u}: {c:?}, bound {bound:.1}");
+        }
+    }
+
+    /// Damping: from starts where plain Newton's full step folds the wall or does not converge, the
+    /// steps are halved (down to 1/64) and doubled back to 1, and the solve converges; where no step
+    /// down to 1/64 is acceptable it fails after the 7 trials lambda = 1, ..., 1/64, and drops its
+    /// factors; and it stops at max_evals.
+    #[test]
+    fn damping_converges_where_full_steps_fail_and_fails_cleanly() {
+        let g = grid();
+        let prev = previous(&g);
+        for (h, p_u) in [(100.0, 3.0), (100.0, 30.0)] {
+            let st = Step::new(&prev, h, p_u);
+            assert!(plain_newton(&g, st.mode(), &prev, TOL).is_err(), "h {h}, p_u {p_u}: plain Newton fails");
+            let mut w = NewtonWork::new(N + 1);
+            let mut y = prev.clone();
+            let c = w.solve(&g, st.mode(), &mut y, &opts(TOL, false)).unwrap();
+            // rejected trials: more evaluations than a correction and a trial a factorisation
+            assert!(c.evals as u64 > 2 * c.factorisations, "h {h}, p_u {p_u}: {c:?}");
+            assert!(root_error(&g, st.mode(), &y) <= 10.0 * TOL);
+            // too few evaluations: the limit, and the factors dropped
+            let mut w = NewtonWork::new(N + 1);
+            let mut y = prev.clone();
+            let f = w.solve(&g, st.mode(), &mut y, &NewtonOptions { max_evals: c.evals - 1, tol: TOL, reuse: false }).unwrap_err();
+            assert_eq!(f.count.evals, c.evals - 1);
+            assert!(f.message.contains(&format!("did not converge in {} residual evaluations", c.evals - 1)), "{}", f.message);
+            assert!(!w.factored);
+        }
+        // a step so large that every trial down to lambda = 1/64 leaves the wall folded or its
+        // correction non-monotone: one correction and the 7 trials
+        let st = Step::new(&prev, 1e4, 100.0);
+        for reuse in [false, true] {
+            let mut w = NewtonWork::new(N + 1);
+            let mut y = prev.clone();
+            let f = w.solve(&g, st.mode(), &mut y, &opts(TOL, reuse)).unwrap_err();
+            assert_eq!(f.count, NewtonCount { evals: 8, factorisations: 1 }, "{}", f.message);
+            assert!(f.message.contains("no acceptable step down to lambda = 1/64"), "{}", f.message);
+            assert!(!w.factored);
+            assert_eq!(y, prev, "the last accepted iterate is the start");
+        }
+    }
+}
