@@ -290,6 +290,10 @@ mod tests {
 
     /// Steps whose full Newton steps are all accepted (no damping), from `previous`.
     const UNDAMPED: [(f64, f64); 5] = [(0.01, 0.41), (1.0, 0.5), (10.0, 0.6), (10.0, 0.1), (10.0, -0.2)];
+    /// Steps that need damping from `previous`: (100, 3) and (100, 30) fold the wall with plain Newton.
+    const DAMPED: [(f64, f64); 4] = [(10.0, 1.0), (10.0, 2.0), (100.0, 3.0), (100.0, 30.0)];
+    /// A step where no trial down to lambda = 1/64 is acceptable.
+    const HOPELESS: (f64, f64) = (1e4, 100.0);
 
     fn opts(tol: f64, reuse: bool) -> NewtonOptions {
         NewtonOptions { max_evals: 60, tol, reuse }
@@ -336,15 +340,25 @@ mod tests {
         max_diff(y, &root)
     }
 
-    /// The solver's decisions with a fresh Jacobian at every iterate (`reuse` false) and full steps,
-    /// written out from the module doc with the plain assembly: correction d at y (fresh), accepted
-    /// at once if |d| < tol; else the trial y + d and its simplified correction dbar with the same
-    /// Jacobian, theta = |dbar|/|d| (the test of monotonicity theta <= 3/4 must hold: the scenario is
-    /// outside this reference otherwise); y + d is kept, and y + d + dbar is the answer if |dbar| < tol
-    /// or theta/(1 - theta) |dbar| < tol (theta < 1/2). Returns the answer and its cost.
-    fn fresh_reference(g: &Grid, mode: Mode, y0: &[Vector4<f64>], tol: f64) -> (Vec<Vector4<f64>>, NewtonCount, f64) {
+    /// The solver's decisions with a fresh Jacobian at every iterate (`reuse` false), written out
+    /// from the module doc with the plain assembly and solve. At y: the correction d (fresh), the
+    /// answer y + d if |d| < tol. Else trials y + lambda d (lambda = 1 first) and their simplified
+    /// corrections dbar with the same Jacobian, theta = |dbar|/|d| (infinite where the trial's
+    /// residual fails); a trial is accepted if theta <= 1 - lambda/4, else lambda is halved, and the
+    /// solve fails below 1/64. An accepted full step is the answer plus dbar if |dbar| < tol or
+    /// theta/(1 - theta) |dbar| < tol (theta < 1/2); otherwise the next iterate, where lambda is
+    /// doubled (at most 1). Returns the answer (or the error and the last iterate), the cost, and the
+    /// rate of the last full step.
+    fn fresh_reference(
+        g: &Grid,
+        mode: Mode,
+        y0: &[Vector4<f64>],
+        tol: f64,
+    ) -> (Result<Vec<Vector4<f64>>, Vec<Vector4<f64>>>, NewtonCount, f64) {
         let mut y = y0.to_vec();
         let mut count = NewtonCount::default();
+        let mut rate = f64::NAN;
+        let mut lambda: f64 = 1.0;
         loop {
             let mut sys = BlockTridiag::new(y.len());
             discrete::assemble(g, mode, &y, &mut sys, &mut Vec::new(), true).unwrap();
@@ -354,21 +368,40 @@ mod tests {
             count.evals += 1;
             count.factorisations += 1;
             let nd = max_norm(&d);
-            add(&mut y, &d);
             if nd < tol {
-                return (y, count, f64::NAN);
+                add(&mut y, &d);
+                return (Ok(y), count, rate);
             }
-            let mut res = BlockTridiag::new(y.len());
-            discrete::assemble(g, mode, &y, &mut res, &mut Vec::new(), false).unwrap();
-            let mut dbar = res.rhs.clone();
-            assert!(sys.solve_factored(&mut dbar));
-            count.evals += 1;
-            let nbar = max_norm(&dbar);
-            let theta = nbar / nd;
-            assert!(theta <= 0.75, "the full step is not monotone (theta {theta}): a scenario for the damped tests");
-            if nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol) {
-                add(&mut y, &dbar);
-                return (y, count, theta);
+            loop {
+                let trial: Vec<Vector4<f64>> = y.iter().zip(&d).map(|(yi, di)| yi + di * lambda).collect();
+                let mut res = BlockTridiag::new(y.len());
+                count.evals += 1;
+                let (dbar, theta) = match discrete::assemble(g, mode, &trial, &mut res, &mut Vec::new(), false) {
+                    Ok(()) => {
+                        let mut dbar = res.rhs.clone();
+                        let ok = sys.solve_factored(&mut dbar);
+                        let theta = if ok { max_norm(&dbar) / nd } else { f64::INFINITY };
+                        (dbar, theta)
+                    }
+                    Err(_) => (Vec::new(), f64::INFINITY),
+                };
+                if lambda == 1.0 && theta.is_finite() {
+                    rate = theta.min(1.0);
+                }
+                if theta <= 1.0 - lambda / 4.0 {
+                    y = trial;
+                    let nbar = max_norm(&dbar);
+                    if lambda == 1.0 && (nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol)) {
+                        add(&mut y, &dbar);
+                        return (Ok(y), count, rate);
+                    }
+                    lambda = (2.0 * lambda).min(1.0);
+                    break;
+                }
+                lambda /= 2.0;
+                if lambda < 1.0 / 64.0 {
+                    return (Err(y), count, rate);
+                }
             }
         }
     }
@@ -381,7 +414,7 @@ mod tests {
         let g = grid();
         let prev = previous(&g);
         let mut worst: f64 = 0.0;
-        for (h, p_u) in UNDAMPED.into_iter().chain([(10.0, 1.0), (10.0, 2.0), (100.0, 3.0), (100.0, 30.0)]) {
+        for (h, p_u) in UNDAMPED.into_iter().chain(DAMPED) {
             let st = Step::new(&prev, h, p_u);
             for reuse in [false, true] {
                 let mut w = NewtonWork::new(N + 1);
@@ -406,14 +439,16 @@ mod tests {
     }
 
     /// Without reuse every correction is fresh: the solver makes the decisions of
-    /// [`fresh_reference`], with the same answer (to round-off) and the same cost, and it costs no
-    /// more factorisations than plain Newton has corrections above the tolerance. Also after a solve
-    /// that left factors behind (which a solve without reuse must not use).
+    /// [`fresh_reference`], with the same answer (to round-off) and the same cost, from far and from
+    /// near, with and without damping, and also after a solve that left factors behind (which a
+    /// solve without reuse must not use). Where no step is damped it costs no more factorisations
+    /// than plain Newton has corrections above the tolerance.
     #[test]
-    fn without_reuse_the_cost_is_that_of_newton_with_a_simplified_correction() {
+    fn without_reuse_the_solver_makes_the_documented_decisions() {
         let g = grid();
         let prev = previous(&g);
-        for (h, p_u) in UNDAMPED {
+        let mut damped = 0;
+        for (h, p_u) in UNDAMPED.into_iter().chain(DAMPED) {
             let st = Step::new(&prev, h, p_u);
             // a solve that leaves factors behind, and its answer: the near start of the next solve
             let mut used = NewtonWork::new(N + 1);
@@ -422,19 +457,31 @@ mod tests {
             assert!(used.factored);
             for start in [&prev, &near] {
                 for mut w in [NewtonWork::new(N + 1), used.clone()] {
-                    let (expected, cost, theta) = fresh_reference(&g, st.mode(), start, TOL);
+                    let (expected, cost, rate) = fresh_reference(&g, st.mode(), start, TOL);
+                    let expected = expected.unwrap();
                     let mut ys = start.clone();
                     let c = w.solve(&g, st.mode(), &mut ys, &opts(TOL, false)).unwrap();
                     assert_eq!(c, cost, "h {h}, p_u {p_u}");
                     assert!(max_diff(&ys, &expected) <= 1e-14, "h {h}, p_u {p_u}: {:e}", max_diff(&ys, &expected));
-                    if theta.is_finite() {
-                        assert_eq!(w.theta, theta, "h {h}, p_u {p_u}: the kept rate is the last full step's");
+                    if rate.is_finite() {
+                        assert_eq!(w.theta, rate, "h {h}, p_u {p_u}: the kept rate is the last full step's");
                     }
-                    let (_, plain) = plain_newton(&g, st.mode(), start, TOL).unwrap();
-                    assert!(c.factorisations as usize <= plain, "h {h}, p_u {p_u}: {c:?}, plain Newton {plain}");
+                    if c.evals as u64 > 2 * c.factorisations {
+                        damped += 1;
+                    } else if let Ok((_, plain)) = plain_newton(&g, st.mode(), start, TOL) {
+                        assert!(c.factorisations as usize <= plain, "h {h}, p_u {p_u}: {c:?}, plain Newton {plain}");
+                    }
                 }
             }
         }
+        assert!(damped >= 2 * DAMPED.len(), "{damped} damped solves");
+        // the failure: the reference's cost and its last iterate
+        let st = Step::new(&prev, HOPELESS.0, HOPELESS.1);
+        let (expected, cost, _) = fresh_reference(&g, st.mode(), &prev, TOL);
+        let mut y = prev.clone();
+        let f = NewtonWork::new(N + 1).solve(&g, st.mode(), &mut y, &opts(TOL, false)).unwrap_err();
+        assert_eq!(f.count, cost);
+        assert_eq!(y, expected.unwrap_err());
     }
 
     /// The first correction with the kept factors is accepted when the kept rate theta says the
@@ -543,11 +590,13 @@ mod tests {
         }
         // a step so large that every trial down to lambda = 1/64 leaves the wall folded or its
         // correction non-monotone: one correction and the 7 trials
-        let st = Step::new(&prev, 1e4, 100.0);
+        let st = Step::new(&prev, HOPELESS.0, HOPELESS.1);
         for reuse in [false, true] {
             let mut w = NewtonWork::new(N + 1);
+            w.theta = 0.3;
             let mut y = prev.clone();
             let f = w.solve(&g, st.mode(), &mut y, &opts(TOL, reuse)).unwrap_err();
+            assert_eq!(w.theta, 0.3, "no full step's rate was measured (its residual failed)");
             assert_eq!(f.count, NewtonCount { evals: 8, factorisations: 1 }, "{}", f.message);
             assert!(f.message.contains("no acceptable step down to lambda = 1/64"), "{}", f.message);
             assert!(!w.factored);
