@@ -239,6 +239,8 @@ mod tests {
     use crate::artery::physics::{Material, stent_profile};
 
     const N: usize = 16;
+
+    type State = Vec<Vector4<f64>>;
     const TOL: f64 = 1e-10;
 
     /// A stented, viscous segment of 16 cells (solver units).
@@ -349,12 +351,7 @@ mod tests {
     /// theta/(1 - theta) |dbar| < tol (theta < 1/2); otherwise the next iterate, where lambda is
     /// doubled (at most 1). Returns the answer (or the error and the last iterate), the cost, and the
     /// rate of the last full step.
-    fn fresh_reference(
-        g: &Grid,
-        mode: Mode,
-        y0: &[Vector4<f64>],
-        tol: f64,
-    ) -> (Result<Vec<Vector4<f64>>, Vec<Vector4<f64>>>, NewtonCount, f64) {
+    fn fresh_reference(g: &Grid, mode: Mode, y0: &[Vector4<f64>], tol: f64) -> (Result<State, State>, NewtonCount, f64) {
         let mut y = y0.to_vec();
         let mut count = NewtonCount::default();
         let mut rate = f64::NAN;
