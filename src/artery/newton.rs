@@ -342,65 +342,136 @@ mod tests {
         max_diff(y, &root)
     }
 
-    /// The solver's decisions with a fresh Jacobian at every iterate (`reuse` false), written out
-    /// from the module doc with the plain assembly and solve. At y: the correction d (fresh), the
-    /// answer y + d if |d| < tol. Else trials y + lambda d (lambda = 1 first) and their simplified
-    /// corrections dbar with the same Jacobian, theta = |dbar|/|d| (infinite where the trial's
-    /// residual fails); a trial is accepted if theta <= 1 - lambda/4, else lambda is halved, and the
-    /// solve fails below 1/64. An accepted full step is the answer plus dbar if |dbar| < tol or
-    /// theta/(1 - theta) |dbar| < tol (theta < 1/2); otherwise the next iterate, where lambda is
-    /// doubled (at most 1). Returns the answer (or the error and the last iterate), the cost, and the
-    /// rate of the last full step.
-    fn fresh_reference(g: &Grid, mode: Mode, y0: &[Vector4<f64>], tol: f64) -> (Result<State, State>, NewtonCount, f64) {
-        let mut y = y0.to_vec();
-        let mut count = NewtonCount::default();
-        let mut rate = f64::NAN;
-        let mut lambda: f64 = 1.0;
-        loop {
+    /// The factors a reference solve starts from, and its cost so far.
+    struct Kept {
+        sys: Option<BlockTridiag>,
+        count: NewtonCount,
+    }
+
+    impl Kept {
+        /// The correction at y with the kept factors, or with fresh ones (refresh, or none kept);
+        /// None where the residual, the factorisation or the solve fails.
+        fn correction(&mut self, g: &Grid, mode: Mode, y: &[Vector4<f64>], refresh: bool) -> Option<(State, f64)> {
+            self.count.evals += 1;
             let mut sys = BlockTridiag::new(y.len());
-            discrete::assemble(g, mode, &y, &mut sys, &mut Vec::new(), true).unwrap();
-            assert!(sys.factor());
-            let mut d = sys.rhs.clone();
-            assert!(sys.solve_factored(&mut d));
-            count.evals += 1;
-            count.factorisations += 1;
+            let d = if refresh || self.sys.is_none() {
+                self.sys = None;
+                discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), true).ok()?;
+                if !sys.factor() {
+                    return None;
+                }
+                self.count.factorisations += 1;
+                let mut d = sys.rhs.clone();
+                let ok = sys.solve_factored(&mut d);
+                self.sys = Some(sys);
+                ok.then_some(d)?
+            } else {
+                discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), false).ok()?;
+                let mut d = sys.rhs;
+                self.sys.as_ref().unwrap().solve_factored(&mut d).then_some(d)?
+            };
             let nd = max_norm(&d);
-            if nd < tol {
-                add(&mut y, &d);
-                return (Ok(y), count, rate);
+            Some((d, nd))
+        }
+    }
+
+    /// The solver's decisions written out from the module doc, with the plain assembly and solve,
+    /// from the factors and rate `w` keeps. At y: the correction d, with fresh factors if `reuse` is
+    /// false; the answer y + d if |d| < tol, or, with kept factors, if the kept rate theta says
+    /// theta/(1 - theta) |d| < tol. Else trials y + lambda d (lambda = 1 first) and their simplified
+    /// corrections dbar with the same factors, theta = |dbar|/|d| (infinite where the trial's residual
+    /// fails), kept as the rate at full steps. A trial is accepted if theta <= 1 - lambda/4;
+    /// otherwise the factors are refreshed at y if they were not fresh, else lambda is halved, and
+    /// the solve fails below 1/64. An accepted full step is the answer plus dbar if |dbar| < tol or
+    /// theta/(1 - theta) |dbar| < tol (theta < 1/2). Else dbar is the next correction, unless theta
+    /// exceeds REFRESH_RATE, the step was damped or `reuse` is false: then a fresh correction, the
+    /// answer if below tol. Lambda is doubled (at most 1) after an accepted step. Returns the answer
+    /// (or the error and the last accepted iterate), the cost, and the kept rate.
+    fn reference(
+        g: &Grid,
+        mode: Mode,
+        y0: &[Vector4<f64>],
+        opt: &NewtonOptions,
+        w: &NewtonWork,
+    ) -> (Result<State, State>, NewtonCount, f64) {
+        let NewtonOptions { max_evals, tol, reuse } = *opt;
+        let mut k = Kept { sys: w.factored.then(|| w.sys.clone()), count: NewtonCount::default() };
+        let mut rate = w.theta;
+        let mut y = y0.to_vec();
+        let mut fresh = k.sys.is_none() || !reuse;
+        let Some((mut d, mut nd)) = k.correction(g, mode, &y, !reuse) else { return (Err(y), k.count, rate) };
+        let eta = |theta: f64| theta / (1.0 - theta);
+        if nd < tol || (!fresh && rate < 0.5 && eta(rate) * nd < tol) {
+            add(&mut y, &d);
+            return (Ok(y), k.count, rate);
+        }
+        let mut lambda: f64 = 1.0;
+        while k.count.evals < max_evals {
+            let trial: State = y.iter().zip(&d).map(|(yi, di)| yi + di * lambda).collect();
+            let simplified = k.correction(g, mode, &trial, false);
+            let theta = simplified.as_ref().map_or(f64::INFINITY, |(_, nb)| nb / nd);
+            if lambda == 1.0 && theta.is_finite() {
+                rate = theta.min(1.0);
             }
-            loop {
-                let trial: Vec<Vector4<f64>> = y.iter().zip(&d).map(|(yi, di)| yi + di * lambda).collect();
-                let mut res = BlockTridiag::new(y.len());
-                count.evals += 1;
-                let (dbar, theta) = match discrete::assemble(g, mode, &trial, &mut res, &mut Vec::new(), false) {
-                    Ok(()) => {
-                        let mut dbar = res.rhs.clone();
-                        let ok = sys.solve_factored(&mut dbar);
-                        let theta = if ok { max_norm(&dbar) / nd } else { f64::INFINITY };
-                        (dbar, theta)
-                    }
-                    Err(_) => (Vec::new(), f64::INFINITY),
-                };
-                if lambda == 1.0 && theta.is_finite() {
-                    rate = theta.min(1.0);
+            if theta <= 1.0 - lambda / 4.0 {
+                let (dbar, nbar) = simplified.unwrap();
+                y = trial;
+                if lambda == 1.0 && (nbar < tol || (theta < 0.5 && eta(theta) * nbar < tol)) {
+                    add(&mut y, &dbar);
+                    return (Ok(y), k.count, rate);
                 }
-                if theta <= 1.0 - lambda / 4.0 {
-                    y = trial;
-                    let nbar = max_norm(&dbar);
-                    if lambda == 1.0 && (nbar < tol || (theta < 0.5 && theta / (1.0 - theta) * nbar < tol)) {
-                        add(&mut y, &dbar);
-                        return (Ok(y), count, rate);
-                    }
-                    lambda = (2.0 * lambda).min(1.0);
-                    break;
+                if theta > REFRESH_RATE || lambda < 1.0 || !reuse {
+                    let Some(c) = k.correction(g, mode, &y, true) else { return (Err(y), k.count, rate) };
+                    (d, nd, fresh) = (c.0, c.1, true);
+                } else {
+                    (d, nd, fresh) = (dbar, nbar, false);
                 }
+                if nd < tol {
+                    add(&mut y, &d);
+                    return (Ok(y), k.count, rate);
+                }
+                lambda = (2.0 * lambda).min(1.0);
+            } else if !fresh {
+                let Some(c) = k.correction(g, mode, &y, true) else { return (Err(y), k.count, rate) };
+                (d, nd, fresh) = (c.0, c.1, true);
+            } else {
                 lambda /= 2.0;
                 if lambda < 1.0 / 64.0 {
-                    return (Err(y), count, rate);
+                    return (Err(y), k.count, rate);
                 }
             }
         }
+        (Err(y), k.count, rate)
+    }
+
+    /// The solve of `w` against the reference from the same factors and rate: the same cost, the
+    /// same answer (to round-off) or the same failure and last iterate, and the same kept rate.
+    fn check_against_reference(
+        g: &Grid,
+        mode: Mode,
+        start: &[Vector4<f64>],
+        opt: &NewtonOptions,
+        w: &mut NewtonWork,
+        what: &str,
+    ) -> NewtonCount {
+        let (expected, cost, rate) = reference(g, mode, start, opt, w);
+        let mut y = start.to_vec();
+        let got = w.solve(g, mode, &mut y, opt);
+        let count = match (&got, &expected) {
+            (Ok(c), Ok(e)) => {
+                assert!(max_diff(&y, e) <= 1e-14, "{what}: answers differ by {:e}", max_diff(&y, e));
+                *c
+            }
+            (Err(f), Err(e)) => {
+                assert_eq!(&y, e, "{what}: the last iterate");
+                assert!(!w.factored, "{what}: a failure drops the factors");
+                f.count
+            }
+            _ => panic!("{what}: the solver gives {:?}, the reference {}", got.as_ref().map_err(|f| &f.message), expected.is_ok()),
+        };
+        assert_eq!(count, cost, "{what}");
+        assert_eq!(w.theta, rate, "{what}: the kept rate");
+        count
     }
 
     /// The answer is a root to the tolerance, from far and from near, with fresh and with kept
@@ -435,50 +506,105 @@ mod tests {
         eprintln!("largest error of an answer: {worst:.2} tol");
     }
 
-    /// Without reuse every correction is fresh: the solver makes the decisions of
-    /// [`fresh_reference`], with the same answer (to round-off) and the same cost, from far and from
-    /// near, with and without damping, and also after a solve that left factors behind (which a
-    /// solve without reuse must not use). Where no step is damped it costs no more factorisations
-    /// than plain Newton has corrections above the tolerance.
+    /// The solver makes the documented decisions of [`reference`], without and with reuse, from
+    /// far (`previous`) and from near (the answer of a step with 1 % more pressure), with fresh
+    /// factors and with the factors and rate that step left behind (which a solve without reuse
+    /// must not use), with and without damping (the damped cases include accepted damped steps
+    /// that contract faster than REFRESH_RATE), to the failure where no step down to lambda = 1/64
+    /// is acceptable, and where max_evals stops it.
     #[test]
-    fn without_reuse_the_solver_makes_the_documented_decisions() {
+    fn the_solver_makes_the_documented_decisions() {
         let g = grid();
         let prev = previous(&g);
-        let mut damped = 0;
-        for (h, p_u) in UNDAMPED.into_iter().chain(DAMPED) {
+        let (mut damped, mut kept_only) = (0, 0);
+        for (h, p_u) in UNDAMPED.into_iter().chain(DAMPED).chain([(30.0, 2.0), (100.0, 0.0), HOPELESS]) {
             let st = Step::new(&prev, h, p_u);
             // a solve that leaves factors behind, and its answer: the near start of the next solve
             let mut used = NewtonWork::new(N + 1);
             let mut near = prev.clone();
-            used.solve(&g, Step::new(&prev, h, 1.01 * p_u).mode(), &mut near, &opts(TOL, true)).unwrap();
-            assert!(used.factored);
+            let near_ok = used.solve(&g, Step::new(&prev, h, 1.01 * p_u).mode(), &mut near, &opts(TOL, true)).is_ok();
+            assert_eq!(near_ok, (h, p_u) != HOPELESS);
             for start in [&prev, &near] {
-                for mut w in [NewtonWork::new(N + 1), used.clone()] {
-                    let (expected, cost, rate) = fresh_reference(&g, st.mode(), start, TOL);
-                    let expected = expected.unwrap();
-                    let mut ys = start.clone();
-                    let c = w.solve(&g, st.mode(), &mut ys, &opts(TOL, false)).unwrap();
-                    assert_eq!(c, cost, "h {h}, p_u {p_u}");
-                    assert!(max_diff(&ys, &expected) <= 1e-14, "h {h}, p_u {p_u}: {:e}", max_diff(&ys, &expected));
-                    if rate.is_finite() {
-                        assert_eq!(w.theta, rate, "h {h}, p_u {p_u}: the kept rate is the last full step's");
-                    }
-                    if c.evals as u64 > 2 * c.factorisations {
-                        damped += 1;
-                    } else if let Ok((_, plain)) = plain_newton(&g, st.mode(), start, TOL) {
-                        assert!(c.factorisations as usize <= plain, "h {h}, p_u {p_u}: {c:?}, plain Newton {plain}");
+                for w in [NewtonWork::new(N + 1), used.clone()] {
+                    for reuse in [false, true] {
+                        for max_evals in [60, 6] {
+                            let what = format!("h {h}, p_u {p_u}, reuse {reuse}, factored {}, max_evals {max_evals}", w.factored);
+                            let opt = NewtonOptions { max_evals, tol: TOL, reuse };
+                            let c = check_against_reference(&g, st.mode(), start, &opt, &mut w.clone(), &what);
+                            damped += usize::from(c.evals as u64 > 2 * c.factorisations + 1);
+                            kept_only += usize::from(c.factorisations == 0);
+                        }
                     }
                 }
             }
         }
-        assert!(damped >= 2 * DAMPED.len(), "{damped} damped solves");
-        // the failure: the reference's cost and its last iterate
-        let st = Step::new(&prev, HOPELESS.0, HOPELESS.1);
-        let (expected, cost, _) = fresh_reference(&g, st.mode(), &prev, TOL);
-        let mut y = prev.clone();
-        let f = NewtonWork::new(N + 1).solve(&g, st.mode(), &mut y, &opts(TOL, false)).unwrap_err();
-        assert_eq!(f.count, cost);
-        assert_eq!(y, expected.unwrap_err());
+        eprintln!("{damped} solves with rejected trials, {kept_only} with kept factors only");
+        assert!(damped >= 20 && kept_only >= 20, "{damped} damped solves, {kept_only} with kept factors only");
+    }
+
+    /// Without reuse, where no step is damped, the solver costs no more factorisations than plain
+    /// Newton has corrections above the tolerance (it adds a simplified correction to each).
+    #[test]
+    fn without_reuse_the_cost_is_at_most_plain_newtons() {
+        let g = grid();
+        let prev = previous(&g);
+        for (h, p_u) in UNDAMPED {
+            let st = Step::new(&prev, h, p_u);
+            let mut y = prev.clone();
+            let c = NewtonWork::new(N + 1).solve(&g, st.mode(), &mut y, &opts(TOL, false)).unwrap();
+            let (_, plain) = plain_newton(&g, st.mode(), &prev, TOL).unwrap();
+            assert!(c.evals as u64 <= 2 * c.factorisations, "h {h}, p_u {p_u}: {c:?}");
+            assert!(c.factorisations as usize <= plain, "h {h}, p_u {p_u}: {c:?}, plain Newton {plain}");
+        }
+    }
+
+    /// The convergence test of a full step at the scale of the first one, whose contraction theta
+    /// is not small (0.35-0.67 from `previous`, where the stopping rules differ): with tol between
+    /// |dbar| and |d|, the step is the answer when |dbar| < tol, whatever the rate; with theta < 1/2
+    /// and tol just above or below theta/(1 - theta) |dbar|, the remaining-error estimate decides.
+    #[test]
+    fn a_full_step_stops_on_its_correction_or_on_the_rate_estimate() {
+        let g = grid();
+        let prev = previous(&g);
+        for (h, p_u) in [(3.0, 0.7), (10.0, -0.3), (10.0, -0.2), (3.0, 0.5)] {
+            let st = Step::new(&prev, h, p_u);
+            let d = newton_correction(&g, st.mode(), &prev).unwrap();
+            let trial: State = prev.iter().zip(&d).map(|(a, b)| a + b).collect();
+            // the simplified correction at the trial, with the Jacobian at prev
+            let mut sys = BlockTridiag::new(N + 1);
+            discrete::assemble(&g, st.mode(), &prev, &mut sys, &mut Vec::new(), true).unwrap();
+            assert!(sys.factor());
+            let mut res = BlockTridiag::new(N + 1);
+            discrete::assemble(&g, st.mode(), &trial, &mut res, &mut Vec::new(), false).unwrap();
+            let mut dbar = res.rhs.clone();
+            assert!(sys.solve_factored(&mut dbar));
+            let (nd, nbar) = (max_norm(&d), max_norm(&dbar));
+            let theta = nbar / nd;
+            assert!(theta > 0.3 && theta < 0.75, "h {h}, p_u {p_u}: theta {theta}");
+            let eta = theta / (1.0 - theta);
+            // (tolerance, the first full step is the answer)
+            let cases = if theta >= 0.5 {
+                vec![((nd * nbar).sqrt(), true), (0.99 * nbar, false)]
+            } else {
+                vec![(1.01 * eta * nbar, true), (0.99 * eta * nbar, false), (0.5 * (theta + eta) * nbar, false)]
+            };
+            for (tol, stops) in cases {
+                let mut y = prev.clone();
+                let c = NewtonWork::new(N + 1).solve(&g, st.mode(), &mut y, &opts(tol, false)).unwrap();
+                let (expected, cost, _) = reference(&g, st.mode(), &prev, &opts(tol, false), &NewtonWork::new(N + 1));
+                assert_eq!(c, cost, "h {h}, p_u {p_u}, tol {tol:e}");
+                assert!(max_diff(&y, &expected.unwrap()) <= 1e-14);
+                assert_eq!(
+                    c == NewtonCount { evals: 2, factorisations: 1 },
+                    stops,
+                    "h {h}, p_u {p_u}, theta {theta:.3}, tol {tol:e}: {c:?}"
+                );
+                if stops {
+                    let answer: State = trial.iter().zip(&dbar).map(|(a, b)| a + b).collect();
+                    assert!(max_diff(&y, &answer) <= 1e-14);
+                }
+            }
+        }
     }
 
     /// The first correction with the kept factors is accepted when the kept rate theta says the
