@@ -354,21 +354,24 @@ mod tests {
         fn correction(&mut self, g: &Grid, mode: Mode, y: &[Vector4<f64>], refresh: bool) -> Option<(State, f64)> {
             self.count.evals += 1;
             let mut sys = BlockTridiag::new(y.len());
-            let d = if refresh || self.sys.is_none() {
-                self.sys = None;
-                discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), true).ok()?;
-                if !sys.factor() {
-                    return None;
+            let d = match self.sys.as_ref().filter(|_| !refresh) {
+                Some(kept) => {
+                    discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), false).ok()?;
+                    let mut d = sys.rhs;
+                    kept.solve_factored(&mut d).then_some(d)?
                 }
-                self.count.factorisations += 1;
-                let mut d = sys.rhs.clone();
-                let ok = sys.solve_factored(&mut d);
-                self.sys = Some(sys);
-                ok.then_some(d)?
-            } else {
-                discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), false).ok()?;
-                let mut d = sys.rhs;
-                self.sys.as_ref().unwrap().solve_factored(&mut d).then_some(d)?
+                None => {
+                    self.sys = None;
+                    discrete::assemble(g, mode, y, &mut sys, &mut Vec::new(), true).ok()?;
+                    if !sys.factor() {
+                        return None;
+                    }
+                    self.count.factorisations += 1;
+                    let mut d = sys.rhs.clone();
+                    let ok = sys.solve_factored(&mut d);
+                    self.sys = Some(sys);
+                    ok.then_some(d)?
+                }
             };
             let nd = max_norm(&d);
             Some((d, nd))
