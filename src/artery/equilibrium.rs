@@ -201,3 +201,125 @@ impl Artery {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The static states checked against the discrete steady equations themselves (their residual,
+    //! assembled by `discrete`, not by the code under test), and against what a steady state must
+    //! carry: a uniform flux Q_d, the inlet's total pressure p_u, the wall's ends.
+    use super::*;
+    use crate::artery::numerics::BlockTridiag;
+    use crate::artery::{ArteryParams, OutletCondition, WallLaw};
+    use crate::units::MMHG;
+
+    const P_U: f64 = 95.0 * MMHG;
+    const Q_D: f64 = 1e-4;
+
+    fn params() -> ArteryParams {
+        ArteryParams { n_cells: 32, ..Default::default() }
+    }
+
+    fn stented(l_star_ratio: f64) -> ArteryParams {
+        let p = params();
+        ArteryParams { c_s: 3.0 * p.c0, l_star: p.length / l_star_ratio, ..p }
+    }
+
+    /// The max-norm of the steady residual F(y) of the segment's state (solver units).
+    fn steady_residual(a: &Artery, p_u: f64, q_d: f64) -> f64 {
+        let w = a.work.as_ref().unwrap();
+        let mut sys = BlockTridiag::new(w.y.len());
+        let mode = Mode::Steady { p_u: p_u / a.scales.pressure, q_d: q_d / a.scales.flow };
+        discrete::assemble(&w.grid, mode, &w.y, &mut sys, &mut Vec::new(), false).unwrap();
+        sys.rhs.iter().map(|r| r.abs().max()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn static_states_are_roots_of_the_steady_equations() {
+        let cases = [
+            ("unstented, inviscid (the uniform Laplace state)", params()),
+            ("unstented, inviscid, prestretched L/L* = 1.2", ArteryParams { l_star: 0.08 / 1.2, ..params() }),
+            ("unstented, viscous (Newton from the uniform state)", ArteryParams { mu: 3.5e-3, ..params() }),
+            ("stented, L* = L (continuation in pressure)", stented(1.0)),
+            ("stented, L/L* = 1.2 (continuation in prestretch, then pressure)", stented(1.2)),
+            ("stented, viscous", ArteryParams { mu: 3.5e-3, ..stented(1.2) }),
+            ("tube law, inviscid (uniform)", ArteryParams { wall_law: WallLaw::Tube, ..params() }),
+            ("tube law, viscous", ArteryParams { wall_law: WallLaw::Tube, mu: 3.5e-3, ..params() }),
+        ];
+        for (what, prm) in cases {
+            let mut a = Artery::new(prm.clone()).unwrap();
+            a.equilibrate(P_U, Q_D).unwrap_or_else(|e| panic!("{what}: {e}"));
+            let res = steady_residual(&a, P_U, Q_D);
+            eprintln!("{what}: steady residual {res:e}");
+            assert!(res < 1e-9, "{what}: steady residual {res:e}");
+            let n = prm.n_cells;
+            for i in 0..=n {
+                let q = PI * a.r[i] * a.r[i] * a.u[i];
+                assert!((q - Q_D).abs() <= 1e-9 * Q_D, "{what}: flux {q:e} at node {i}");
+            }
+            assert!((a.q_u - Q_D).abs() <= 1e-9 * Q_D, "{what}: Q_u {}", a.q_u);
+            let head = 0.5 * prm.rho * a.u[0] * a.u[0];
+            assert!((a.p[0] + head - P_U).abs() <= 1e-9 * P_U, "{what}: total inlet pressure {}", a.p[0] + head);
+            assert_eq!(a.s[0], 0.0, "{what}");
+            assert!((a.s[n] - prm.wall_length()).abs() <= 1e-12 * prm.wall_length(), "{what}: S(L) = {}", a.s[n]);
+        }
+    }
+
+    /// The outlet Windkessel starts in its steady state for the through-flow: its capacitor at
+    /// p_c = p_n - R1 Q_d, so that R1 carries Q_d (and with R2 = 0 the capacitor sits at p_out).
+    #[test]
+    fn the_outlet_windkessel_starts_with_r1_carrying_the_through_flow() {
+        let wk =
+            |r2: f64| ArteryParams { outlet: OutletCondition::Windkessel, wk_r1: 2e7, wk_c: 1e-8, wk_r2: r2, wk_p_out: 700.0, ..params() };
+        let mut a = Artery::new(wk(1.5e8)).unwrap();
+        a.equilibrate(P_U, Q_D).unwrap();
+        let pn = a.p[32];
+        assert!(((pn - a.wk_pc[0]) / 2e7 - Q_D).abs() <= 1e-12 * Q_D, "R1 carries {:e}", (pn - a.wk_pc[0]) / 2e7);
+        assert_eq!(a.wk_pc[0], a.wk_pc[1]);
+        assert_eq!(a.q_out, Q_D);
+        let mut a = Artery::new(wk(0.0)).unwrap();
+        a.equilibrate(P_U, Q_D).unwrap();
+        assert_eq!(a.wk_pc, [700.0, 700.0]);
+    }
+
+    /// A failed equilibrate names the problem and leaves the segment as it was: the next steps are
+    /// those of a segment that never saw the call (to 1e-12: the failed solves leave other kept
+    /// factors and rates behind, which change the next Newton iterates within the tolerance).
+    #[test]
+    fn a_failed_equilibrate_leaves_the_segment_as_it_was() {
+        for (what, prm, bad, expected) in [
+            ("stented", stented(1.2), -3e4, "static continuation stalled at pressure"),
+            ("unstented", params(), -3e4, "the wall collapses"),
+            ("tube law", ArteryParams { wall_law: WallLaw::Tube, ..params() }, -1e6, "the tube collapses"),
+        ] {
+            let mut a = Artery::new(prm.clone()).unwrap();
+            a.equilibrate(P_U, Q_D).unwrap();
+            let mut twin = a.clone();
+            let e = a.equilibrate(bad, Q_D).unwrap_err().to_string();
+            assert!(e.contains(&format!("equilibrate(p_u = {bad} Pa")) && e.contains(expected), "{what}: {e}");
+            for k in 1..=5 {
+                let p_u = P_U + 500.0 * k as f64;
+                a.advance(1e-3, p_u, Q_D).unwrap();
+                twin.advance(1e-3, p_u, Q_D).unwrap();
+            }
+            let d = a.p.iter().zip(&twin.p).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(d <= 1e-12 * P_U, "{what}: pressures differ by {d:e} Pa after the failed call");
+            let d = a.s.iter().zip(&twin.s).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(d <= 1e-12 * prm.length, "{what}: S differs by {d:e} m");
+        }
+    }
+
+    /// The continuation's prestretch phase is what makes a stiff, sharp stent under a strong
+    /// prestretch reachable: c_s = 10 c0, sigma = 2 mm, L/L* = 2, twice the mean pressure, n = 200.
+    /// Started at the full prestretch (pressure continuation only), Newton fails at the first
+    /// pressure step (measured: "stalled at pressure = 0.000000"); with it, the state is a root.
+    #[test]
+    fn the_prestretch_continuation_reaches_a_strongly_prestretched_stent() {
+        let p = ArteryParams { n_cells: 200, sigma: 0.002, ..params() };
+        let prm = ArteryParams { c_s: 10.0 * p.c0, l_star: p.length / 2.0, ..p };
+        let mut a = Artery::new(prm).unwrap();
+        a.equilibrate(2.0 * P_U, Q_D).unwrap();
+        let res = steady_residual(&a, 2.0 * P_U, Q_D);
+        assert!(res < 1e-9, "steady residual {res:e}");
+        assert!((a.s[200] - 0.04).abs() <= 1e-12, "S(L) = {}", a.s[200]);
+    }
+}
