@@ -12,6 +12,23 @@ use super::{Artery, ArteryError, Work, check_input, physics};
 const VISCOUS: NewtonOptions = NewtonOptions { max_evals: 30, tol: 1e-11, reuse: false };
 const CONTINUATION: NewtonOptions = NewtonOptions { max_evals: 25, tol: 1e-11, reuse: false };
 
+/// The continuation's step (a fraction of the way to the target): 1/8 at first, at most 1/4.
+const FIRST_CONTINUATION_STEP: f64 = 0.125;
+const MAX_CONTINUATION_STEP: f64 = 0.25;
+/// The continuation stalls when its step falls below this.
+const MIN_CONTINUATION_STEP: f64 = 1e-5;
+
+/// The continuation's next step after a solve: grown by 1.5 (up to [`MAX_CONTINUATION_STEP`]) after
+/// an easy one (`Some(evals)`, at most 5 residual evaluations), kept after a harder one, halved
+/// after a failure (`None`).
+fn continuation_step(ds: f64, evals: Option<usize>) -> f64 {
+    match evals {
+        Some(e) if e <= 5 => (ds * 1.5).min(MAX_CONTINUATION_STEP),
+        Some(_) => ds,
+        None => ds * 0.5,
+    }
+}
+
 impl Artery {
     /// Static equilibrium for the inputs `p_u` (Pa) and `q_d` (m^3/s), the paper's initialisation.
     /// Unstented inviscid wall: the uniform Laplace radius for p_u (scalar root of R p = T2 with
@@ -159,7 +176,7 @@ impl Artery {
                 continue;
             }
             let mut s: f64 = 0.0;
-            let mut ds: f64 = 0.125;
+            let mut ds = FIRST_CONTINUATION_STEP;
             while s < 1.0 {
                 let s_new = (s + ds).min(1.0);
                 let (pp, qq) = if phase == 0 { (0.0, 0.0) } else { (s_new * pt, s_new * qt) };
@@ -178,14 +195,12 @@ impl Artery {
                         self.stats.record_static_newton(&c);
                         work.y = y;
                         s = s_new;
-                        if c.evals <= 5 {
-                            ds = (ds * 1.5).min(0.25);
-                        }
+                        ds = continuation_step(ds, Some(c.evals));
                     }
                     Err(f) => {
                         self.stats.record_static_newton(&f.count);
-                        ds *= 0.5;
-                        if ds < 1e-5 {
+                        ds = continuation_step(ds, None);
+                        if ds < MIN_CONTINUATION_STEP {
                             return Err(format!(
                                 "static continuation stalled at {} = {:.6} of the target: {}",
                                 if phase == 0 { "prestretch" } else { "pressure" },
@@ -321,5 +336,52 @@ mod tests {
         let res = steady_residual(&a, 2.0 * P_U, Q_D);
         assert!(res < 1e-9, "steady residual {res:e}");
         assert!((a.s[200] - 0.04).abs() <= 1e-12, "S(L) = {}", a.s[200]);
+    }
+
+    /// A viscous through-flow whose Newton solve from the uniform state fails falls back to the
+    /// continuation, and the statistics count the failed attempt's factorisations (mu = 0.35 Pa s,
+    /// 1 l/s: the viscous pressure drop leaves no steady state, so the continuation fails too).
+    /// The expected counts are those of the two solves made here one by one.
+    #[test]
+    fn a_failed_viscous_solve_falls_back_to_the_continuation_and_is_counted() {
+        let prm = ArteryParams { mu: 0.35, ..params() };
+        let (p_u, q_d) = (P_U, 1e-3);
+        let mut a = Artery::new(prm.clone()).unwrap();
+        let e = a.equilibrate(p_u, q_d).unwrap_err().to_string();
+        assert!(e.contains("static continuation stalled at pressure"), "{e}");
+        // the Newton solve from the uniform state, alone
+        let mut b = Artery::new(prm.clone()).unwrap();
+        let mut work = b.take_work();
+        b.uniform_state(&mut work, p_u, q_d).unwrap();
+        let mode = Mode::Steady { p_u: p_u / b.scales.pressure, q_d: q_d / b.scales.flow };
+        let mut y = work.y.clone();
+        let viscous = work.newton.solve(&work.grid, mode, &mut y, &VISCOUS).unwrap_err().count;
+        assert!(viscous.factorisations >= 1);
+        // the continuation, alone
+        let mut c = Artery::new(prm).unwrap();
+        let mut work = c.take_work();
+        assert!(c.continuation(&mut work, p_u, q_d).is_err());
+        assert_eq!(a.stats.jacobians, viscous.factorisations + c.stats.jacobians);
+        assert_eq!(a.stats.static_iterations, c.stats.static_iterations, "the failed attempt counts its factorisations only");
+    }
+
+    /// The continuation's step rule, exactly: grown by 1.5 after a solve of at most 5 evaluations
+    /// (up to 1/4), kept after a harder one, halved after a failure; the continuation stalls below
+    /// 1e-5, which 1/8 reaches after 14 halvings.
+    #[test]
+    fn the_continuation_step_grows_after_easy_solves_and_halves_after_failures() {
+        assert_eq!(continuation_step(0.125, Some(5)), 0.1875);
+        assert_eq!(continuation_step(0.125, Some(1)), 0.1875);
+        assert_eq!(continuation_step(0.125, Some(6)), 0.125);
+        assert_eq!(continuation_step(0.2, Some(4)), 0.25);
+        assert_eq!(continuation_step(0.25, Some(2)), 0.25);
+        assert_eq!(continuation_step(0.125, None), 0.0625);
+        let mut ds = FIRST_CONTINUATION_STEP;
+        let mut halvings = 0;
+        while ds >= MIN_CONTINUATION_STEP {
+            ds = continuation_step(ds, None);
+            halvings += 1;
+        }
+        assert_eq!(halvings, 14);
     }
 }
