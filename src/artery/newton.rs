@@ -6,10 +6,14 @@
 //! d' = -J^{-1} F(y + lambda d) with the same factors. The trial is accepted if the natural
 //! monotonicity test |d'| <= (1 - lambda/4) |d| holds; otherwise the Jacobian is refreshed at y (if
 //! it was not fresh) or lambda is halved (down to 1/64). After acceptance, d' is the next correction
-//! (no new residual needed) unless the contraction rate |d'|/|d| exceeds [`REFRESH_RATE`] (or
-//! [`NewtonOptions::reuse`] is false), in which case the Jacobian is refreshed. Converged when, with
+//! (no new residual needed) unless the contraction rate |d'|/|d| exceeds [`REFRESH_RATE`], the step
+//! was damped, or [`NewtonOptions::reuse`] is false, in which case the Jacobian is refreshed (and
+//! its correction, if below tol, is the answer); lambda is doubled (at most 1). Converged when, with
 //! a full step, |d'| < tol or the estimated remaining error rate/(1-rate) |d'| < tol; d' is then
-//! applied. The count of residual evaluations is what `max_evals` limits.
+//! applied. With kept factors, the first correction d is the answer if |d| < tol or if the rate
+//! kept from the last full step says rate/(1-rate) |d| < tol. The count of residual evaluations is
+//! what `max_evals` limits. The tolerance bounds an estimate: measured in the unit tests, the answer
+//! lies within 5.8 tol of the root (from starts 0.25-0.4 away, n = 16).
 
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
