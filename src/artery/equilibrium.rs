@@ -108,14 +108,16 @@ impl Artery {
         if let discrete::Wall::Tube { k, rd, pd } = work.grid.wall {
             // the tube law p = pd + k (R - rd): R = rd + (p - pd)/k, p = p_u - u^2/2 (fixed point)
             let pt = p_u / sc.pressure;
-            let mut r = rd + (pt - pd) / k;
+            // R for the flow velocity u (the start: u = 0)
+            let radius = |u: f64| rd + (pt - discrete::inlet_head(u).0 - pd) / k;
+            let mut r = radius(0.0);
             let mut u = 0.0;
             for _ in 0..100 {
                 if !(r > 0.0) {
                     return Err(format!("the tube collapses: the tube law gives no positive radius at p_u = {p_u} Pa"));
                 }
                 u = q_d / sc.flow / (PI * r * r);
-                let rn = rd + (pt - discrete::inlet_head(u).0 - pd) / k;
+                let rn = radius(u);
                 let done = (rn - r).abs() <= 1e-15 * r;
                 r = rn;
                 if done {
@@ -131,9 +133,9 @@ impl Artery {
         }
         let mat = pr.material();
         let l1 = pr.length / pr.l_star;
-        let mut l2 = physics::laplace_stretch(p_u / sc.pressure, l1, 1.0, &mat)
-            .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
         let pt = p_u / sc.pressure;
+        let mut l2 = physics::laplace_stretch(pt, l1, 1.0, &mat)
+            .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
         let mut u = q_d / sc.flow / (PI * l2 * l2);
         let mut p = pt - discrete::inlet_head(u).0;
         for _ in 0..100 {
@@ -259,6 +261,7 @@ mod tests {
             ("stented, viscous", ArteryParams { mu: 3.5e-3, ..stented(1.2) }),
             ("tube law, inviscid (uniform)", ArteryParams { wall_law: WallLaw::Tube, ..params() }),
             ("tube law, viscous", ArteryParams { wall_law: WallLaw::Tube, mu: 3.5e-3, ..params() }),
+            ("tube law, P_d = 10 kPa", ArteryParams { wall_law: WallLaw::Tube, p_dia: 1e4, ..params() }),
         ];
         for (what, prm) in cases {
             let mut a = Artery::new(prm.clone()).unwrap();
@@ -338,12 +341,24 @@ mod tests {
         assert!((a.s[200] - 0.04).abs() <= 1e-12, "S(L) = {}", a.s[200]);
     }
 
-    /// A viscous through-flow whose Newton solve from the uniform state fails falls back to the
-    /// continuation, and the statistics count the failed attempt's factorisations (mu = 0.35 Pa s,
-    /// 1 l/s: the viscous pressure drop leaves no steady state, so the continuation fails too).
-    /// The expected counts are those of the two solves made here one by one.
+    /// A viscous through-flow of an unstented wall is one Newton solve from the uniform state, and
+    /// costs that solve. Where that solve fails it falls back to the continuation, and the
+    /// statistics count the failed attempt's factorisations (mu = 0.35 Pa s, 1 l/s: the viscous
+    /// pressure drop leaves no steady state, so the continuation fails too). The expected counts are
+    /// those of the solves made here one by one.
     #[test]
     fn a_failed_viscous_solve_falls_back_to_the_continuation_and_is_counted() {
+        // a viscous through-flow that Newton reaches from the uniform state: that solve is the cost
+        let prm = ArteryParams { mu: 3.5e-3, ..params() };
+        let mut a = Artery::new(prm.clone()).unwrap();
+        a.equilibrate(P_U, 5e-4).unwrap();
+        let mut b = Artery::new(prm).unwrap();
+        let mut work = b.take_work();
+        b.uniform_state(&mut work, P_U, 5e-4).unwrap();
+        let mode = Mode::Steady { p_u: P_U / b.scales.pressure, q_d: 5e-4 / b.scales.flow };
+        let direct = work.newton.solve(&work.grid, mode, &mut work.y, &VISCOUS).unwrap();
+        assert_eq!((a.stats.static_iterations, a.stats.jacobians), (direct.evals as u64, direct.factorisations));
+        // one that it does not reach
         let prm = ArteryParams { mu: 0.35, ..params() };
         let (p_u, q_d) = (P_U, 1e-3);
         let mut a = Artery::new(prm.clone()).unwrap();
