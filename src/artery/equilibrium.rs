@@ -136,8 +136,12 @@ impl Artery {
         let pt = p_u / sc.pressure;
         let mut l2 = physics::laplace_stretch(pt, l1, 1.0, &mat)
             .ok_or_else(|| format!("the wall collapses: no positive radius satisfies Laplace's law R p = T2 at p_u = {p_u} Pa"))?;
-        let mut u = q_d / sc.flow / (PI * l2 * l2);
-        let mut p = pt - discrete::inlet_head(u).0;
+        // the flow velocity and static pressure for the stretch l2
+        let flow = |l2: f64| {
+            let u = q_d / sc.flow / (PI * l2 * l2);
+            (u, pt - discrete::inlet_head(u).0)
+        };
+        let (mut u, mut p) = flow(l2);
         for _ in 0..100 {
             let l2n = physics::laplace_stretch(p, l1, 1.0, &mat).ok_or_else(|| {
                 format!(
@@ -147,8 +151,7 @@ impl Artery {
             })?;
             let done = (l2n - l2).abs() <= 1e-15 * l2;
             l2 = l2n;
-            u = q_d / sc.flow / (PI * l2 * l2);
-            p = pt - discrete::inlet_head(u).0;
+            (u, p) = flow(l2);
             if done {
                 break;
             }
