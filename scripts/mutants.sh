@@ -9,8 +9,9 @@
 #   MUTANTS_ARGS="--shard 0/8" bash scripts/mutants.sh FILE
 #                                                  extra cargo-mutants arguments (--shard, --re, ...)
 #   bash scripts/mutants.sh --ci                   the CI subset: a fixed core of the numerics, plus
-#                                                  the mutants in lines of the four files changed
-#                                                  since tests/mutants/base (at most MUTANTS_CAP, 30),
+#                                                  the mutants in the lines of each file of
+#                                                  tests/mutants/base changed since its last full run
+#                                                  (the commit there; at most MUTANTS_CAP, 30, a file),
 #                                                  one job, the dependencies' build kept in
 #                                                  ~/.cache/artery-cosim-mutants between runs
 #
@@ -180,18 +181,12 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
 
 slug() { echo "$1" | sed 's|^src/||; s|\.rs$||; s|/|_|g'; }
 
-if [ $ci -eq 1 ]; then
-    # one job and a target directory kept between CI runs: the dependencies are built once
-    jobs=1
-    export CARGO_TARGET_DIR=${MUTANTS_TARGET_DIR:-$HOME/.cache/artery-cosim-mutants}
-    run ci-core "${CI_CORE_FILES[*]}" --re "$CI_CORE_RE"
-    since=$(cat tests/mutants/base)
-    files=("${FILES_DEFAULT[@]}")
-fi
-
-if [ -n "$since" ]; then
+# run_since REV FILE...: the mutants in the lines of each FILE changed since REV
+run_since() {
+    local since=$1 f diff n extra
+    shift
     git rev-parse --verify --quiet "$since^{commit}" >/dev/null || { echo "mutants.sh: $since is not a commit here" >&2; exit 2; }
-    for f in "${files[@]}"; do
+    for f in "$@"; do
         diff=$scratch/$(slug "$f").diff
         git diff "$since" -- "$f" >"$diff"
         if [ ! -s "$diff" ]; then
@@ -212,6 +207,21 @@ if [ -n "$since" ]; then
             echo "== $f: changed since $since, no mutants in the changed lines (tests or comments)"
         fi
     done
+}
+
+if [ $ci -eq 1 ]; then
+    # one job and a target directory kept between CI runs: the dependencies are built once
+    jobs=1
+    export CARGO_TARGET_DIR=${MUTANTS_TARGET_DIR:-$HOME/.cache/artery-cosim-mutants}
+    run ci-core "${CI_CORE_FILES[*]}" --re "$CI_CORE_RE"
+    # tests/mutants/base: lines "REV FILE...", the commit of each file's last full run
+    while read -r rev rest; do
+        case "$rev" in '' | '#'*) continue ;; esac
+        read -ra base_files <<<"$rest"
+        run_since "$rev" "${base_files[@]}"
+    done <tests/mutants/base
+elif [ -n "$since" ]; then
+    run_since "$since" "${files[@]}"
 else
     for f in "${files[@]}"; do run "$(slug "$f")" "$f"; done
 fi
