@@ -29,6 +29,19 @@ fn continuation_step(ds: f64, evals: Option<usize>) -> f64 {
     }
 }
 
+/// The wall length L* of the prestretch continuation at s in [0, 1], from L (s = 0) to the target.
+fn prestretch_at(l_len: f64, l_target: f64, s: f64) -> f64 {
+    l_len + s * (l_target - l_len)
+}
+
+/// The predictor of a prestretch step: S scaled so that the wall ends at `l_star` (its shape kept).
+fn stretch_axially(y: &mut [Vector4<f64>], l_star: f64) {
+    let end = y[y.len() - 1][3];
+    for yi in y.iter_mut() {
+        yi[3] = yi[3] * l_star / end;
+    }
+}
+
 impl Artery {
     /// Static equilibrium for the inputs `p_u` (Pa) and `q_d` (m^3/s), the paper's initialisation.
     /// Unstented inviscid wall: the uniform Laplace radius for p_u (scalar root of R p = T2 with
@@ -185,14 +198,11 @@ impl Artery {
             while s < 1.0 {
                 let s_new = (s + ds).min(1.0);
                 let (pp, qq) = if phase == 0 { (0.0, 0.0) } else { (s_new * pt, s_new * qt) };
-                work.grid.l_star = if phase == 0 { l_len + s_new * (l_target - l_len) } else { l_target };
+                work.grid.l_star = if phase == 0 { prestretch_at(l_len, l_target, s_new) } else { l_target };
                 let mode = Mode::Steady { p_u: pp, q_d: qq };
                 let mut y = work.y.clone();
                 if phase == 0 {
-                    let (ls, end) = (work.grid.l_star, work.y[n][3]);
-                    for (yi, wi) in y.iter_mut().zip(&work.y) {
-                        yi[3] = wi[3] * ls / end;
-                    }
+                    stretch_axially(&mut y, work.grid.l_star);
                 }
                 y[0][1] = pp;
                 match work.newton.solve(&work.grid, mode, &mut y, &CONTINUATION) {
@@ -401,5 +411,48 @@ mod tests {
             halvings += 1;
         }
         assert_eq!(halvings, 14);
+    }
+
+    /// A continuation step that Newton cannot take is halved and retried: c_s = 10 c0, sigma = 2 mm,
+    /// L/L* = 1.2, twice the mean pressure, n = 100 (measured: the step from 3/4 of the pressure
+    /// fails three times, at 1/8, 1/16 and 1/32), and the state reached is a root.
+    #[test]
+    fn a_failed_continuation_step_is_halved_and_retried() {
+        let p = ArteryParams { n_cells: 100, sigma: 0.002, ..params() };
+        let prm = ArteryParams { c_s: 10.0 * p.c0, l_star: p.length / 1.2, ..p };
+        let mut a = Artery::new(prm).unwrap();
+        a.equilibrate(2.0 * P_U, Q_D).unwrap();
+        let res = steady_residual(&a, 2.0 * P_U, Q_D);
+        assert!(res < 1e-9, "steady residual {res:e}");
+    }
+
+    /// The prestretch continuation's path and predictor: L* goes linearly from L to the target, and
+    /// each step starts from the last state with S scaled to the new L* (the rest kept).
+    #[test]
+    fn the_prestretch_path_is_linear_and_its_predictor_scales_s() {
+        assert_eq!(prestretch_at(10.0, 8.0, 0.0), 10.0);
+        assert_eq!(prestretch_at(10.0, 8.0, 0.25), 9.5);
+        assert_eq!(prestretch_at(10.0, 8.0, 1.0), 8.0);
+        let mut y: Vec<Vector4<f64>> = (0..=4).map(|i| Vector4::new(0.1 * i as f64, 2.0, 1.1, 2.5 * i as f64)).collect();
+        let before = y.clone();
+        stretch_axially(&mut y, 8.0);
+        for (a, b) in y.iter().zip(&before) {
+            assert_eq!((a[0], a[1], a[2]), (b[0], b[1], b[2]));
+            assert!((a[3] - b[3] * 0.8).abs() <= 1e-15 * b[3].max(1.0), "{} vs {}", a[3], b[3] * 0.8);
+        }
+        assert_eq!(y[4][3], 8.0);
+    }
+
+    /// With the predictor, the prestretch phase of an unstented wall (L/L* = 1.2, at p = 0, by the
+    /// continuation itself) is easy: every solve in at most 5 evaluations, so the step grows each
+    /// time (1/8, 3/16, 1/4, 1/4, the rest: 5 steps), and the pressure phase at p = 0 is 5 steps of
+    /// one evaluation: at most 30 in all (measured 25; 31 without the predictor).
+    #[test]
+    fn the_prestretch_phase_of_a_uniform_wall_takes_easy_steps() {
+        let mut a = Artery::new(ArteryParams { l_star: 0.08 / 1.2, ..params() }).unwrap();
+        let mut work = a.take_work();
+        a.continuation(&mut work, 0.0, 0.0).unwrap();
+        assert!(a.stats.static_iterations <= 30, "{} residual evaluations", a.stats.static_iterations);
+        assert!((work.y[32][3] - 0.08 / 1.2 / a.scales.length).abs() <= 1e-12);
     }
 }
