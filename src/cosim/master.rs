@@ -1400,4 +1400,34 @@ mod tests {
         );
         assert_eq!(Algorithm::Jacobi.name(), "jacobi");
     }
+
+    /// A run's steps: ceil(span/step) steps, the last one the remainder, and a remainder within
+    /// round-off (1e-9 of a step) of a whole step is a whole step; a span within round-off of n
+    /// steps is n steps. Times away from 0, so that the span is stop - start.
+    #[test]
+    fn steps_of_counts_whole_steps_and_the_remainder() {
+        let steps = |start: f64, stop: f64, step: f64| steps_of(&RunOptions { start, stop, step, ..Default::default() });
+        let close = |(n, last): (usize, f64), n_want: usize, last_want: f64| n == n_want && (last - last_want).abs() <= 1e-14;
+        // whole steps, the last one snapped to the step (0.3 - 0.2 = 0.09999999999999998)
+        assert_eq!(steps(0.0, 0.3, 0.1).unwrap(), (3, 0.1));
+        assert_eq!(steps(1.0, 3.0, 0.01).unwrap(), (200, 0.01));
+        assert_eq!(steps(2.0, 2.3, 0.1).unwrap(), (3, 0.1));
+        // a remainder
+        assert!(close(steps(1.0, 1.25, 0.1).unwrap(), 3, 0.05));
+        assert!(close(steps(1.0, 1.05, 0.1).unwrap(), 1, 0.05));
+        assert!(close(steps(2.0, 3.0 + 1e-6, 0.1).unwrap(), 11, 1e-6));
+        // a remainder 5e-8 of a step short of a whole one is kept (1e-9 is the round-off bound)
+        let (n, last) = steps(0.0, 0.3 - 5e-9, 0.1).unwrap();
+        assert_eq!(n, 3);
+        assert!((last - (0.1 - 5e-9)).abs() <= 1e-15, "{last}");
+        // refusals, each naming the option
+        for step in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let e = steps(0.0, 1.0, step).unwrap_err().to_string();
+            assert!(e.contains("--step must be a positive number"), "step {step}: {e}");
+        }
+        for stop in [1.0, 0.5, f64::NAN, f64::INFINITY] {
+            let e = steps(1.0, stop, 0.1).unwrap_err().to_string();
+            assert!(e.contains(&format!("--stop ({stop}) must be after the start time (1)")), "stop {stop}: {e}");
+        }
+    }
 }
