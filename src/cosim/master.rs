@@ -297,6 +297,17 @@ pub struct Master {
     row_time: f64,
 }
 
+/// The advice of a coupling error: the step that would bring the estimate `est` of a step `h` to
+/// half the bound (the estimate goes as h^2 with extrapolated inputs, h with held ones; h/10 when
+/// the estimate is not a positive number), and the estimate's growth over the last four steps
+/// (`recent`, the estimates of the steps before) when it is 8 or more: the loop is unstable.
+fn coupling_advice(h: f64, est: f64, bound: f64, extrapolate: bool, recent: &std::collections::VecDeque<f64>) -> (f64, Option<f64>) {
+    let order = if extrapolate { 2.0 } else { 1.0 };
+    let suggest = if est.is_finite() && est > 0.0 { 0.5 * h * (bound / est).powf(1.0 / order) } else { h / 10.0 };
+    let growth = (recent.len() >= 4).then(|| recent[recent.len() - 4]).filter(|&r| r > 0.0).map(|r| est / r).filter(|&g| g >= 8.0);
+    (suggest, growth)
+}
+
 /// Sets the Integer and Boolean inputs of a port, each to `value(slot)` (held over the step).
 fn set_discrete_inputs(p: &mut Port, inst: &mut Instance, value: impl Fn(usize) -> f64) -> Result<()> {
     if !p.in_int.vrs.is_empty() {
@@ -1032,15 +1043,11 @@ impl Master {
             .filter(|c| format!("{}.{}", self.system.names[c.from], c.from_var) == name)
             .map(|c| format!("{}.{}", self.system.names[c.to], c.to_var))
             .collect();
-        let order = if self.opts.extrapolate { 2.0 } else { 1.0 };
         let bound = self.opts.max_coupling_error;
-        let suggest = if est.is_finite() && est > 0.0 { 0.5 * h * (bound / est).powf(1.0 / order) } else { h / 10.0 };
-        // an estimate that grew by 8 or more over the last four steps: the loop is unstable
-        let grew = self.recent.len() >= 4 && self.recent[self.recent.len() - 4] > 0.0 && est / self.recent[self.recent.len() - 4] >= 8.0;
-        let advice = if grew {
+        let (suggest, growth) = coupling_advice(h, est, bound, self.opts.extrapolate, &self.recent);
+        let advice = if let Some(g) = growth {
             format!(
-                "It grew x{:.0} over the last four steps: the coupled loop is unstable with this algorithm (a smaller step may not help); `--algorithm iterative` solves each step's coupling, or try a step of about {suggest:.1e} s",
-                est / self.recent[self.recent.len() - 4]
+                "It grew x{g:.0} over the last four steps: the coupled loop is unstable with this algorithm (a smaller step may not help); `--algorithm iterative` solves each step's coupling, or try a step of about {suggest:.1e} s"
             )
         } else {
             format!("A step of about {suggest:.1e} s (`--step`), `--algorithm iterative` or `--adaptive TOL` would do")
@@ -1351,6 +1358,7 @@ pub struct Saved {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::VecDeque;
 
     /// The summary line that `cosim run` prints: every figure in its place, the real-time factor
     /// the simulated span over the wall time, the master's time the wall time less the FMUs'.
@@ -1429,5 +1437,29 @@ mod tests {
             let e = steps(1.0, stop, 0.1).unwrap_err().to_string();
             assert!(e.contains(&format!("--stop ({stop}) must be after the start time (1)")), "stop {stop}: {e}");
         }
+    }
+
+    /// The coupling error's advice: a step that halves the bound's share (h (bound/est)^(1/2) / 2
+    /// extrapolated, h (bound/est) / 2 held), h/10 for an estimate that is not a positive number, and
+    /// the growth over the last four steps once it is 8 or more.
+    #[test]
+    fn coupling_advice_suggests_a_step_and_names_a_growing_loop() {
+        let none = VecDeque::new();
+        assert_eq!(coupling_advice(1e-3, 4e-3, 1e-3, true, &none), (2.5e-4, None));
+        assert_eq!(coupling_advice(1e-3, 4e-3, 1e-3, false, &none), (1.25e-4, None));
+        for est in [0.0, f64::INFINITY, f64::NAN] {
+            assert_eq!(coupling_advice(1e-3, est, 1e-3, true, &none).0, 1e-4, "est {est}");
+        }
+        let recent: VecDeque<f64> = [1e-4, 2e-4, 4e-4, 8e-4].into();
+        assert_eq!(coupling_advice(1e-3, 8e-4, 1e-3, true, &recent).1, Some(8.0));
+        assert_eq!(coupling_advice(1e-3, 7.9e-4, 1e-3, true, &recent).1, None);
+        // four steps back from the newest of eight
+        let recent: VecDeque<f64> = [9.0, 9.0, 9.0, 9.0, 1e-4, 9.0, 9.0, 9.0].into();
+        assert_eq!(coupling_advice(1e-3, 1e-3, 1e-3, true, &recent).1, Some(10.0));
+        // fewer than four steps, or a zero estimate four steps back: no growth to tell
+        let recent: VecDeque<f64> = [1e-6, 1e-6, 1e-6].into();
+        assert_eq!(coupling_advice(1e-3, 1.0, 1e-3, true, &recent).1, None);
+        let recent: VecDeque<f64> = [0.0, 1e-6, 1e-6, 1e-6].into();
+        assert_eq!(coupling_advice(1e-3, 1.0, 1e-3, true, &recent).1, None);
     }
 }
