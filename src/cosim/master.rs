@@ -297,9 +297,9 @@ pub struct Master {
     row_time: f64,
 }
 
-/// The advice of a coupling error: the step that would bring the estimate `est` of a step `h` to
-/// half the bound (the estimate goes as h^2 with extrapolated inputs, h with held ones; h/10 when
-/// the estimate is not a positive number), and the estimate's growth over the last four steps
+/// The advice of a coupling error: half the step at which the estimate `est` of a step `h` would
+/// equal the bound (the estimate goes as h^2 with extrapolated inputs, as h with held ones; h/10
+/// when the estimate is not a positive number), and the estimate's growth over the last four steps
 /// (`recent`, the estimates of the steps before) when it is 8 or more: the loop is unstable.
 fn coupling_advice(h: f64, est: f64, bound: f64, extrapolate: bool, recent: &std::collections::VecDeque<f64>) -> (f64, Option<f64>) {
     let order = if extrapolate { 2.0 } else { 1.0 };
@@ -1439,9 +1439,9 @@ mod tests {
         }
     }
 
-    /// The coupling error's advice: a step that halves the bound's share (h (bound/est)^(1/2) / 2
-    /// extrapolated, h (bound/est) / 2 held), h/10 for an estimate that is not a positive number, and
-    /// the growth over the last four steps once it is 8 or more.
+    /// The coupling error's advice: half the step at which the estimate would meet the bound,
+    /// h (bound/est)^(1/2) / 2 extrapolated and h (bound/est) / 2 held, h/10 for an estimate that is
+    /// not a positive number, and the growth over the last four steps once it is 8 or more.
     #[test]
     fn coupling_advice_suggests_a_step_and_names_a_growing_loop() {
         let none = VecDeque::new();
