@@ -149,6 +149,9 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
         if [ "$stage" = 2 ]; then
             [ -s "$out/mutants.out/missed.txt" ] || break
             extra=(--iterate)
+            # --iterate skips what caught.txt and unviable.txt list: stage 1's timeouts (caught,
+            # a step loop that never ends) go there too, or stage 2 runs each again (3 min each)
+            if [ -s "$out/mutants.out/timeout.txt" ]; then cat "$out/mutants.out/timeout.txt" >>"$out/mutants.out/caught.txt"; fi
         fi
         echo "== $name, stage $stage: cargo mutants ${fargs[*]} $* ${targs[*]}"
         rc=0
