@@ -308,6 +308,17 @@ fn coupling_advice(h: f64, est: f64, bound: f64, extrapolate: bool, recent: &std
     (suggest, growth)
 }
 
+/// A CSV value: the shortest text that reads back to the number, in exponent notation outside
+/// [1e-4, 1e15) (0, inf and NaN as they are).
+struct CsvNumber(f64);
+
+impl fmt::Display for CsvNumber {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (v, a) = (self.0, self.0.abs());
+        if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() { write!(f, "{v}") } else { write!(f, "{v:e}") }
+    }
+}
+
 /// Sets the Integer and Boolean inputs of a port, each to `value(slot)` (held over the step).
 fn set_discrete_inputs(p: &mut Port, inst: &mut Instance, value: impl Fn(usize) -> f64) -> Result<()> {
     if !p.in_int.vrs.is_empty() {
@@ -1239,13 +1250,7 @@ impl Master {
     fn write_row(&self, out: &mut dyn Write) -> std::io::Result<()> {
         write!(out, "{}", self.row_time)?;
         for &v in &self.row {
-            // shortest round-trip text; exponent notation outside [1e-4, 1e15)
-            let a = v.abs();
-            if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
-                write!(out, ",{v}")?;
-            } else {
-                write!(out, ",{v:e}")?;
-            }
+            write!(out, ",{}", CsvNumber(v))?;
         }
         writeln!(out)
     }
@@ -1461,5 +1466,27 @@ mod tests {
         assert_eq!(coupling_advice(1e-3, 1.0, 1e-3, true, &recent).1, None);
         let recent: VecDeque<f64> = [0.0, 1e-6, 1e-6, 1e-6].into();
         assert_eq!(coupling_advice(1e-3, 1.0, 1e-3, true, &recent).1, None);
+    }
+
+    /// CSV values: plain notation in [1e-4, 1e15), exponent notation outside it, and every one
+    /// reads back to the same number.
+    #[test]
+    fn csv_numbers_are_short_and_read_back_exactly() {
+        for (v, text) in [
+            (0.0, "0"),
+            (123.5, "123.5"),
+            (-0.0001, "-0.0001"),
+            (2.5e-5, "2.5e-5"),
+            (-7e-12, "-7e-12"),
+            (999999999999999.9, "999999999999999.9"),
+            (1e15, "1e15"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+            (f64::NAN, "NaN"),
+        ] {
+            assert_eq!(CsvNumber(v).to_string(), text, "{v}");
+            let back: f64 = text.parse().unwrap();
+            assert!(back == v || v.is_nan() && back.is_nan(), "{text} reads back as {back}");
+        }
     }
 }
