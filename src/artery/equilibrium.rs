@@ -345,13 +345,20 @@ mod tests {
     /// pressure step (measured: "stalled at pressure = 0.000000"); with it, the state is a root.
     #[test]
     fn the_prestretch_continuation_reaches_a_strongly_prestretched_stent() {
-        let p = ArteryParams { n_cells: 200, sigma: 0.002, ..params() };
-        let prm = ArteryParams { c_s: 10.0 * p.c0, l_star: p.length / 2.0, ..p };
+        let a = equilibrated_sharp_stent(200, 2.0);
+        assert!((a.s[200] - 0.04).abs() <= 1e-12, "S(L) = {}", a.s[200]);
+    }
+
+    /// A stiff, sharp stent (c_s = 10 c0, sigma = 2 mm) of n cells at L/L* = `l_ratio`, equilibrated
+    /// at twice the mean pressure, whose state is checked to be a root of the steady equations.
+    fn equilibrated_sharp_stent(n: usize, l_ratio: f64) -> Artery {
+        let p = ArteryParams { n_cells: n, sigma: 0.002, ..params() };
+        let prm = ArteryParams { c_s: 10.0 * p.c0, l_star: p.length / l_ratio, ..p };
         let mut a = Artery::new(prm).unwrap();
         a.equilibrate(2.0 * P_U, Q_D).unwrap();
         let res = steady_residual(&a, 2.0 * P_U, Q_D);
         assert!(res < 1e-9, "steady residual {res:e}");
-        assert!((a.s[200] - 0.04).abs() <= 1e-12, "S(L) = {}", a.s[200]);
+        a
     }
 
     /// A viscous through-flow of an unstented wall is one Newton solve from the uniform state, and
@@ -418,12 +425,7 @@ mod tests {
     /// fails three times, at 1/8, 1/16 and 1/32), and the state reached is a root.
     #[test]
     fn a_failed_continuation_step_is_halved_and_retried() {
-        let p = ArteryParams { n_cells: 100, sigma: 0.002, ..params() };
-        let prm = ArteryParams { c_s: 10.0 * p.c0, l_star: p.length / 1.2, ..p };
-        let mut a = Artery::new(prm).unwrap();
-        a.equilibrate(2.0 * P_U, Q_D).unwrap();
-        let res = steady_residual(&a, 2.0 * P_U, Q_D);
-        assert!(res < 1e-9, "steady residual {res:e}");
+        equilibrated_sharp_stent(100, 1.2);
     }
 
     /// The prestretch continuation's path and predictor: L* goes linearly from L to the target, and

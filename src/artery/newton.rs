@@ -668,9 +668,9 @@ mod tests {
         }
     }
 
-    /// Kept factors that contract faster than REFRESH_RATE are kept: the next steps' solves (the
-    /// stepper's common case) factor nothing, and each of their iterations is one evaluation; a fresh
-    /// factorisation after a stale one happens only when the kept rate exceeds REFRESH_RATE.
+    /// Kept factors that contract faster than REFRESH_RATE are kept: the next step's solve (the
+    /// stepper's common case) factors nothing, and each of its iterations is one evaluation (when
+    /// the rate exceeds REFRESH_RATE the refresh is checked by `the_solver_makes_the_documented_decisions`).
     #[test]
     fn kept_factors_are_kept_while_they_contract() {
         let g = grid();
