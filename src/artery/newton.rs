@@ -538,15 +538,16 @@ mod tests {
                             let what = format!("h {h}, p_u {p_u}, reuse {reuse}, factored {}, max_evals {max_evals}", w.factored);
                             let opt = NewtonOptions { max_evals, tol: TOL, reuse };
                             let c = check_against_reference(&g, st.mode(), start, &opt, &mut w.clone(), &what);
-                            damped += usize::from(c.evals as u64 > 2 * c.factorisations + 1);
+                            // without reuse a factorisation serves one correction and one trial: more is a rejected trial
+                            damped += usize::from(!reuse && c.evals as u64 > 2 * c.factorisations);
                             kept_only += usize::from(c.factorisations == 0);
                         }
                     }
                 }
             }
         }
-        eprintln!("{damped} solves with rejected trials, {kept_only} with kept factors only");
-        assert!(damped >= 20 && kept_only >= 20, "{damped} damped solves, {kept_only} with kept factors only");
+        eprintln!("{damped} solves without reuse with rejected trials, {kept_only} on kept factors only");
+        assert!(damped >= 10 && kept_only >= 20, "{damped} damped solves, {kept_only} with kept factors only");
     }
 
     /// Without reuse, where no step is damped, the solver costs no more factorisations than plain
