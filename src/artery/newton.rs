@@ -576,17 +576,11 @@ mod tests {
         let prev = previous(&g);
         for (h, p_u) in [(3.0, 0.7), (10.0, -0.3), (10.0, -0.2), (3.0, 0.5)] {
             let st = Step::new(&prev, h, p_u);
-            let d = newton_correction(&g, st.mode(), &prev).unwrap();
+            // the correction at prev (fresh factors), and the simplified one at the trial with them
+            let mut k = Kept { sys: None, count: NewtonCount::default() };
+            let (d, nd) = k.correction(&g, st.mode(), &prev, true).unwrap();
             let trial: State = prev.iter().zip(&d).map(|(a, b)| a + b).collect();
-            // the simplified correction at the trial, with the Jacobian at prev
-            let mut sys = BlockTridiag::new(N + 1);
-            discrete::assemble(&g, st.mode(), &prev, &mut sys, &mut Vec::new(), true).unwrap();
-            assert!(sys.factor());
-            let mut res = BlockTridiag::new(N + 1);
-            discrete::assemble(&g, st.mode(), &trial, &mut res, &mut Vec::new(), false).unwrap();
-            let mut dbar = res.rhs.clone();
-            assert!(sys.solve_factored(&mut dbar));
-            let (nd, nbar) = (max_norm(&d), max_norm(&dbar));
+            let (dbar, nbar) = k.correction(&g, st.mode(), &trial, false).unwrap();
             let theta = nbar / nd;
             assert!(theta > 0.3 && theta < 0.75, "h {h}, p_u {p_u}: theta {theta}");
             let eta = theta / (1.0 - theta);
