@@ -154,6 +154,59 @@ fn a_discarded_step_reports_the_time_and_the_fmu_message_and_keeps_the_csv() {
     assert!((rows.last().unwrap()[0] - t).abs() < 1e-9);
 }
 
+/// The adaptive step's answers to an FMU that cannot take a step: a discarded step is undone and
+/// retried at a quarter, down to --min-step, where the discard stops the run; an error is not
+/// retried.
+#[test]
+fn an_adaptive_run_retries_a_discarded_step_shorter_but_not_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    args.extend(
+        ["--set", "wk.p_d_max=11030", "--adaptive", "1e-3", "--step", "1e-3", "--min-step", "1e-5", "--out", out.to_str().unwrap()]
+            .map(String::from),
+    );
+    let o = fails_with(&strs(&args), &["cosim: error: wk: fmi2DoStep returned fmi2Discard at t = ", "step of 0.00001 s not completed"]);
+    // the retries: (t, h) of each discarded step; at one t each is a quarter of the one before
+    let retries: Vec<(f64, f64)> = o
+        .stderr
+        .lines()
+        .filter(|l| l.ends_with("retried shorter"))
+        .map(|l| {
+            let rest = l.split("discarded the step from t = ").nth(1).unwrap();
+            let t: f64 = rest.split(' ').next().unwrap().parse().unwrap();
+            let h: f64 = rest.split(" s by ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+            (t, h)
+        })
+        .collect();
+    assert!(retries.len() >= 3, "{retries:?}");
+    assert_eq!(retries[0].1, 1e-3, "the first discarded step is the largest: {retries:?}");
+    let mut quarters = 0;
+    for w in retries.windows(2) {
+        if w[1].0 == w[0].0 {
+            assert!((w[1].1 - (0.25 * w[0].1).max(1e-5)).abs() <= 1e-18, "{w:?}");
+            quarters += 1;
+        }
+    }
+    assert!(quarters >= 2, "{retries:?}");
+    assert!(retries.iter().all(|&(_, h)| h > 1e-5), "a step at --min-step is not retried: {retries:?}");
+    // the run went on after the first discard, up to the time of the last retry, where the step
+    // of --min-step was discarded too
+    let after = o.stderr.split("fmi2Discard at t = ").nth(1).unwrap();
+    let t: f64 = after.split(' ').next().unwrap().parse().unwrap();
+    assert_eq!(t, retries.last().unwrap().0);
+    assert!(t > retries[0].0, "{t} after {retries:?}");
+    let (_, rows) = read_csv(&out);
+    assert!((rows.last().unwrap()[0] - t).abs() < 1e-12, "rows up to t = {t} s are kept");
+    // an error (a step the network cannot take: not a whole number of its dt = 5e-4 s) is not
+    // retried: the first step, a sixteenth of --step, fails
+    let o = fails_with(
+        &[&format!("net={}", fmu("Network1D")), "--adaptive", "1e-3", "--step", "1e-3", "--stop", "0.01"],
+        &["net: fmi2DoStep returned fmi2Error at t = 0 s: step of 0.0000625 s failed", "is not a whole number of the network's steps"],
+    );
+    assert!(!o.stderr.contains("retried shorter"), "{}", o.stderr);
+}
+
 #[test]
 fn a_parameter_refused_at_initialisation_is_an_error_with_the_fmu_message() {
     let mut args = circ_wk_args();

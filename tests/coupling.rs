@@ -107,6 +107,43 @@ fn explicit_loop_through_the_windkessel_stops_and_iterative_runs_it() {
     assert!(mean_sweeps < 4.0, "{mean_sweeps} sweeps a step");
 }
 
+/// Adaptive steps at --min-step (here also --step) with an estimate above the tolerance are
+/// accepted and counted, up to the stop, which the last step meets exactly (the time a sum of
+/// steps of 1e-3 s: 0.018000000000000009 with 0.0019999999999999914 left, split in two); above
+/// --max-coupling-error they stop the run.
+#[test]
+fn adaptive_steps_at_the_smallest_step_are_counted_and_bounded_by_the_coupling_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    args.extend(
+        ["--adaptive", "1e-6", "--step", "1e-3", "--min-step", "1e-3", "--stop", "0.02", "--out", out.to_str().unwrap()].map(String::from),
+    );
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("adaptive (tolerance 1e-6): 20 steps accepted, 0 rejected, step 1.000e-3 ... 1.000e-3 s, 20 steps at the smallest step above the tolerance"),
+        "{}",
+        o.stdout
+    );
+    let (_, rows) = read_csv(&out);
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(t.len(), 21);
+    assert_eq!(*t.last().unwrap(), 0.02, "ends on the stop time");
+    for w in t.windows(2) {
+        assert!((w[1] - w[0] - 1e-3).abs() < 1e-12, "steps of 1e-3 s: {t:?}");
+    }
+    // the same steps with a bound below their estimates: the first stops the run
+    args.extend(["--max-coupling-error", "1e-5"].map(String::from));
+    let o = cosim(&strs(&args));
+    assert!(!o.ok && o.code == Some(1), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("in the step from t = 0 s by 0.001 s is ") && o.stderr.contains("above --max-coupling-error 1e-5"),
+        "{}",
+        o.stderr
+    );
+}
+
 #[test]
 fn a_rejected_step_leaves_both_fmus_as_they_were_bit_for_bit() {
     let opts = || RunOptions { stop: 0.8, step: 1e-4, record: Some(vec![]), ..RunOptions::default() };

@@ -123,6 +123,100 @@ pub struct AdaptiveStats {
     pub at_min_step_above_tolerance: usize,
 }
 
+impl AdaptiveStats {
+    /// Counts an accepted step of `h`, with the smallest and largest so far.
+    fn accept(&mut self, h: f64) {
+        self.accepted += 1;
+        self.min_step = if self.accepted == 1 { h } else { self.min_step.min(h) };
+        self.max_step = self.max_step.max(h);
+    }
+}
+
+/// A step [`StepControl::trial`] chose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Trial {
+    step: f64,
+    /// It ends on the stop time.
+    last: bool,
+    /// It may be retried shorter (rejected or discarded).
+    shortenable: bool,
+}
+
+/// The adaptive step's rules, apart from the FMUs: the step to try, the step after a discard or a
+/// rejection, and the next step after an accepted one (docs/cosim.md, "What a run does", item 7).
+#[derive(Clone, Copy, Debug)]
+struct StepControl {
+    tol: f64,
+    /// The order of the estimate in h: 2 with extrapolated inputs, 1 with held ones.
+    order: f64,
+    hmin: f64,
+    hmax: f64,
+}
+
+impl StepControl {
+    /// The rules of a run with `opts` at the tolerance `tol`.
+    fn of(opts: &RunOptions, tol: f64) -> StepControl {
+        StepControl { tol, order: if opts.extrapolate { 2.0 } else { 1.0 }, hmin: opts.min_step, hmax: opts.step }
+    }
+
+    /// The first step: a sixteenth of the largest (the first step has no history for the
+    /// slopes), at least the smallest.
+    fn first(&self) -> f64 {
+        (self.hmax / 16.0).max(self.hmin)
+    }
+
+    /// The step to try from `h` with `remaining` left to the stop: whether it lands on the stop,
+    /// and whether it may be retried shorter.
+    /// - Within a relative 1e-9 of the rest, or longer: the rest.
+    /// - One that would leave less than the smallest step: half the rest (two steps to the
+    ///   stop, each at least the smallest), or, when the rest is shorter than two smallest steps,
+    ///   the rest.
+    /// - A step to the stop with less than two smallest steps left cannot be shortened (a shorter
+    ///   one would leave less than the smallest), nor can one within round-off of the smallest.
+    ///
+    /// Each retry is then shorter than the step it replaces or cannot be retried, so that the
+    /// loop of rejections ends.
+    fn trial(&self, h: f64, remaining: f64) -> Trial {
+        // (two smallest steps within round-off: the halves are then the smallest)
+        let two_left = remaining >= 2.0 * self.hmin * (1.0 - 1e-9);
+        let (step, last) = if h >= remaining * (1.0 - 1e-9) {
+            (remaining, true)
+        } else if remaining - h < self.hmin {
+            if two_left { (0.5 * remaining, false) } else { (remaining, true) }
+        } else {
+            (h, false)
+        };
+        Trial { step, last, shortenable: self.can_shorten(step) && (two_left || !last) }
+    }
+
+    /// Whether a step of `h` is longer than the smallest step by more than round-off.
+    fn can_shorten(&self, h: f64) -> bool {
+        h > self.hmin * (1.0 + 1e-9)
+    }
+
+    /// SAFETY (tol/est)^(1/order), or MAX_GROWTH for an estimate of 0.
+    fn factor(&self, est: f64) -> f64 {
+        if est > 0.0 { SAFETY * (self.tol / est).powf(1.0 / self.order) } else { MAX_GROWTH }
+    }
+
+    /// The step after an FMU discarded a step of `h`: a quarter, at least the smallest.
+    fn after_discard(&self, h: f64) -> f64 {
+        (h * 0.25).max(self.hmin)
+    }
+
+    /// The step after a step of `h` was rejected for its estimate: shortened by the factor, kept
+    /// within 0.1 ... 0.9, at least the smallest step.
+    fn after_rejection(&self, h: f64, est: f64) -> f64 {
+        (h * self.factor(est).clamp(0.1, 0.9)).max(self.hmin)
+    }
+
+    /// The step to try after an accepted step of `h`: the factor within 0.2 ... MAX_GROWTH, the
+    /// step within the smallest and the largest.
+    fn next(&self, h: f64, est: f64) -> f64 {
+        (h * self.factor(est).clamp(0.2, MAX_GROWTH)).clamp(self.hmin, self.hmax)
+    }
+}
+
 /// Iteration statistics of `iterative`.
 #[derive(Clone, Debug, Default)]
 pub struct IterationStats {
@@ -336,19 +430,22 @@ fn set_discrete_inputs(p: &mut Port, inst: &mut Instance, value: impl Fn(usize) 
     Ok(())
 }
 
-fn steps_of(opts: &RunOptions) -> Result<(usize, f64)> {
-    let span = opts.stop - opts.start;
-    if !(opts.step > 0.0) || !opts.step.is_finite() {
-        return Err(CosimError::Config(format!("--step must be a positive number, is {}", opts.step)));
+/// The fixed steps of `step` from `start` to `stop`: their number and the last one's length
+/// (shorter when the span is not a whole number of steps; a whole number within round-off when a
+/// relative 1e-9 from one).
+fn steps_of(start: f64, stop: f64, step: f64) -> Result<(usize, f64)> {
+    let span = stop - start;
+    if !(step > 0.0) || !step.is_finite() {
+        return Err(CosimError::Config(format!("--step must be a positive number, is {step}")));
     }
     if !(span > 0.0) || !span.is_finite() {
-        return Err(CosimError::Config(format!("--stop ({}) must be after the start time ({})", opts.stop, opts.start)));
+        return Err(CosimError::Config(format!("--stop ({stop}) must be after the start time ({start})")));
     }
     // relative tolerance: a span one rounding error longer than n steps is n steps
-    let n = (span / opts.step * (1.0 - 1e-9)).ceil().max(1.0) as usize;
-    let last = opts.stop - (opts.start + (n - 1) as f64 * opts.step);
+    let n = (span / step * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+    let last = stop - (start + (n - 1) as f64 * step);
     // within round-off of a whole number of steps: every step has the same size
-    let last = if (last - opts.step).abs() <= 1e-9 * opts.step { opts.step } else { last };
+    let last = if (last - step).abs() <= 1e-9 * step { step } else { last };
     Ok((n, last))
 }
 
@@ -371,7 +468,7 @@ impl Master {
                 return Err(CosimError::Config("--tolerance must be > 0 and --max-iterations at least 2".into()));
             }
         }
-        steps_of(&opts)?;
+        steps_of(opts.start, opts.stop, opts.step)?;
         let n = system.fmus.len();
         let mut ports: Vec<Port> = (0..n).map(|_| Port::default()).collect();
         // one slot per connected output (value references are unique per type only)
@@ -1134,37 +1231,30 @@ impl Master {
     /// retried shorter (FMU states restored) while the estimate is above the tolerance and the
     /// step above `min_step`. Returns the step taken and the next step to try.
     fn adaptive_step(&mut self, h: f64, stop: f64, stats: &mut AdaptiveStats) -> Result<(f64, f64)> {
-        let tol = stats.tolerance;
-        let order = if self.opts.extrapolate { 2.0 } else { 1.0 };
-        let (hmin, hmax) = (self.opts.min_step, self.opts.step);
-        let mut h = h.clamp(hmin, hmax);
+        let ctl = StepControl::of(&self.opts, stats.tolerance);
+        let mut h = h.clamp(ctl.hmin, ctl.hmax);
         loop {
-            let remaining = stop - self.time;
-            // land on stop: a step within a relative 1e-9 of the rest (or shorter than the smallest) takes it all
-            let last = h >= remaining * (1.0 - 1e-9) || remaining - h < hmin;
-            let h_try = if last { remaining } else { h };
+            let Trial { step: h_try, last, shortenable } = ctl.trial(h, stop - self.time);
             let saved = self.save()?;
             let (est, worst) = match self.try_step(h_try) {
                 Ok(r) => r,
                 // an FMU that could not complete the step (fmi2Discard): undo, and try a quarter
-                Err(CosimError::Call { status, message, instance, .. }) if status == "fmi2Discard" && h_try > hmin * (1.0 + 1e-9) => {
+                Err(CosimError::Call { status, message, instance, .. }) if status == "fmi2Discard" && shortenable => {
                     self.restore(&saved)?;
                     stats.rejected += 1;
                     log::warn!(target: "cosim", "{instance} discarded the step from t = {} s by {h_try} s ({message}); retried shorter", self.time);
-                    h = (h_try * 0.25).max(hmin);
+                    h = ctl.after_discard(h_try);
                     continue;
                 }
                 Err(e) => return Err(e),
             };
-            let factor = |e: f64| if e > 0.0 { SAFETY * (tol / e).powf(1.0 / order) } else { MAX_GROWTH };
-            if est > tol && h_try > hmin * (1.0 + 1e-9) {
+            if est > ctl.tol && shortenable {
                 self.restore(&saved)?;
                 stats.rejected += 1;
-                let f = factor(est).clamp(0.1, 0.9);
-                h = (h_try * f).max(hmin);
+                h = ctl.after_rejection(h_try, est);
                 continue;
             }
-            if est > tol {
+            if est > ctl.tol {
                 if est > self.opts.max_coupling_error {
                     return Err(self.coupling_error(h_try, est, worst));
                 }
@@ -1172,11 +1262,8 @@ impl Master {
             }
             let t_end = if last { stop } else { self.time + h_try };
             self.commit(h_try, t_end, est, worst);
-            stats.accepted += 1;
-            stats.min_step = if stats.accepted == 1 { h_try } else { stats.min_step.min(h_try) };
-            stats.max_step = stats.max_step.max(h_try);
-            let next = (h_try * factor(est).clamp(0.2, MAX_GROWTH)).clamp(hmin, hmax);
-            return Ok((h_try, next));
+            stats.accept(h_try);
+            return Ok((h_try, ctl.next(h_try, est)));
         }
     }
 
@@ -1189,7 +1276,7 @@ impl Master {
         let mut steps = 0usize;
         if let Some(tolerance) = self.opts.adaptive {
             let mut stats = AdaptiveStats { tolerance, ..AdaptiveStats::default() };
-            let mut h = (self.opts.step / 16.0).max(self.opts.min_step);
+            let mut h = StepControl::of(&self.opts, tolerance).first();
             while self.time < stop {
                 let (_, next) = self.adaptive_step(h, stop, &mut stats)?;
                 h = next;
@@ -1197,14 +1284,10 @@ impl Master {
                 each(self)?;
             }
         } else {
-            let span = stop - t0;
             let h = self.opts.step;
-            let n = (span / h * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+            let (n, last) = steps_of(t0, stop, h)?;
             for i in 0..n {
-                let last = stop - (t0 + (n - 1) as f64 * h);
-                // within round-off of a whole number of steps: every step has the same size
-                let step = if i + 1 < n || (last - h).abs() <= 1e-9 * h { h } else { last };
-                self.step(step)?;
+                self.step(if i + 1 == n { last } else { h })?;
                 self.time = if i + 1 == n { stop } else { t0 + (i + 1) as f64 * h };
                 steps += 1;
                 each(self)?;
@@ -1262,7 +1345,7 @@ impl Master {
         let io = |e: std::io::Error| CosimError::Io { path: out_name.into(), message: format!("cannot write the results: {e}") };
         let mut adaptive = self.opts.adaptive.map(|tolerance| AdaptiveStats { tolerance, ..AdaptiveStats::default() });
         let result = (|| {
-            let (n, last_h) = steps_of(&self.opts)?;
+            let (n, last_h) = steps_of(self.opts.start, self.opts.stop, self.opts.step)?;
             write!(out, "time").map_err(io)?;
             for c in &self.columns {
                 write!(out, ",{c}").map_err(io)?;
@@ -1300,8 +1383,7 @@ impl Master {
                 }
             };
             if let Some(stats) = adaptive.as_mut() {
-                // start small: the first step has no history for the slopes
-                let mut h = (self.opts.step / 16.0).max(self.opts.min_step);
+                let mut h = StepControl::of(&self.opts, stats.tolerance).first();
                 while self.time < self.opts.stop + shift {
                     let (_, next) = self.adaptive_step(h, self.opts.stop + shift, stats)?;
                     h = next;
@@ -1419,7 +1501,7 @@ mod tests {
     /// steps is n steps. Times away from 0, so that the span is stop - start.
     #[test]
     fn steps_of_counts_whole_steps_and_the_remainder() {
-        let steps = |start: f64, stop: f64, step: f64| steps_of(&RunOptions { start, stop, step, ..Default::default() });
+        let steps = steps_of;
         let close = |(n, last): (usize, f64), n_want: usize, last_want: f64| n == n_want && (last - last_want).abs() <= 1e-14;
         // whole steps, the last one snapped to the step (0.3 - 0.2 = 0.09999999999999998)
         assert_eq!(steps(0.0, 0.3, 0.1).unwrap(), (3, 0.1));
@@ -1488,5 +1570,118 @@ mod tests {
             let back: f64 = text.parse().unwrap();
             assert!(back == v || v.is_nan() && back.is_nan(), "{text} reads back as {back}");
         }
+    }
+
+    /// The adaptive step's rules, each at its thresholds: landing on the stop (within a relative
+    /// 1e-9, or leaving less than the smallest step), shortening only above the smallest step
+    /// beyond round-off, the controller's factor 0.8 (tol/est)^(1/order) and its limits.
+    #[test]
+    fn the_adaptive_step_control_lands_on_the_stop_and_keeps_its_limits() {
+        let ctl = StepControl { tol: 1e-3, order: 2.0, hmin: 1e-5, hmax: 1e-2 };
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs();
+        let t = |step: f64, last: bool, shortenable: bool| Trial { step, last, shortenable };
+        // a step well before the stop is tried as it is
+        assert_eq!(ctl.trial(1e-3, 0.5), t(1e-3, false, true));
+        // longer than the rest, or the rest exactly: to the stop
+        assert_eq!(ctl.trial(0.5, 0.3), t(0.3, true, true));
+        assert_eq!(ctl.trial(0.01, 0.01), t(0.01, true, true));
+        // leaving less than the smallest step (5e-6 < 1e-5): half the rest; leaving 2e-5: as it is
+        assert_eq!(ctl.trial(1e-3 - 5e-6, 1e-3), t(5e-4, false, true));
+        assert_eq!(ctl.trial(1e-3 - 2e-5, 1e-3), t(1e-3 - 2e-5, false, true));
+        // leaving exactly the smallest step is a step of its own (0.75 - 0.5 = 0.25, exact)
+        let wide = StepControl { hmin: 0.25, ..ctl };
+        assert_eq!(wide.trial(0.5, 0.75), t(0.5, false, true));
+        // within a relative 1e-9 of the rest, with a smallest step too small to decide it
+        let fine = StepControl { hmin: 1e-12, ..ctl };
+        assert_eq!(fine.trial(1.0 - 5e-10, 1.0), t(1.0, true, true));
+        assert_eq!(fine.trial(1.0 - 2e-9, 1.0), t(1.0 - 2e-9, false, true));
+        // less than two smallest steps left: the rest, not to be shortened; two left exactly: the
+        // rest, or half of it, each may be
+        assert_eq!(ctl.trial(1e-5, 1.5e-5), t(1.5e-5, true, false));
+        assert_eq!(ctl.trial(1e-3, 1.5e-5), t(1.5e-5, true, false));
+        assert_eq!(ctl.trial(1e-3, 2e-5), t(2e-5, true, true));
+        assert_eq!(ctl.trial(1.5e-5, 2e-5), t(1e-5, false, false));
+        // two smallest steps within round-off (the time as a sum of steps): halves
+        let same = StepControl { hmin: 1e-3, hmax: 1e-3, ..ctl };
+        let rest = 0.02 - (0..18).fold(0.0, |t, _| t + 1e-3);
+        assert!(rest < 2e-3);
+        assert_eq!(same.trial(1e-3, rest), t(0.5 * rest, false, false));
+        // the smallest step itself is not shortened
+        assert_eq!(ctl.trial(1e-5, 0.5), t(1e-5, false, false));
+        // every chain of retries ends: each retry shorter than the step before, down to one that
+        // cannot be shortened (rejections at factors 0.1 ... 0.9, and discards), from every
+        // distance to the stop in smallest steps
+        for (hmin, hmax) in [(1e-5, 1e-2), (1e-3, 1e-3), (1e-4, 1.5e-4)] {
+            let c = StepControl { hmin, hmax, ..ctl };
+            for rest in [0.3, 0.9, 1.0, 1.2, 1.5, 1.9, 1.999999, 2.0, 2.1, 2.5, 3.0, 7.7, 1e3].map(|k| k * hmin) {
+                for f in [0.1, 0.5, 0.9, 0.95, 0.25] {
+                    // the estimate at which the factor is f (f > 0.9: clamped to 0.9)
+                    let est = c.tol * (SAFETY / f) * (SAFETY / f);
+                    let mut h = hmax;
+                    let mut tried = Vec::new();
+                    loop {
+                        let tr = c.trial(h, rest);
+                        assert!(tr.step > 0.0 && tr.step <= rest * (1.0 + 1e-15), "{tr:?} with {rest} left");
+                        assert!(tried.last().is_none_or(|&p: &f64| tr.step < p), "{tried:?} then {tr:?}: not shorter");
+                        tried.push(tr.step);
+                        assert!(tried.len() < 100, "no end: {tried:?}");
+                        if !tr.shortenable {
+                            break;
+                        }
+                        h = if f == 0.25 { c.after_discard(tr.step) } else { c.after_rejection(tr.step, est) };
+                    }
+                    let end = *tried.last().unwrap();
+                    assert!(end >= hmin * (1.0 - 1e-9) || end == rest, "ends at {end} (hmin {hmin}, {rest} left)");
+                }
+            }
+        }
+        // shortened only above the smallest step by more than round-off
+        assert!(!ctl.can_shorten(1e-5));
+        assert!(!ctl.can_shorten(1e-5 * (1.0 + 1e-9)));
+        assert!(!ctl.can_shorten(1e-5 * (1.0 + 5e-10)));
+        assert!(ctl.can_shorten(1e-5 * (1.0 + 2e-9)));
+        assert!(ctl.can_shorten(2e-5));
+        // the factor: 0.8 at the tolerance, 0.8 (1/4)^(1/2) = 0.4 at four times it, 0.2 with
+        // held inputs (order 1), the largest growth for an estimate of 0
+        assert!(close(ctl.factor(1e-3), 0.8));
+        assert!(close(ctl.factor(4e-3), 0.4));
+        assert!(close(ctl.factor(2.5e-4), 1.6));
+        assert!(close(StepControl { order: 1.0, ..ctl }.factor(4e-3), 0.2));
+        assert_eq!(ctl.factor(0.0), MAX_GROWTH);
+        // a discarded step: a quarter, at least the smallest
+        assert!(close(ctl.after_discard(4e-4), 1e-4));
+        assert_eq!(ctl.after_discard(2e-5), 1e-5);
+        // a rejected step: by the factor, at least a tenth, at least the smallest
+        assert!(close(ctl.after_rejection(1e-3, 4e-3), 4e-4));
+        assert!(close(ctl.after_rejection(1e-3, 1.0), 1e-4));
+        assert_eq!(ctl.after_rejection(2e-5, 1.0), 1e-5);
+        // the next step: by the factor within 0.2 ... 1.5, within the smallest and the largest
+        assert!(close(ctl.next(1e-3, 1e-3), 8e-4));
+        assert!(close(ctl.next(1e-3, 4e-3), 4e-4));
+        assert!(close(ctl.next(1e-3, 1.0), 2e-4));
+        assert!(close(ctl.next(1e-3, 2.5e-4), 1.5e-3));
+        assert!(close(ctl.next(1e-3, 0.0), 1.5e-3));
+        assert_eq!(ctl.next(9e-3, 0.0), 1e-2);
+        assert_eq!(ctl.next(2e-5, 1.0), 1e-5);
+        // the first step: a sixteenth of the largest, at least the smallest
+        assert!(close(ctl.first(), 6.25e-4));
+        assert_eq!(StepControl { hmin: 1e-3, ..ctl }.first(), 1e-3);
+        // from the options: the order from the extrapolation, the limits from the steps
+        let o = RunOptions { step: 2e-3, min_step: 1e-6, ..RunOptions::default() };
+        let c = StepControl::of(&o, 1e-4);
+        assert_eq!((c.tol, c.order, c.hmin, c.hmax), (1e-4, 2.0, 1e-6, 2e-3));
+        assert_eq!(StepControl::of(&RunOptions { extrapolate: false, ..o }, 1e-4).order, 1.0);
+    }
+
+    /// An adaptive run's counts: the accepted steps with the smallest and the largest.
+    #[test]
+    fn adaptive_stats_count_the_accepted_steps_and_their_range() {
+        let mut s = AdaptiveStats { tolerance: 1e-3, ..AdaptiveStats::default() };
+        s.accept(2e-3);
+        assert_eq!((s.accepted, s.min_step, s.max_step), (1, 2e-3, 2e-3));
+        s.accept(1e-3);
+        s.accept(3e-3);
+        assert_eq!((s.accepted, s.min_step, s.max_step), (3, 1e-3, 3e-3));
+        assert_eq!((s.rejected, s.at_min_step_above_tolerance, s.tolerance), (0, 0, 1e-3));
     }
 }
