@@ -107,6 +107,110 @@ fn explicit_loop_through_the_windkessel_stops_and_iterative_runs_it() {
     assert!(mean_sweeps < 4.0, "{mean_sweeps} sweeps a step");
 }
 
+/// Initialisation hands every connected output to its inputs: in the first row each input
+/// equals its source (the 0D model's and the Windkessel's start values differ).
+#[test]
+fn connected_inputs_start_at_their_sources_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    let pairs = [("circ.p_u", "wk.p_d"), ("wk.Q_d", "circ.Q_u"), ("wk.p_u", "circ.p_d"), ("circ.Q_d", "wk.Q_u")];
+    let rec: Vec<&str> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+    args.extend(["--step", "1e-3", "--stop", "0.003", "--record", &rec.join(","), "--out", out.to_str().unwrap()].map(String::from));
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    let (header, rows) = read_csv(&out);
+    for (src, dst) in pairs {
+        let (a, b) = (column(&header, &rows, src)[0], column(&header, &rows, dst)[0]);
+        assert!(a == b && a != 0.0, "{dst} = {b} at t = 0, its source {src} = {a}");
+    }
+}
+
+/// A copy of the project's FMU `id` that declares neither input interpolation nor output
+/// derivatives, as many FMUs of other tools do: the master then holds each input at one value over
+/// the step and takes the slopes of the outputs from backward differences.
+fn plain_fmu(dir: &std::path::Path, id: &str) -> String {
+    let p = dir.join(format!("{id}_plain.fmu"));
+    with_model_description(&fmu(id), &p, |x| {
+        let y = x.replace(r#"canInterpolateInputs="true""#, r#"canInterpolateInputs="false""#);
+        let y = y.replace(r#"maxOutputDerivativeOrder="1""#, r#"maxOutputDerivativeOrder="0""#);
+        assert_ne!(x, y, "the description declares interpolation and derivatives");
+        y
+    });
+    p.display().to_string()
+}
+
+/// The largest difference of column 1 of `rows` from a reference at steps of 1e-5 s.
+fn err_against_fine(rows: &[Vec<f64>], fine: &[Vec<f64>]) -> f64 {
+    rows.iter().map(|r| (r[1] - fine[(r[0] / 1e-5).round() as usize][1]).abs()).fold(0.0, f64::max)
+}
+
+/// FMUs that cannot interpolate their inputs or give their outputs' derivatives (the
+/// description edited): an input held at the mean of its value at the step start and its
+/// extrapolated end, from an --input table, is second order in the step, against first held at
+/// the start; connected, the Windkessel's output Q_d (taken with the input at the step end) makes
+/// the loop first order, and the mean halves the held error.
+#[test]
+fn fmus_without_interpolation_or_derivatives_get_the_mean_over_the_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[String], name: &str| -> Vec<Vec<f64>> {
+        let out = dir.path().join(name);
+        let mut a = args.to_vec();
+        a.extend(["--stop", "0.8", "--max-coupling-error", "inf", "--out", out.to_str().unwrap()].map(String::from));
+        let o = cosim(&strs(&a));
+        assert!(o.ok, "{}", o.stderr);
+        read_csv(&out).1
+    };
+    // tables of a smooth Q_u and p_d, 1e-3 s apart
+    let table = |name: &str, f: &dyn Fn(f64) -> f64| {
+        let p = dir.path().join(name);
+        let rows: String = (0..=800).map(|k| format!("{},{}\n", k as f64 * 1e-3, f(k as f64 * 1e-3))).collect();
+        std::fs::write(&p, format!("time,value\n{rows}")).unwrap();
+        p.display().to_string()
+    };
+    let w = 2.0 * std::f64::consts::PI / 0.8;
+    let q = table("q.csv", &|t| 1e-4 * (1.0 + 0.5 * (w * t).sin()));
+    let pd = table("p.csv", &|t| 1e4 * (1.0 + 0.2 * (w * t + 1.0).sin()));
+    let wk = |f: &str, h: &str, extra: &[&str]| {
+        let mut a: Vec<String> =
+            [format!("wk={f}"), format!("--input=wk.Q_u={q}"), format!("--input=wk.p_d={pd}"), "--record".into(), "wk.P_c".into()].into();
+        a.extend(["--step", h].map(String::from));
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let plain = plain_fmu(dir.path(), "Windkessel");
+    let fine = run(&wk(&fmu("Windkessel"), "1e-5", &[]), "fine.csv");
+    let e = |h: &str, extra: &[&str]| err_against_fine(&run(&wk(&plain, h, extra), "t.csv"), &fine);
+    let (mean2, mean1) = (e("2e-3", &[]), e("1e-3", &[]));
+    let (held2, held1) = (e("2e-3", &["--no-extrapolation"]), e("1e-3", &["--no-extrapolation"]));
+    eprintln!(
+        "FIGURE tables into a plain Windkessel, P_c error (Pa) at H = 2e-3, 1e-3 s: mean {mean2:.3e} {mean1:.3e}, held {held2:.3e} {held1:.3e}"
+    );
+    assert!(mean2 / mean1 > 3.5 && mean1 < 3e-2, "mean over the step: second order ({mean2:.3e} {mean1:.3e})");
+    assert!(held2 / held1 < 2.5 && held1 > 10.0 * mean1, "held: first order ({held2:.3e} {held1:.3e})");
+
+    // the loop Circulation0D <-> Windkessel, both plain, against the FMUs that interpolate
+    let connect = |c: &str, w: &str, h: &str, extra: &[&str]| {
+        let mut a: Vec<String> = [format!("circ={c}"), format!("wk={w}")].into();
+        a.extend(circ_wk_args().into_iter().skip(2));
+        a.extend(["--record", "wk.P_c", "--step", h].map(String::from));
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let (pc, pw) = (plain_fmu(dir.path(), "Circulation0D"), plain.clone());
+    let fine = run(&connect(&fmu("Circulation0D"), &fmu("Windkessel"), "1e-5", &[]), "fine.csv");
+    let e = |h: &str, extra: &[&str]| err_against_fine(&run(&connect(&pc, &pw, h, extra), "t.csv"), &fine);
+    let (mean2, mean1) = (e("2e-3", &[]), e("1e-3", &[]));
+    let (held2, held1) = (e("2e-3", &["--no-extrapolation"]), e("1e-3", &["--no-extrapolation"]));
+    eprintln!(
+        "FIGURE plain Circulation0D + Windkessel, P_c error (Pa) at H = 2e-3, 1e-3 s: mean {mean2:.3e} {mean1:.3e}, held {held2:.3e} {held1:.3e}"
+    );
+    for (m, h) in [(mean2, held2), (mean1, held1)] {
+        assert!((m / h - 0.5).abs() < 0.1, "the mean halves the held error: {m:.3e} against {h:.3e}");
+    }
+    assert!((mean2 / mean1 - 2.0).abs() < 0.2 && mean1 < 12.0, "first order: {mean2:.3e} {mean1:.3e}");
+}
+
 /// Adaptive steps at --min-step (here also --step) with an estimate above the tolerance are
 /// accepted and counted, up to the stop, which the last step meets exactly (the time a sum of
 /// steps of 1e-3 s: 0.018000000000000009 with 0.0019999999999999914 left, split in two); above
