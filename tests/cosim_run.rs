@@ -460,6 +460,19 @@ fn csv_and_set_values_are_in_si_whatever_unit_the_fmu_declares() {
     assert_eq!(plain[0][2], 12000.0);
     assert_eq!(scaled[0][2], 12.0, "P_c0 = 12000 Pa reaches the FMU as 12 kPa");
     assert_eq!(scaled[3][1], 1000.0 * plain[3][1]);
+    // a unit with an offset (SI = factor x value + offset): P_c declared in Pa + 50
+    let offset = dir.path().join("offset.fmu");
+    with_model_description(&fmu("Windkessel"), &offset, |x| {
+        set_unit(&x, "P_c", "Pa50").replacen(
+            r#"<Unit name="Pa">"#,
+            r#"<Unit name="Pa50"><BaseUnit kg="1" m="-1" s="-2" offset="50.0"/></Unit><Unit name="Pa">"#,
+            1,
+        )
+    });
+    let shifted = run(offset.to_str().unwrap(), "offset", "wk.P_c0=12000");
+    for (a, b) in shifted.iter().zip(&plain) {
+        assert_eq!((a[1], a[2]), (b[1], b[2] + 50.0), "P_c shifted by the offset, p_u as it was");
+    }
 }
 
 #[test]

@@ -107,23 +107,36 @@ fn explicit_loop_through_the_windkessel_stops_and_iterative_runs_it() {
     assert!(mean_sweeps < 4.0, "{mean_sweeps} sweeps a step");
 }
 
-/// Initialisation hands every connected output to its inputs: in the first row each input
-/// equals its source (the 0D model's and the Windkessel's start values differ).
+/// The iterative algorithm's counts, from the summary: at a tolerance no step can meet, every
+/// step takes --max-iterations sweeps and is counted as not converged (one warning for all); at
+/// one every sweep meets, one sweep a step; at 1e-8, the extrapolated first guess saves sweeps
+/// against the held one.
 #[test]
-fn connected_inputs_start_at_their_sources_values() {
+fn iterative_counts_its_sweeps_and_the_steps_that_did_not_converge() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
-    let mut args = circ_wk_args();
-    let pairs = [("circ.p_u", "wk.p_d"), ("wk.Q_d", "circ.Q_u"), ("wk.p_u", "circ.p_d"), ("circ.Q_d", "wk.Q_u")];
-    let rec: Vec<&str> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
-    args.extend(["--step", "1e-3", "--stop", "0.003", "--record", &rec.join(","), "--out", out.to_str().unwrap()].map(String::from));
-    let o = cosim(&strs(&args));
-    assert!(o.ok, "{}", o.stderr);
-    let (header, rows) = read_csv(&out);
-    for (src, dst) in pairs {
-        let (a, b) = (column(&header, &rows, src)[0], column(&header, &rows, dst)[0]);
-        assert!(a == b && a != 0.0, "{dst} = {b} at t = 0, its source {src} = {a}");
-    }
+    let run = |extra: &[&str]| {
+        let mut args = circ_wk_args();
+        args.extend(["--algorithm", "iterative", "--step", "1e-3", "--stop", "0.05", "--out", out.to_str().unwrap()].map(String::from));
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let o = cosim(&strs(&args));
+        assert!(o.ok, "{}", o.stderr);
+        let it = o.stdout.split("iterations per step: mean ").nth(1).expect("the iterations in the summary").to_string();
+        let mean: f64 = it.split(',').next().unwrap().parse().unwrap();
+        let change: f64 = it.split("largest final change ").nth(1).unwrap().split(')').next().unwrap().parse().unwrap();
+        (it, mean, change, o.stderr.matches("did not converge").count())
+    };
+    let (it, _, change, warned) = run(&["--tolerance", "1e-300", "--max-iterations", "2"]);
+    assert!(it.starts_with("2.00, max 2 (50 steps not converged"), "{it}");
+    assert_eq!(warned, 1, "one warning for the run");
+    assert!(change > 1e-6 && change < 1e-2, "{it}");
+    let (it, _, _, warned) = run(&["--tolerance", "1e10"]);
+    assert!(it.starts_with("1.00, max 1 (0 steps not converged"), "{it}");
+    assert_eq!(warned, 0);
+    let (it, mean, change, _) = run(&["--tolerance", "1e-8"]);
+    assert!(it.contains("(0 steps not converged") && change <= 1e-8 && mean > 1.5 && mean < 3.0, "{it}");
+    let (held, mean_held, _, _) = run(&["--tolerance", "1e-8", "--no-extrapolation"]);
+    assert!(mean < mean_held, "the extrapolated guess takes fewer sweeps: {it} against {held}");
 }
 
 /// A copy of the project's FMU `id` that declares neither input interpolation nor output
