@@ -74,6 +74,8 @@ fn explicit_loop_through_the_windkessel_stops_and_iterative_runs_it() {
     let o = cosim(&gs);
     assert!(!o.ok);
     assert!(o.stderr.contains("coupling error estimate of the connection"), "{}", o.stderr);
+    // the estimate grew x8 or more over the last four steps: named as an unstable loop
+    assert!(o.stderr.contains("over the last four steps: the coupled loop is unstable with this algorithm"), "{}", o.stderr);
     let mut it = base.to_vec();
     it.extend(["--stop", "0.8", "--algorithm", "iterative"]);
     let o = cosim(&it);
@@ -137,6 +139,54 @@ fn iterative_counts_its_sweeps_and_the_steps_that_did_not_converge() {
     assert!(it.contains("(0 steps not converged") && change <= 1e-8 && mean > 1.5 && mean < 3.0, "{it}");
     let (held, mean_held, _, _) = run(&["--tolerance", "1e-8", "--no-extrapolation"]);
     assert!(mean < mean_held, "the extrapolated guess takes fewer sweeps: {it} against {held}");
+}
+
+/// The summary's largest coupling-error estimate names its step: a bound just below it stops
+/// the same run in that step, at that connection (held inputs: the largest is not the first).
+#[test]
+fn the_largest_coupling_error_estimate_is_where_a_bound_below_it_stops_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let mut args = circ_wk_args();
+    args.extend(["--step", "1e-3", "--stop", "0.8", "--no-extrapolation", "--out", out.to_str().unwrap()].map(String::from));
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    let s = o.stdout.split("largest coupling-error estimate ").nth(1).expect("the estimate in the summary");
+    let worst: f64 = s.split(' ').next().unwrap().parse().unwrap();
+    let conn = s.split('(').nth(1).unwrap().split(" at t = ").next().unwrap().to_string();
+    let t: f64 = s.split(" at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(t > 0.05 && conn == "wk.Q_d", "{s}");
+    args.extend(["--max-coupling-error".into(), format!("{:e}", worst * 0.995)]);
+    let o = cosim(&strs(&args));
+    assert!(!o.ok, "{}", o.stdout);
+    let want = format!("the coupling error estimate of the connection {conn} -> circ.Q_u in the step from t = {t} s by 0.001 s is ");
+    let e = o.stderr.split(&want).nth(1).unwrap_or_else(|| panic!("{want:?} in {}", o.stderr));
+    let est: f64 = e.split(' ').next().unwrap().parse().unwrap();
+    assert!((est - worst).abs() <= 0.005 * worst, "{est} against the summary's {worst}");
+}
+
+/// A span that is not a whole number of steps: the last step is the rest, and the run ends on
+/// the stop time (0.0025 s by 1e-3 s: steps of 1e-3, 1e-3 and 5e-4 s).
+#[test]
+fn a_span_of_whole_steps_and_a_rest_ends_on_the_stop_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |stop: &str| {
+        let out = dir.path().join(format!("{stop}.csv"));
+        let mut args = circ_wk_args();
+        args.extend(["--step", "1e-3", "--stop", stop, "--record", "wk.P_c,circ.p_u", "--out", out.to_str().unwrap()].map(String::from));
+        let o = cosim(&strs(&args));
+        assert!(o.ok, "{}", o.stderr);
+        (o.stdout, read_csv(&out).1)
+    };
+    let (summary, rows) = run("0.0025");
+    let (_, whole) = run("0.003");
+    assert!(summary.contains("simulated 0.0025 s (3 steps of 0.001 s"), "{summary}");
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(t, [0.0, 0.001, 0.002, 0.0025]);
+    assert_eq!(rows[..3], whole[..3], "the whole steps are those of the run to 0.003 s");
+    // the last step is half as long as the run to 0.003 s's last: the change of P_c to it about half
+    let (half, full) = (rows[3][1] - rows[2][1], whole[3][1] - whole[2][1]);
+    assert!((half / full - 0.5).abs() < 0.05, "P_c changes by {half} in the last 5e-4 s, {full} in 1e-3 s");
 }
 
 /// A copy of the project's FMU `id` that declares neither input interpolation nor output
@@ -243,6 +293,7 @@ fn adaptive_steps_at_the_smallest_step_are_counted_and_bounded_by_the_coupling_e
         "{}",
         o.stdout
     );
+    assert!(o.stdout.contains("simulated 0.02 s (20 steps of 0.001 s"), "{}", o.stdout);
     let (_, rows) = read_csv(&out);
     let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(t.len(), 21);
