@@ -402,6 +402,44 @@ fn coupling_advice(h: f64, est: f64, bound: f64, extrapolate: bool, recent: &std
     (suggest, growth)
 }
 
+/// The `--progress` bar: the thousandths of the run done, moved forward only, with the time.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    shown: u64,
+    t0: f64,
+    span: f64,
+    /// The start of a continued run's own time: the message shows the time from there.
+    shift: f64,
+}
+
+impl Progress {
+    fn new(bar: Option<indicatif::ProgressBar>, t0: f64, span: f64, shift: f64) -> Progress {
+        Progress { bar, shown: 0, t0, span, shift }
+    }
+
+    /// The bar on the terminal (stderr).
+    fn bar() -> indicatif::ProgressBar {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s, eta {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    }
+
+    /// Shows the master's time `time` (`done`: the end of the run).
+    fn show(&mut self, time: f64, done: bool) {
+        if let Some(b) = &self.bar {
+            let k = if done { 1000 } else { ((time - self.t0) / self.span * 1000.0) as u64 };
+            if k > self.shown {
+                self.shown = k;
+                b.set_position(k);
+                b.set_message(format!("{:.3}", time - self.shift));
+            }
+        }
+    }
+}
+
 /// A CSV value: the shortest text that reads back to the number, in exponent notation outside
 /// [1e-4, 1e15) (0, inf and NaN as they are).
 struct CsvNumber(f64);
@@ -1358,30 +1396,9 @@ impl Master {
             self.row_time = self.opts.start;
             self.read_row()?;
             self.write_row(out).map_err(io)?;
-            let span = self.opts.stop - self.opts.start;
             let t0 = self.opts.start + shift;
-            let bar = if self.opts.progress {
-                let b = indicatif::ProgressBar::new(1000);
-                b.set_style(
-                    indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s, eta {eta}")
-                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
-                Some(b)
-            } else {
-                None
-            };
-            let mut shown = 0u64;
+            let mut progress = Progress::new(self.opts.progress.then(Progress::bar), t0, self.opts.stop - self.opts.start, shift);
             let mut steps = 0usize;
-            let mut show = |m: &Master, done: bool| {
-                if let Some(b) = &bar {
-                    let k = if done { 1000 } else { ((m.time - t0) / span * 1000.0) as u64 };
-                    if k > shown {
-                        shown = k;
-                        b.set_position(k);
-                        b.set_message(format!("{:.3}", m.time - shift));
-                    }
-                }
-            };
             if let Some(stats) = adaptive.as_mut() {
                 let mut h = StepControl::of(&self.opts, stats.tolerance).first();
                 while self.time < self.opts.stop + shift {
@@ -1391,7 +1408,7 @@ impl Master {
                     self.row_time = if self.time >= self.opts.stop + shift { self.opts.stop } else { self.time - shift };
                     self.read_row()?;
                     self.write_row(out).map_err(io)?;
-                    show(self, false);
+                    progress.show(self.time, false);
                 }
             } else {
                 for i in 0..n {
@@ -1403,12 +1420,12 @@ impl Master {
                     self.read_row()?;
                     self.write_row(out).map_err(io)?;
                     if i % 64 == 0 {
-                        show(self, false);
+                        progress.show(self.time, false);
                     }
                 }
             }
-            show(self, true);
-            if let Some(b) = bar {
+            progress.show(self.time, true);
+            if let Some(b) = progress.bar {
                 b.finish_and_clear();
             }
             for inst in self.instances.iter_mut() {
@@ -1683,5 +1700,23 @@ mod tests {
         s.accept(3e-3);
         assert_eq!((s.accepted, s.min_step, s.max_step), (3, 1e-3, 3e-3));
         assert_eq!((s.rejected, s.at_min_step_above_tolerance, s.tolerance), (0, 0, 1e-3));
+    }
+
+    /// The progress bar's position: thousandths of the span from t0, forward only; the message is
+    /// the time less the continued run's shift; 1000 at the end.
+    #[test]
+    fn the_progress_bar_moves_forward_with_the_time() {
+        let b = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
+        let mut p = Progress::new(Some(b.clone()), 2.0, 4.0, 1.0);
+        p.show(3.0, false);
+        assert_eq!((b.position(), b.message()), (250, "2.000".to_string()));
+        p.show(2.5, false);
+        assert_eq!((b.position(), b.message()), (250, "2.000".to_string()), "not backwards");
+        p.show(5.0, false);
+        assert_eq!((b.position(), b.message()), (750, "4.000".to_string()));
+        p.show(5.0, true);
+        assert_eq!((b.position(), b.message()), (1000, "4.000".to_string()));
+        // without a bar (no --progress): nothing to show
+        Progress::new(None, 0.0, 1.0, 0.0).show(0.5, false);
     }
 }
