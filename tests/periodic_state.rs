@@ -53,16 +53,26 @@ fn beat(m: &mut Master) -> Vec<Vec<f64>> {
 /// max over the columns of max |a - b| / peak-to-peak of b (same sampling).
 fn change(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
     assert_eq!(a.len(), b.len());
+    assert!(!b[0].is_empty() && a.iter().chain(b).all(|r| r.len() == b[0].len()), "every row has the monitored columns");
     (0..b[0].len())
         .map(|j| {
             let (lo, hi) = b.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| (l.min(r[j]), h.max(r[j])));
-            a.iter().zip(b).map(|(x, y)| (x[j] - y[j]).abs()).fold(0.0, f64::max) / (hi - lo)
+            // (a signal that does not move would make the change 0/0, which the max would drop)
+            assert!(hi > lo, "column {j} does not move over the beat: {lo} ... {hi}");
+            a.iter().zip(b).map(|(x, y)| (x[j] - y[j]).abs()).map(|d| if d.is_nan() { f64::INFINITY } else { d }).fold(0.0, f64::max)
+                / (hi - lo)
         })
         .fold(0.0, f64::max)
 }
 
 fn scaled_distance(a: &[f64], b: &[f64], scales: &[f64]) -> f64 {
-    a.iter().zip(b).zip(scales).map(|((x, y), s)| ((x - y) / s).abs()).fold(0.0, f64::max)
+    // (a NaN counts as infinitely far: f64::max would drop it)
+    a.iter()
+        .zip(b)
+        .zip(scales)
+        .map(|((x, y), s)| ((x - y) / s).abs())
+        .map(|d| if d.is_nan() { f64::INFINITY } else { d })
+        .fold(0.0, f64::max)
 }
 
 fn periodic(n_cells: u32, tolerance: f64, depth: usize, whole_state: bool) -> (Master, PeriodicReport) {
