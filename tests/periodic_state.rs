@@ -246,3 +246,37 @@ fn the_segment_state_numbers_round_trip_through_the_serialised_fmu_state() {
     // another FMU: not known
     assert!(artery_cosim::cosim::statevec::decode("Other", &md.guid, &bytes).is_none());
 }
+
+/// `--periodic` with adaptive steps (plain beats: --periodic-depth 0), the 0D model with the
+/// Windkessel: the beats of the search and the written run both by adaptive steps; the CSV counts
+/// from time zero to the stop, and its two beats repeat.
+#[test]
+fn cosim_run_periodic_with_adaptive_steps_writes_the_periodic_beats_from_time_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.csv");
+    let mut args = circ_wk_args();
+    args.extend(
+        ["--periodic", "1e-3", "--periodic-depth", "0", "--adaptive", "1e-3", "--step", "2e-3", "--stop", "1.6", "--record", "wk.P_c"]
+            .map(String::from),
+    );
+    args.extend(["--out".into(), out.to_str().unwrap().to_string()]);
+    let o = cosim(&strs(&args));
+    assert!(o.ok, "{}", o.stderr);
+    assert!(o.stdout.contains("periodic state (period 0.8 s): ") && o.stdout.contains("simulated 1.6 s ("), "{}", o.stdout);
+    let steps: usize = o.stdout.split("adaptive (tolerance 1e-3): ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    let (_, rows) = read_csv(&out);
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(rows.len(), steps + 1, "a row a step");
+    assert_eq!((t[0], *t.last().unwrap()), (0.0, 1.6), "from time zero to the stop");
+    assert!(t.windows(2).all(|w| w[1] > w[0] && w[1] - w[0] <= 2e-3 * (1.0 + 1e-9)), "steps within --step");
+    assert!(steps > 800 && steps < 12800, "{steps} steps: adaptive, between --step and a sixteenth of it");
+    // the two beats repeat: P_c at the same phase, linear between the rows
+    let at = |x: f64| {
+        let i = t.partition_point(|&s| s <= x).clamp(1, t.len() - 1);
+        rows[i - 1][1] + (rows[i][1] - rows[i - 1][1]) * (x - t[i - 1]) / (t[i] - t[i - 1])
+    };
+    let (lo, hi) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| (l.min(r[1]), h.max(r[1])));
+    let c = (0..800).map(|k| (at(k as f64 * 1e-3) - at(0.8 + k as f64 * 1e-3)).abs()).fold(0.0, f64::max) / (hi - lo);
+    eprintln!("FIGURE adaptive periodic: {steps} steps, beat-to-beat change of P_c {c:.2e}");
+    assert!(hi - lo > 1000.0 && c < 2e-3, "beat-to-beat change {c:.2e} of P_c ({lo} ... {hi} Pa)");
+}
