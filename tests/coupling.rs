@@ -189,6 +189,50 @@ fn a_span_of_whole_steps_and_a_rest_ends_on_the_stop_time() {
     assert!((half / full - 0.5).abs() < 0.05, "P_c changes by {half} in the last 5e-4 s, {full} in 1e-3 s");
 }
 
+/// Signals without a declared nominal are scaled by their range so far, and only after the
+/// first 20 steps (WARM_UP_STEPS): held inputs at 1e-3 s then stop the run in the step from
+/// t = 0.02 s, the first counted, whose range is 20 steps'; extrapolated ones run; a connected
+/// signal that does not move (p_u with p_sys = p_dia) has no scale and counts 0, not 0/0.
+#[test]
+fn signals_without_a_nominal_are_scaled_by_their_range_after_the_warm_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let strip = |id: &str| {
+        let p = dir.path().join(format!("{id}_nonom.fmu"));
+        with_model_description(&fmu(id), &p, |x| {
+            let mut y = String::new();
+            let mut rest = x.as_str();
+            while let Some(i) = rest.find(" nominal=\"") {
+                y.push_str(&rest[..i]);
+                let after = &rest[i + 10..];
+                rest = &after[after.find('"').unwrap() + 1..];
+            }
+            y.push_str(rest);
+            assert!(y.len() < x.len(), "the description declares nominals");
+            y
+        });
+        p.display().to_string()
+    };
+    let (c, w) = (strip("Circulation0D"), strip("Windkessel"));
+    let out = dir.path().join("r.csv");
+    let run = |extra: &[&str]| {
+        let mut a: Vec<String> = [format!("circ={c}"), format!("wk={w}")].into();
+        a.extend(circ_wk_args().into_iter().skip(2));
+        a.extend(["--step", "1e-3", "--stop", "0.8", "--out", out.to_str().unwrap()].map(String::from));
+        a.extend(extra.iter().map(|s| s.to_string()));
+        cosim(&strs(&a))
+    };
+    let o = run(&[]);
+    assert!(o.ok, "{}", o.stderr);
+    let s = o.stdout.split("largest coupling-error estimate ").nth(1).unwrap();
+    let worst: f64 = s.split(' ').next().unwrap().parse().unwrap();
+    let t: f64 = s.split(" at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(worst > 1e-4 && worst < 1e-2 && t >= 0.02 && s.contains("(wk.Q_d at"), "{s}");
+    let o = run(&["--no-extrapolation"]);
+    assert!(!o.ok && o.stderr.contains("wk.Q_d -> circ.Q_u in the step from t = 0.02 s by 0.001 s"), "{}", o.stderr);
+    let o = run(&["--set", "wk.p_sys=10000", "--set", "wk.p_dia=10000"]);
+    assert!(o.ok, "{}", o.stderr);
+}
+
 /// A copy of the project's FMU `id` that declares neither input interpolation nor output
 /// derivatives, as many FMUs of other tools do: the master then holds each input at one value over
 /// the step and takes the slopes of the outputs from backward differences.
