@@ -280,3 +280,28 @@ fn cosim_run_periodic_with_adaptive_steps_writes_the_periodic_beats_from_time_ze
     eprintln!("FIGURE adaptive periodic: {steps} steps, beat-to-beat change of P_c {c:.2e}");
     assert!(hi - lo > 1000.0 && c < 2e-3, "beat-to-beat change {c:.2e} of P_c ({lo} ... {hi} Pa)");
 }
+
+/// A run that does not start at time zero (the library's `RunOptions::start`): the periodic
+/// search from there, then the written run counts from the start time, as a run without the
+/// search would, and its two beats repeat (the 0D loop alone, whole state restartable).
+#[test]
+fn the_periodic_state_from_a_start_time_other_than_zero() {
+    let mut spec = SystemSpec::default();
+    spec.fmus.push(("c".into(), fmu("Circulation0D").into()));
+    spec.sets.push(("c.coupled=false".into(), "test".into()));
+    let opts = RunOptions { start: 0.4, stop: 0.4 + 2.0 * T, step: 1e-3, record: Some(vec!["c.x3".into()]), ..RunOptions::default() };
+    let mut m = Master::new(System::build(&spec).unwrap(), opts).unwrap();
+    let p = PeriodicOptions { tolerance: 1e-8, depth: 4, max_beats: 200, ..PeriodicOptions::default() };
+    let r = find_periodic(&mut m, &p).unwrap();
+    let mut csv = Vec::new();
+    let s = m.run(&mut csv, "memory").unwrap();
+    assert!((s.start, s.end, s.steps) == (0.4, 0.4 + 2.0 * T, 1600), "{s}");
+    let rows: Vec<Vec<f64>> =
+        String::from_utf8(csv).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 1601);
+    assert_eq!((rows[0][0], rows[1600][0]), (0.4, 0.4 + 2.0 * T), "from the start time to the stop");
+    assert!(rows.iter().enumerate().all(|(k, r)| (r[0] - (0.4 + k as f64 * 1e-3)).abs() < 1e-12), "every step's time");
+    let beats: Vec<Vec<f64>> = rows.iter().map(|r| r[1..].to_vec()).collect();
+    let c = change(&beats[..801], &beats[800..]);
+    assert!(c < 1e-6, "beat-to-beat change {c:.2e} of x3 from the periodic state; {r}");
+}
