@@ -233,6 +233,43 @@ fn signals_without_a_nominal_are_scaled_by_their_range_after_the_warm_up() {
     assert!(o.ok, "{}", o.stderr);
 }
 
+/// The 0D model with the Windkessel, in-process.
+fn circ_wk_system() -> System {
+    let mut spec = SystemSpec {
+        fmus: vec![("circ".into(), fmu("Circulation0D").into()), ("wk".into(), fmu("Windkessel").into())],
+        ..SystemSpec::default()
+    };
+    for (a, b) in [("circ.p_u", "wk.p_d"), ("wk.Q_d", "circ.Q_u"), ("wk.p_u", "circ.p_d"), ("circ.Q_d", "wk.Q_u")] {
+        spec.connections.push((a.into(), b.into(), "test".into()));
+    }
+    System::build(&spec).unwrap()
+}
+
+/// After an FMU's state is replaced between steps (the periodic search does it), `refresh` reads
+/// its outputs and hands them to the inputs of the others: the Windkessel put back to its state
+/// of t = 0.1 s at t = 0.3 s; then circ.Q_u is the Windkessel's Q_d of 0.1 s.
+#[test]
+fn refresh_hands_a_replaced_state_s_outputs_to_the_others() {
+    let rec = "wk.Q_d,circ.Q_u,wk.P_c";
+    let mut m =
+        Master::new(circ_wk_system(), RunOptions { stop: 1.0, step: 1e-3, record: Some(vec![rec.into()]), ..RunOptions::default() })
+            .unwrap();
+    m.initialize().unwrap();
+    let wk = m.system.names.iter().position(|n| n == "wk").unwrap();
+    m.advance_to(0.1, |_| Ok(())).unwrap();
+    let at_01 = m.sample().unwrap().to_vec();
+    let state = m.instances[wk].serialized_state().unwrap();
+    m.advance_to(0.3, |_| Ok(())).unwrap();
+    let before = m.sample().unwrap().to_vec();
+    m.instances[wk].set_serialized_state(&state).unwrap();
+    m.refresh().unwrap();
+    let after = m.sample().unwrap().to_vec();
+    // the Windkessel's own numbers are 0.1 s's again, and the 0D model's input follows its output
+    assert_eq!((after[0], after[2]), (at_01[0], at_01[2]), "wk.Q_d and wk.P_c of t = 0.1 s");
+    assert_eq!(after[1], after[0], "circ.Q_u = wk.Q_d after the refresh");
+    assert!((before[0] - at_01[0]).abs() > 1e-6 && before[1] != after[1], "the state moved between 0.1 and 0.3 s: {before:?} {after:?}");
+}
+
 /// A copy of the project's FMU `id` that declares neither input interpolation nor output
 /// derivatives, as many FMUs of other tools do: the master then holds each input at one value over
 /// the step and takes the slopes of the outputs from backward differences.
