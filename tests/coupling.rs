@@ -270,6 +270,28 @@ fn refresh_hands_a_replaced_state_s_outputs_to_the_others() {
     assert!((before[0] - at_01[0]).abs() > 1e-6 && before[1] != after[1], "the state moved between 0.1 and 0.3 s: {before:?} {after:?}");
 }
 
+/// `restart` (the periodic search restarts the 0D model from a new state so): a fresh instance
+/// from now, initialised with its inputs held at the exchanged values, and its new outputs handed
+/// to the others.
+#[test]
+fn a_restarted_fmu_gets_the_exchanged_inputs_and_hands_its_outputs_on() {
+    let rec = "circ.p_u,wk.p_d,wk.Q_d,circ.Q_u,wk.p_u,circ.p_d";
+    let mut m =
+        Master::new(circ_wk_system(), RunOptions { stop: 1.0, step: 1e-3, record: Some(vec![rec.into()]), ..RunOptions::default() })
+            .unwrap();
+    m.initialize().unwrap();
+    m.advance_to(0.3, |_| Ok(())).unwrap();
+    let before = m.sample().unwrap().to_vec();
+    let c = m.system.names.iter().position(|n| n == "circ").unwrap();
+    let x3 = m.system.fmus[c].md.variable("x3_0").unwrap().value_reference;
+    m.restart(c, &[(x3, 9000.0)]).unwrap();
+    let after = m.sample().unwrap().to_vec();
+    // its new output p_u (= x3) reached the Windkessel; its inputs are the Windkessel's outputs
+    assert!((after[0] - 9000.0).abs() < 1e-9 && (before[0] - 9000.0).abs() > 100.0, "circ.p_u {} -> {}", before[0], after[0]);
+    assert_eq!(after[1], after[0], "wk.p_d = circ.p_u after the restart");
+    assert_eq!((after[3], after[5]), (after[2], after[4]), "circ.Q_u = wk.Q_d, circ.p_d = wk.p_u");
+}
+
 /// A copy of the project's FMU `id` that declares neither input interpolation nor output
 /// derivatives, as many FMUs of other tools do: the master then holds each input at one value over
 /// the step and takes the slopes of the outputs from backward differences.
