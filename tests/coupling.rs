@@ -192,7 +192,8 @@ fn a_span_of_whole_steps_and_a_rest_ends_on_the_stop_time() {
 /// Signals without a declared nominal are scaled by their range so far, and only after the
 /// first 20 steps (WARM_UP_STEPS): held inputs at 1e-3 s then stop the run in the step from
 /// t = 0.02 s, the first counted, whose range is 20 steps'; extrapolated ones run; a connected
-/// signal that does not move (p_u with p_sys = p_dia) has no scale and counts 0, not 0/0.
+/// signal that stays 0 (p_u with p_sys = p_dia = 0) has no scale (its range is 0) and counts 0, not
+/// 0/0.
 #[test]
 fn signals_without_a_nominal_are_scaled_by_their_range_after_the_warm_up() {
     let dir = tempfile::tempdir().unwrap();
@@ -229,8 +230,11 @@ fn signals_without_a_nominal_are_scaled_by_their_range_after_the_warm_up() {
     assert!(worst > 1e-4 && worst < 1e-2 && t >= 0.02 && s.contains("(wk.Q_d at"), "{s}");
     let o = run(&["--no-extrapolation"]);
     assert!(!o.ok && o.stderr.contains("wk.Q_d -> circ.Q_u in the step from t = 0.02 s by 0.001 s"), "{}", o.stderr);
-    let o = run(&["--set", "wk.p_sys=10000", "--set", "wk.p_dia=10000"]);
+    let o = run(&["--set", "wk.p_sys=0", "--set", "wk.p_dia=0"]);
     assert!(o.ok, "{}", o.stderr);
+    // so in the iterative algorithm's residual: that signal is scaled by 1, not 0
+    let o = run(&["--set", "wk.p_sys=0", "--set", "wk.p_dia=0", "--algorithm", "iterative"]);
+    assert!(o.ok && o.stdout.contains("(0 steps not converged"), "{}{}", o.stdout, o.stderr);
 }
 
 /// The 0D model with the Windkessel, in-process.
