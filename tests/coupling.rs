@@ -163,6 +163,25 @@ fn the_largest_coupling_error_estimate_is_where_a_bound_below_it_stops_the_run()
     let e = o.stderr.split(&want).nth(1).unwrap_or_else(|| panic!("{want:?} in {}", o.stderr));
     let est: f64 = e.split(' ').next().unwrap().parse().unwrap();
     assert!((est - worst).abs() <= 0.005 * worst, "{est} against the summary's {worst}");
+    // a run whose only connection carries a constant 0 (every estimate exactly 0): the summary
+    // names it, at the first step
+    let o = cosim(&[
+        &format!("circ={}", fmu("Circulation0D")),
+        &format!("wk={}", fmu("Windkessel")),
+        "--connect",
+        "wk.p_u=circ.p_d",
+        "--set",
+        "wk.p_sys=0",
+        "--set",
+        "wk.p_dia=0",
+        "--step",
+        "1e-3",
+        "--stop",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.ok && o.stdout.contains("largest coupling-error estimate 0.00e0 (wk.p_u at t = 0 s)"), "{}{}", o.stdout, o.stderr);
 }
 
 /// A span that is not a whole number of steps: the last step is the rest, and the run ends on
