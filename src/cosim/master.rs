@@ -1712,6 +1712,9 @@ mod tests {
         assert_eq!((b.position(), b.message()), (250, "2.000".to_string()));
         p.show(2.5, false);
         assert_eq!((b.position(), b.message()), (250, "2.000".to_string()), "not backwards");
+        // within the same thousandth: neither moves (nor is drawn again)
+        p.show(3.003, false);
+        assert_eq!((b.position(), b.message()), (250, "2.000".to_string()));
         p.show(5.0, false);
         assert_eq!((b.position(), b.message()), (750, "4.000".to_string()));
         p.show(5.0, true);
