@@ -293,6 +293,40 @@ fn refresh_hands_a_replaced_state_s_outputs_to_the_others() {
     assert!((before[0] - at_01[0]).abs() > 1e-6 && before[1] != after[1], "the state moved between 0.1 and 0.3 s: {before:?} {after:?}");
 }
 
+/// `advance_to` (the periodic search's beats): it returns the steps it took, one call of `each`
+/// a step, fixed or adaptive; a span with a rest ends with a shorter step, on the stop time (the
+/// Windkessel's prescribed p_u, a function of its own clock, as at 0.1025 s reached by whole
+/// steps of 5e-4 s).
+#[test]
+fn advance_to_counts_its_steps_and_ends_on_the_stop_time() {
+    let rec = "wk.p_u";
+    let master = |step: f64, adaptive: Option<f64>| {
+        let o = RunOptions { stop: 1.0, step, adaptive, record: Some(vec![rec.into()]), ..RunOptions::default() };
+        let mut m = Master::new(circ_wk_system(), o).unwrap();
+        m.initialize().unwrap();
+        m
+    };
+    for adaptive in [None, Some(1e-3)] {
+        let mut m = master(1e-3, adaptive);
+        let mut calls = 0;
+        let n = m
+            .advance_to(0.1025, |_| {
+                calls += 1;
+                Ok(())
+            })
+            .unwrap();
+        assert!(n == calls && n >= 103, "{n} steps, {calls} calls of each ({adaptive:?})");
+        if adaptive.is_none() {
+            assert_eq!(n, 103, "102 whole steps and the rest, 5e-4 s");
+        }
+        assert_eq!(m.time, 0.1025);
+        let mut whole = master(5e-4, None);
+        assert_eq!(whole.advance_to(0.1025, |_| Ok(())).unwrap(), 205);
+        let (a, b) = (m.sample().unwrap()[0], whole.sample().unwrap()[0]);
+        assert!((a - b).abs() <= 1e-9 * b, "wk.p_u at 0.1025 s: {a} against {b} ({adaptive:?})");
+    }
+}
+
 /// `restart` (the periodic search restarts the 0D model from a new state so): a fresh instance
 /// from now, initialised with its inputs held at the exchanged values, and its new outputs handed
 /// to the others.
