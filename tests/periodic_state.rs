@@ -294,8 +294,11 @@ fn the_periodic_state_from_a_start_time_other_than_zero() {
     let p = PeriodicOptions { tolerance: 1e-8, depth: 4, max_beats: 200, ..PeriodicOptions::default() };
     let r = find_periodic(&mut m, &p).unwrap();
     let mut csv = Vec::new();
+    let searched = m.time;
     let s = m.run(&mut csv, "memory").unwrap();
     assert!((s.start, s.end, s.steps) == (0.4, 0.4 + 2.0 * T, 1600), "{s}");
+    // the master's own clock (the FMUs') went on from the search's end by the run's span
+    assert!(searched > 0.4 + T && (m.time - (searched + 2.0 * T)).abs() < 1e-9, "{searched} -> {}", m.time);
     let rows: Vec<Vec<f64>> =
         String::from_utf8(csv).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 1601);
