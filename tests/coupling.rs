@@ -369,10 +369,10 @@ fn err_against_fine(rows: &[Vec<f64>], fine: &[Vec<f64>]) -> f64 {
 }
 
 /// FMUs that cannot interpolate their inputs or give their outputs' derivatives (the
-/// description edited): an input held at the mean of its value at the step start and its
-/// extrapolated end, from an --input table, is second order in the step, against first held at
-/// the start; connected, the Windkessel's output Q_d (taken with the input at the step end) makes
-/// the loop first order, and the mean halves the held error.
+/// description edited): an input from an --input table held at the mean of its values at the
+/// step's start and end is second order in the step, against first held at the start; connected
+/// (the mean of the start and the extrapolated end, the slopes from backward differences), the
+/// loop is first order as measured here, and the mean halves the held error.
 #[test]
 fn fmus_without_interpolation_or_derivatives_get_the_mean_over_the_step() {
     let dir = tempfile::tempdir().unwrap();
