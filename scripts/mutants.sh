@@ -8,6 +8,11 @@
 #   bash scripts/mutants.sh --since REV [FILE ...] only the mutants in lines changed since REV
 #   MUTANTS_ARGS="--shard 0/8" bash scripts/mutants.sh FILE
 #                                                  extra cargo-mutants arguments (--shard, --re, ...)
+#   bash scripts/mutants.sh --names LIST [--stage2] FILE
+#                                                  only the mutants named in LIST (cargo-mutants'
+#                                                  names with LINE:COL, one a line, e.g. a
+#                                                  missed.txt; '#' lines skipped); --stage2: run them
+#                                                  against the stage-2 tests only
 #   bash scripts/mutants.sh --ci                   the CI subset: a fixed core of the numerics, plus
 #                                                  the mutants in the lines of each file of
 #                                                  tests/mutants/base changed since its last full run
@@ -72,13 +77,17 @@ stage2_tests() {
 jobs=1
 since=""
 ci=0
+names=""
+stages="1 2"
 files=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --jobs) jobs=$2; shift 2 ;;
+        --names) names=$2; shift 2 ;;
+        --stage2) stages=2; shift ;;
         --since) since=$2; shift 2 ;;
         --ci) ci=1; shift ;;
-        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
         -*) echo "mutants.sh: unknown option $1" >&2; exit 2 ;;
         *) files+=("$1"); shift ;;
     esac
@@ -142,11 +151,11 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
     local fargs=()
     for f in $files; do fargs+=(-f "$f"); done
     local t0=$SECONDS stage rc caught=0 unviable=0 timeouts=0
-    for stage in 1 2; do
+    for stage in $stages; do
         mapfile -t targs < <(cargs "$stage" "$files")
         [ ${#targs[@]} -gt 0 ] || break
         local extra=()
-        if [ "$stage" = 2 ]; then
+        if [ "$stage" = 2 ] && [ "$stages" != 2 ]; then
             [ -s "$out/mutants.out/missed.txt" ] || break
             extra=(--iterate)
             # --iterate skips what caught.txt and unviable.txt list: stage 1's timeouts (caught,
@@ -223,6 +232,11 @@ if [ $ci -eq 1 ]; then
         read -ra base_files <<<"$rest"
         run_since "$rev" "${base_files[@]}"
     done <tests/mutants/base
+elif [ -n "$names" ]; then
+    [ -f "$names" ] || { echo "mutants.sh: no list $names" >&2; exit 2; }
+    # the names as one anchored regex, each escaped (cargo-mutants --re)
+    rx=$(python3 -c 'import re, sys; print("^(" + "|".join(re.escape(l.strip()) for l in open(sys.argv[1]) if l.strip() and not l.startswith("#")) + ")$")' "$names")
+    for f in "${files[@]}"; do run "names-$(slug "$f")" "$f" --re "$rx"; done
 elif [ -n "$since" ]; then
     run_since "$since" "${files[@]}"
 else

@@ -316,8 +316,13 @@ fn advance_to_counts_its_steps_and_ends_on_the_stop_time() {
             })
             .unwrap();
         assert!(n == calls && n >= 103, "{n} steps, {calls} calls of each ({adaptive:?})");
+        eprintln!("FIGURE advance_to 0.1025 s ({adaptive:?}): {n} steps");
         if adaptive.is_none() {
             assert_eq!(n, 103, "102 whole steps and the rest, 5e-4 s");
+        } else {
+            // the tolerance reaches the steps: at 1e-3 they grow to --step (at 0 every step
+            // would be --min-step's 1e-6 s)
+            assert!(n < 150, "{n} adaptive steps");
         }
         assert_eq!(m.time, 0.1025);
         let mut whole = master(5e-4, None);
