@@ -141,6 +141,15 @@ fn iterative_counts_its_sweeps_and_the_steps_that_did_not_converge() {
     assert!(mean < mean_held, "the extrapolated guess takes fewer sweeps: {it} against {held}");
 }
 
+/// The summary's largest coupling-error estimate: (estimate, connection, time).
+fn largest_estimate(summary: &str) -> (f64, String, f64) {
+    let s = summary.split("largest coupling-error estimate ").nth(1).expect("the estimate in the summary");
+    let worst: f64 = s.split(' ').next().unwrap().parse().unwrap();
+    let conn = s.split('(').nth(1).unwrap().split(" at t = ").next().unwrap().to_string();
+    let t: f64 = s.split(" at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    (worst, conn, t)
+}
+
 /// The summary's largest coupling-error estimate names its step: a bound just below it stops
 /// the same run in that step, at that connection (held inputs: the largest is not the first).
 #[test]
@@ -151,11 +160,8 @@ fn the_largest_coupling_error_estimate_is_where_a_bound_below_it_stops_the_run()
     args.extend(["--step", "1e-3", "--stop", "0.8", "--no-extrapolation", "--out", out.to_str().unwrap()].map(String::from));
     let o = cosim(&strs(&args));
     assert!(o.ok, "{}", o.stderr);
-    let s = o.stdout.split("largest coupling-error estimate ").nth(1).expect("the estimate in the summary");
-    let worst: f64 = s.split(' ').next().unwrap().parse().unwrap();
-    let conn = s.split('(').nth(1).unwrap().split(" at t = ").next().unwrap().to_string();
-    let t: f64 = s.split(" at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-    assert!(t > 0.05 && conn == "wk.Q_d", "{s}");
+    let (worst, conn, t) = largest_estimate(&o.stdout);
+    assert!(t > 0.05 && conn == "wk.Q_d", "{}", o.stdout);
     args.extend(["--max-coupling-error".into(), format!("{:e}", worst * 0.995)]);
     let o = cosim(&strs(&args));
     assert!(!o.ok, "{}", o.stdout);
@@ -235,18 +241,15 @@ fn signals_without_a_nominal_are_scaled_by_their_range_after_the_warm_up() {
     let (c, w) = (strip("Circulation0D"), strip("Windkessel"));
     let out = dir.path().join("r.csv");
     let run = |extra: &[&str]| {
-        let mut a: Vec<String> = [format!("circ={c}"), format!("wk={w}")].into();
-        a.extend(circ_wk_args().into_iter().skip(2));
+        let mut a = circ_wk_args_with(&c, &w);
         a.extend(["--step", "1e-3", "--stop", "0.8", "--out", out.to_str().unwrap()].map(String::from));
         a.extend(extra.iter().map(|s| s.to_string()));
         cosim(&strs(&a))
     };
     let o = run(&[]);
     assert!(o.ok, "{}", o.stderr);
-    let s = o.stdout.split("largest coupling-error estimate ").nth(1).unwrap();
-    let worst: f64 = s.split(' ').next().unwrap().parse().unwrap();
-    let t: f64 = s.split(" at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-    assert!(worst > 1e-4 && worst < 1e-2 && t >= 0.02 && s.contains("(wk.Q_d at"), "{s}");
+    let (worst, conn, t) = largest_estimate(&o.stdout);
+    assert!(worst > 1e-4 && worst < 1e-2 && t >= 0.02 && conn == "wk.Q_d", "{}", o.stdout);
     let o = run(&["--no-extrapolation"]);
     assert!(!o.ok && o.stderr.contains("wk.Q_d -> circ.Q_u in the step from t = 0.02 s by 0.001 s"), "{}", o.stderr);
     let o = run(&["--set", "wk.p_sys=0", "--set", "wk.p_dia=0"]);
@@ -419,8 +422,7 @@ fn fmus_without_interpolation_or_derivatives_get_the_mean_over_the_step() {
 
     // the loop Circulation0D <-> Windkessel, both plain, against the FMUs that interpolate
     let connect = |c: &str, w: &str, h: &str, extra: &[&str]| {
-        let mut a: Vec<String> = [format!("circ={c}"), format!("wk={w}")].into();
-        a.extend(circ_wk_args().into_iter().skip(2));
+        let mut a = circ_wk_args_with(c, w);
         a.extend(["--record", "wk.P_c", "--step", h].map(String::from));
         a.extend(extra.iter().map(|s| s.to_string()));
         a

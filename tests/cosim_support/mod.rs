@@ -50,9 +50,14 @@ pub fn cosim_raw(args: &[&str]) -> Output {
 /// thoracic aorta (circ.p_u -> wk.p_d, wk.Q_d -> circ.Q_u), its prescribed pressure drives the
 /// circulation's L2 branch (wk.p_u -> circ.p_d), and circ.Q_d is reported to wk.Q_u.
 pub fn circ_wk_args() -> Vec<String> {
+    circ_wk_args_with(&fmu("Circulation0D"), &fmu("Windkessel"))
+}
+
+/// [`circ_wk_args`] with other FMU files as `circ` and `wk` (edited copies).
+pub fn circ_wk_args_with(circ: &str, wk: &str) -> Vec<String> {
     vec![
-        format!("circ={}", fmu("Circulation0D")),
-        format!("wk={}", fmu("Windkessel")),
+        format!("circ={circ}"),
+        format!("wk={wk}"),
         "--connect".into(),
         "circ.p_u=wk.p_d".into(),
         "--connect".into(),
