@@ -271,16 +271,22 @@ fn circ_wk_system() -> System {
     System::build(&spec).unwrap()
 }
 
+/// The 0D model with the Windkessel in-process, initialised: steps of `step` (adaptive at
+/// `adaptive`), recording `rec`, to a stop of 1 s.
+fn circ_wk_master(rec: &str, step: f64, adaptive: Option<f64>) -> Master {
+    let o = RunOptions { stop: 1.0, step, adaptive, record: Some(vec![rec.into()]), ..RunOptions::default() };
+    let mut m = Master::new(circ_wk_system(), o).unwrap();
+    m.initialize().unwrap();
+    m
+}
+
 /// After an FMU's state is replaced between steps (the periodic search does it), `refresh` reads
 /// its outputs and hands them to the inputs of the others: the Windkessel put back to its state
 /// of t = 0.1 s at t = 0.3 s; then circ.Q_u is the Windkessel's Q_d of 0.1 s.
 #[test]
 fn refresh_hands_a_replaced_state_s_outputs_to_the_others() {
     let rec = "wk.Q_d,circ.Q_u,wk.P_c";
-    let mut m =
-        Master::new(circ_wk_system(), RunOptions { stop: 1.0, step: 1e-3, record: Some(vec![rec.into()]), ..RunOptions::default() })
-            .unwrap();
-    m.initialize().unwrap();
+    let mut m = circ_wk_master(rec, 1e-3, None);
     let wk = m.system.names.iter().position(|n| n == "wk").unwrap();
     m.advance_to(0.1, |_| Ok(())).unwrap();
     let at_01 = m.sample().unwrap().to_vec();
@@ -303,12 +309,7 @@ fn refresh_hands_a_replaced_state_s_outputs_to_the_others() {
 #[test]
 fn advance_to_counts_its_steps_and_ends_on_the_stop_time() {
     let rec = "wk.p_u";
-    let master = |step: f64, adaptive: Option<f64>| {
-        let o = RunOptions { stop: 1.0, step, adaptive, record: Some(vec![rec.into()]), ..RunOptions::default() };
-        let mut m = Master::new(circ_wk_system(), o).unwrap();
-        m.initialize().unwrap();
-        m
-    };
+    let master = |step: f64, adaptive: Option<f64>| circ_wk_master(rec, step, adaptive);
     for adaptive in [None, Some(1e-3)] {
         let mut m = master(1e-3, adaptive);
         let mut calls = 0;
@@ -341,10 +342,7 @@ fn advance_to_counts_its_steps_and_ends_on_the_stop_time() {
 #[test]
 fn a_restarted_fmu_gets_the_exchanged_inputs_and_hands_its_outputs_on() {
     let rec = "circ.p_u,wk.p_d,wk.Q_d,circ.Q_u,wk.p_u,circ.p_d";
-    let mut m =
-        Master::new(circ_wk_system(), RunOptions { stop: 1.0, step: 1e-3, record: Some(vec![rec.into()]), ..RunOptions::default() })
-            .unwrap();
-    m.initialize().unwrap();
+    let mut m = circ_wk_master(rec, 1e-3, None);
     m.advance_to(0.3, |_| Ok(())).unwrap();
     let before = m.sample().unwrap().to_vec();
     let c = m.system.names.iter().position(|n| n == "circ").unwrap();
