@@ -162,7 +162,9 @@ run() { # run NAME "FILE..." [cargo-mutants args...]: both stages, then the surv
             # a step loop that never ends) go there too, or stage 2 runs each again (3 min each)
             if [ -s "$out/mutants.out/timeout.txt" ]; then cat "$out/mutants.out/timeout.txt" >>"$out/mutants.out/caught.txt"; fi
         fi
-        echo "== $name, stage $stage: cargo mutants ${fargs[*]} $* ${targs[*]}"
+        local shown="$*"
+        [ ${#shown} -le 300 ] || shown="${shown:0:300}..."
+        echo "== $name, stage $stage: cargo mutants ${fargs[*]} $shown ${targs[*]}"
         rc=0
         local tree=$root copy=(--gitignore true)
         if needs_fmus "$files"; then
@@ -234,9 +236,15 @@ if [ $ci -eq 1 ]; then
     done <tests/mutants/base
 elif [ -n "$names" ]; then
     [ -f "$names" ] || { echo "mutants.sh: no list $names" >&2; exit 2; }
-    # the names as one anchored regex, each escaped (cargo-mutants --re)
-    rx=$(python3 -c 'import re, sys; print("^(" + "|".join(re.escape(l.strip()) for l in open(sys.argv[1]) if l.strip() and not l.startswith("#")) + ")$")' "$names")
-    for f in "${files[@]}"; do run "names-$(slug "$f")" "$f" --re "$rx"; done
+    # the names as anchored regexes, each escaped, 200 names a --re (cargo-mutants ORs them; one
+    # argument may not exceed 128 KiB)
+    mapfile -t rxs < <(python3 -c '
+import re, sys
+names = [l.strip() for l in open(sys.argv[1]) if l.strip() and not l.startswith("#")]
+for i in range(0, len(names), 200):
+    print("--re=^(" + "|".join(re.escape(x) for x in names[i:i + 200]) + ")$")' "$names")
+    echo "== $(grep -cv '^#' "$names") names from $names, ${#rxs[@]} --re"
+    for f in "${files[@]}"; do run "names-$(slug "$f")" "$f" "${rxs[@]}"; done
 elif [ -n "$since" ]; then
     run_since "$since" "${files[@]}"
 else

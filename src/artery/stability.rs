@@ -214,26 +214,13 @@ fn dense(sys: &BlockTridiag, n: usize) -> DMatrix<f64> {
 /// [`Artery::equilibrate`]) with the given ends and variant.
 pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, String> {
     let w = a.build_work();
-    let mut gl = w.grid.clone();
     let g = &w.grid;
     let n = g.n;
     let dx = g.dx;
     let sc = a.scales;
     let mut y = vec![Vector4::zeros(); n + 1];
     a.to_solver(&a.u, &a.p, &a.r, &a.s, &mut y);
-    let a0 = 1.0;
     let (p_u, q_d) = (a.p_u_applied / sc.pressure, a.q_d_applied / sc.flow);
-    let mut sys = BlockTridiag::new(n + 1);
-    let mut mids = Vec::new();
-    // J(h) at y with the history of a steady state (hist = -a0 y), and the residual -F(y)
-    let mut jac = |y: &[Vector4<f64>], h: f64, sys: &mut BlockTridiag| -> Result<(DMatrix<f64>, DVector<f64>), String> {
-        let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
-        let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
-        let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
-        discrete::assemble(g, mode, y, sys, &mut mids, true)?;
-        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
-        Ok((dense(sys, n), rhs))
-    };
     // the steady state of `equilibrate` is exact for a uniform wall; otherwise (stent, mu > 0) its
     // integrated (Bernoulli) momentum rows differ from the dynamic rows by O(dx^2), and a variant
     // changes the rows: Newton on the (variant's) rows with zero time derivatives (Jacobian K) makes
@@ -244,44 +231,8 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     let (mut ms, mut ks);
     let mut it = 0;
     loop {
-        let (j1, mut rhs) = jac(&y, 1.0, &mut sys)?;
-        let (j2, _) = jac(&y, 0.5, &mut sys)?;
-        ms = &j2 - &j1;
-        ks = &j1 * 2.0 - &j2;
-        if variant.lagrangian_stiffness {
-            // c at the material point: c_j = c(X_j), X_j = (S_j + S_{j+1})/2 L/L*; residual and K by
-            // central differences of the steady residual (the time-derivative entries M are unchanged)
-            let pr = &a.params;
-            let (delta, xs, sg) = (pr.stent_delta(), pr.x_star / sc.length, pr.sigma / sc.length);
-            let stretch = pr.length / pr.l_star;
-            let mut mids2 = Vec::new();
-            let mut fres = |y: &[Vector4<f64>]| -> Result<DVector<f64>, String> {
-                for j in 0..n {
-                    gl.c_mid[j] = super::physics::stent_profile(0.5 * (y[j][S] + y[j + 1][S]) * stretch, delta, xs, sg);
-                }
-                let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
-                let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
-                let mode = Mode::Dynamic { h: 1.0, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
-                discrete::assemble(&gl, mode, y, &mut sys, &mut mids2, false)?;
-                Ok(DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned())))
-            };
-            rhs = fres(&y)?;
-            let mut yp = y.clone();
-            for i in 0..=n {
-                for c in 0..4 {
-                    let hfd = 1e-6 * y[i][c].abs().max(1e-2);
-                    yp[i][c] = y[i][c] + hfd;
-                    let fp = fres(&yp)?;
-                    yp[i][c] = y[i][c] - hfd;
-                    let fm = fres(&yp)?;
-                    yp[i][c] = y[i][c];
-                    // K = dF/dy = -d rhs/dy
-                    let col = -(fp - fm) / (2.0 * hfd);
-                    ks.set_column(ix(i, c), &col);
-                }
-            }
-        }
-        apply_variant(g, &y, &s_given, q_d, variant, &mut ms, &mut ks, &mut rhs)?;
+        let rhs;
+        (ms, ks, rhs) = segment_rows(a, g, &y, p_u, q_d, &s_given, variant)?;
         res = rhs.amax();
         if it == 0 {
             res0 = res;
@@ -340,8 +291,9 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
             };
             m[(x3, ix(i, R))] += PI * dx / 8.0 * wgt * 2.0 * ri;
         }
-        // L2 x4' - p_n + R3 x4 = 0
+        // L2 x4' - p_n + R3 x4 = 0 (R3 first: outlet_pressure 5 adds to the diagonal)
         m[(x4, x4)] = l2;
+        k[(x4, x4)] = r3;
         match variant.outlet_pressure {
             0 => k[(x4, ix(n, P))] = -1.0,
             5 => {
@@ -373,7 +325,6 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
                 }
             }
         }
-        k[(x4, x4)] = r3;
         // the segment's inputs: inlet row p_0 + head(u_0) - p_u, outlet row R_n^2 u_n - q_d/pi
         k[(ix(0, 1), x3)] = -1.0;
         if variant.weak_outlet {
@@ -384,6 +335,78 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
         }
     }
     Ok(Pencil { n, m, k, time_scale: sc.time, y, dx, residual: res, residual_given: res0 })
+}
+
+/// M, K and rhs of the segment's rows ([`segment_rows`]).
+type Rows = (DMatrix<f64>, DMatrix<f64>, DVector<f64>);
+
+/// The segment's rows of the variant at the state y (solver units, any state, not only a steady one):
+/// M = dF/dy' and K = dF/dy of the dynamic residual F, and rhs = -F with zero time derivatives (the
+/// history of a steady state, hist = -a0 y), for the inputs p_u, q_d (solver units); `s_given` is the
+/// S that `hold_s` holds.
+fn segment_rows(
+    a: &Artery,
+    g: &discrete::Grid,
+    y: &[Vector4<f64>],
+    p_u: f64,
+    q_d: f64,
+    s_given: &[f64],
+    variant: Variant,
+) -> Result<Rows, String> {
+    let n = g.n;
+    let sc = a.scales;
+    let a0 = 1.0;
+    let mut sys = BlockTridiag::new(n + 1);
+    let mut mids = Vec::new();
+    // J(h) at y with the history of a steady state (hist = -a0 y), and the residual -F(y)
+    let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
+        let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
+        let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
+        let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
+        discrete::assemble(g, mode, y, &mut sys, &mut mids, true)?;
+        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
+        Ok((dense(&sys, n), rhs))
+    };
+    let (j1, mut rhs) = jac(1.0)?;
+    let (j2, _) = jac(0.5)?;
+    let mut ms = &j2 - &j1;
+    let mut ks = &j1 * 2.0 - &j2;
+    if variant.lagrangian_stiffness {
+        // c at the material point: c_j = c(X_j), X_j = (S_j + S_{j+1})/2 L/L*; residual and K by
+        // central differences of the steady residual (the time-derivative entries M are unchanged)
+        let pr = &a.params;
+        let (delta, xs, sg) = (pr.stent_delta(), pr.x_star / sc.length, pr.sigma / sc.length);
+        let stretch = pr.length / pr.l_star;
+        let mut gl = g.clone();
+        let mut mids2 = Vec::new();
+        let mut fres = |y: &[Vector4<f64>]| -> Result<DVector<f64>, String> {
+            for j in 0..n {
+                gl.c_mid[j] = super::physics::stent_profile(0.5 * (y[j][S] + y[j + 1][S]) * stretch, delta, xs, sg);
+            }
+            let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
+            let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
+            let mode = Mode::Dynamic { h: 1.0, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
+            discrete::assemble(&gl, mode, y, &mut sys, &mut mids2, false)?;
+            Ok(DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned())))
+        };
+        rhs = fres(y)?;
+        let mut yp = y.to_vec();
+        for i in 0..=n {
+            for c in 0..4 {
+                let hfd = 1e-6 * y[i][c].abs().max(1e-2);
+                yp[i][c] = y[i][c] + hfd;
+                let fp = fres(&yp)?;
+                yp[i][c] = y[i][c] - hfd;
+                let fm = fres(&yp)?;
+                yp[i][c] = y[i][c];
+                // K = dF/dy = -d rhs/dy
+                let col = -(fp - fm) / (2.0 * hfd);
+                ks.set_column(ix(i, c), &col);
+            }
+        }
+    }
+    apply_variant(g, y, s_given, q_d, variant, &mut ms, &mut ks, &mut rhs)?;
+    Ok((ms, ks, rhs))
 }
 
 /// T2 of the end cell j at the radius of its node a (`at_b` false) or b, with lambda1 of the cell, and
@@ -864,3 +887,7 @@ pub fn closure_mismatch(a: &Artery, variant: Variant) -> Result<f64, String> {
     apply_variant(g, &y, &s_given, q_d, variant, &mut m1, &mut k1, &mut rhs1)?;
     Ok((&m1 - &m0).amax().max((&k1 - &k0).amax()).max((&rhs1 - &rhs).amax()))
 }
+
+#[cfg(test)]
+#[path = "stability_tests.rs"]
+mod tests;
