@@ -971,3 +971,7 @@ mod error_control_tests {
         assert!(a.stats().newton_iterations > stats.newton_iterations);
     }
 }
+
+#[cfg(test)]
+#[path = "stepper_tests.rs"]
+mod stepper_tests;

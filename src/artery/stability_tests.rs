@@ -361,6 +361,22 @@ fn the_lumped_rows_are_the_lumped_model_linearised() {
 }
 
 #[test]
+fn the_default_variant_couples_through_the_inflow_the_stepper_reports() {
+    // `Artery::q_u`: Q_u = pi ((R_0^2 u_0 + R_1^2 u_1)/2 + (dx/2) d(R_0^2)/dt), the lumped inlet half
+    // cell; the L2 branch sees p_n (docs/stability.md, the fix)
+    let a = artery(12, 100.0, 0.0);
+    let p = pencil(&a, Closure::Lumped(Lumped::default()), Variant::default()).unwrap();
+    let (n, nseg) = (p.n, 4 * (p.n + 1));
+    let (x3, x4) = (nseg + 2, nseg + 3);
+    let r0 = p.y[0][R];
+    assert!((p.m[(x3, ix(0, R))] - PI * p.dx * r0).abs() < 1e-14 * PI * p.dx * r0, "{}", p.m[(x3, ix(0, R))]);
+    assert_eq!(p.m[(x3, ix(1, R))], 0.0);
+    assert_eq!(p.k[(x4, ix(n, P))], -1.0);
+    assert_eq!(p.k[(x4, ix(n, U))], 0.0);
+    assert_eq!(p.k[(x4, ix(n - 1, P))], 0.0);
+}
+
+#[test]
 fn the_pencil_refines_a_state_that_is_not_steady() {
     // Newton on the variant's rows: from the residual of the state given (reported) to round-off
     let mut a = artery(12, 100.0, 0.0);
