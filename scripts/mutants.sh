@@ -49,7 +49,8 @@ stage1_tests() {
     case "$1" in
         src/artery/physics.rs) echo "--lib --test artery_physics" ;;
         src/artery/stability.rs) echo "--lib --test artery_stability" ;;
-        src/artery/discrete.rs | src/artery/numerics.rs | src/artery/newton.rs | src/artery/equilibrium.rs) echo "--lib" ;;
+        # the stepper (mod.rs) has its unit tests in the library (src/artery/stepper_tests.rs)
+        src/artery/discrete.rs | src/artery/numerics.rs | src/artery/newton.rs | src/artery/equilibrium.rs | src/artery/mod.rs) echo "--lib" ;;
         src/artery/*) echo "--lib --test artery_numerics --test artery_error_control --test artery_physics" ;;
         src/circulation/physics.rs) echo "--lib" ;;
         src/circulation/*) echo "--lib --test circulation_api" ;;
