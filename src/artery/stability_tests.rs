@@ -382,8 +382,10 @@ fn the_pencil_refines_a_state_that_is_not_steady() {
     let mut a = artery(12, 100.0, 0.0);
     let (y, p_u, q_d, s) = solver_state(&a);
     let w = a.build_work();
-    for (i, pi) in a.p.iter_mut().enumerate() {
-        *pi *= 1.0 + 1e-3 * (i as f64).sin();
+    // p enters the rows linearly, R does not: one Newton step is not enough
+    for i in 0..=12 {
+        a.p[i] *= 1.0 + 1e-2 * (i as f64).sin();
+        a.r[i] *= 1.0 + 1e-2 * (0.7 * i as f64).cos();
     }
     let (yg, _, _, _) = solver_state(&a);
     for v in [Variant::sbp(), Variant::legacy()] {
