@@ -454,3 +454,52 @@ fn the_axial_tension_is_the_membranes_t1_at_the_mid_points() {
     assert_eq!(tube.axial_tension(), vec![0.0; n]);
     assert_eq!(tube.compression_note(), "");
 }
+
+#[test]
+fn the_grid_carries_the_stent_of_7_1_at_the_cell_mid_points() {
+    // c(x)/c0 = 1 + delta exp(-((x - x*)/sigma)^8), delta = (c_s - c0)/c0, at x = (j + 1/2) L/n and
+    // at the ends (SI, written here from the paper)
+    let n = 16;
+    let prm = ArteryParams { c_s: 600.0, ..params(n) };
+    let a = Artery::new(prm.clone()).unwrap();
+    let w = a.build_work();
+    let delta = (prm.c_s - prm.c0) / prm.c0;
+    let c = |x: f64| 1.0 + delta * (-((x - prm.x_star) / prm.sigma).powi(8)).exp();
+    for j in 0..n {
+        let x = (j as f64 + 0.5) * prm.length / n as f64;
+        assert!((w.grid.c_mid[j] - c(x)).abs() < 1e-12, "cell {j}: {} against {}", w.grid.c_mid[j], c(x));
+    }
+    assert!((w.grid.c_end[0] - c(0.0)).abs() < 1e-12 && (w.grid.c_end[1] - c(prm.length)).abs() < 1e-12, "{:?}", w.grid.c_end);
+    assert!(w.grid.c_mid.iter().any(|&v| v > 2.0), "the stent is on the grid");
+}
+
+#[test]
+fn a_viscous_through_flow_loses_the_poiseuille_pressure() {
+    // steady: dp/dx = -rho d(u^2/2)/dx - f pi mu Q/A^2, f = 8 (the membrane's Poiseuille profile) or
+    // 2 (zeta + 2) (the tube law's); the static state's pressure drop against the trapezoid rule of
+    // that over the nodes' areas
+    let (mu, q) = (3.5e-3, 1e-4);
+    for (prm, f) in [
+        (ArteryParams { mu, ..params(40) }, 8.0),
+        (ArteryParams { mu, wall_law: WallLaw::Tube, zeta: 9.0, p_dia: 80.0 * MMHG, ..params(40) }, 22.0),
+    ] {
+        let n = prm.n_cells;
+        let mut a = Artery::new(prm.clone()).unwrap();
+        a.equilibrate(P0, q).unwrap();
+        let area = |i: usize| PI * a.r()[i] * a.r()[i];
+        let dx = prm.length / n as f64;
+        let mut loss = 0.0;
+        for i in 0..n {
+            loss += 0.5 * dx * f * PI * mu * q * (1.0 / area(i).powi(2) + 1.0 / area(i + 1).powi(2));
+        }
+        let u = |i: usize| q / area(i);
+        let bernoulli = 0.5 * prm.rho * (u(n) * u(n) - u(0) * u(0));
+        let drop = a.p()[0] - a.p()[n];
+        assert!(loss > 1.0, "{loss} Pa");
+        assert!(
+            (drop - (loss + bernoulli)).abs() < 2e-3 * loss,
+            "{:?}: p_0 - p_n = {drop} Pa, Poiseuille {loss} Pa + {bernoulli} Pa",
+            prm.wall_law
+        );
+    }
+}
