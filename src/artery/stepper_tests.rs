@@ -503,3 +503,69 @@ fn a_viscous_through_flow_loses_the_poiseuille_pressure() {
         );
     }
 }
+
+#[test]
+fn a_step_size_that_is_no_step_size_restarts_the_history_as_after_a_reset() {
+    // each of the three kept step sizes alone, negative, zero, NaN or infinite: the next advance is
+    // the one of a segment whose history was dropped (BDF1, then BDF2; with error control from
+    // dt_max/16), bit for bit
+    for rtol in [0.0, 1e-5] {
+        let mut a = seg(ArteryParams { rtol, input_ramp: 0.0, ..params(10) });
+        for k in 1..=4 {
+            let (p, q) = inputs(k as f64 * 1e-3);
+            a.advance(1e-3, p, q).unwrap();
+        }
+        let mut fresh = a.clone();
+        (fresh.prev, fresh.prev2, fresh.prev_h, fresh.last_h, fresh.h_next) = (None, None, None, None, None);
+        fresh.advance(1e-3, 95.0 * MMHG, Q0).unwrap();
+        for field in 0..3 {
+            for bad in [-2e-4, 0.0, f64::NAN, f64::INFINITY] {
+                let mut b = a.clone();
+                match field {
+                    0 => b.last_h = Some(bad),
+                    1 => b.prev_h = Some(bad),
+                    _ => b.h_next = Some(bad),
+                }
+                b.advance(1e-3, 95.0 * MMHG, Q0).unwrap();
+                assert_eq!(profiles(&b), profiles(&fresh), "rtol {rtol}, field {field} = {bad}");
+                assert_eq!((b.last_h, b.prev_h, b.h_next), (fresh.last_h, fresh.prev_h, fresh.h_next));
+            }
+        }
+        // an intact history is kept (not the restart)
+        let mut b = a.clone();
+        b.advance(1e-3, 95.0 * MMHG, Q0).unwrap();
+        assert_ne!(profiles(&b), profiles(&fresh), "rtol {rtol}");
+    }
+}
+
+#[test]
+fn a_step_far_below_dt_max_is_taken_and_lands_on_its_end() {
+    for rtol in [0.0, 1e-5] {
+        let mut a = seg(ArteryParams { rtol, ..params(10) });
+        a.advance(1e-7, P0, Q0).unwrap();
+        assert_eq!((a.time(), a.stats().steps), (1e-7, 1));
+        a.advance(1e-10, P0, Q0).unwrap();
+        assert_eq!((a.time(), a.stats().steps), (1e-7 + 1e-10, 2));
+    }
+}
+
+#[test]
+fn with_error_control_a_rest_within_a_relative_1e9_of_the_controllers_step_is_one_step() {
+    let mut a = seg(ArteryParams { rtol: 1e-3, ..params(10) });
+    for _ in 0..10 {
+        a.advance(1e-3, P0, Q0).unwrap();
+    }
+    assert!(a.last_h.unwrap() >= 5e-4, "{:?}", a.last_h);
+    for (h, steps) in [(1e-3, 1), (1e-3 * (1.0 + 5e-10), 1), (1e-3 * (1.0 + 1e-6), 2), (1.5e-3, 2)] {
+        a.h_next = Some(1e-3);
+        a.last_h = Some(1e-3);
+        let (n0, t0) = (a.stats().steps, a.time());
+        a.advance(h, P0, Q0).unwrap();
+        assert_eq!(a.stats().steps - n0, steps, "h = {h}");
+        assert_eq!(a.time(), t0 + h);
+        if steps == 2 {
+            // no sliver: the rest is halved
+            assert!((a.last_h.unwrap() - 0.5 * h).abs() < 1e-15, "h = {h}: last step {:?}", a.last_h);
+        }
+    }
+}
