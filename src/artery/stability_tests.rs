@@ -423,7 +423,7 @@ fn the_lagrangian_stiffness_is_the_eulerian_one_where_they_coincide() {
     }
     // a stent: at the state whose material points sit where the grid's c is taken (S = X L*/L at the
     // mid-points), the residuals coincide; K differs in the S columns only (c follows the material)
-    let prm = ArteryParams { n_cells: 12, c_s: 5.0 * ArteryParams::default().c0, ..Default::default() };
+    let prm = ArteryParams { n_cells: 12, c_s: 5.0 * ArteryParams::default().c0, l_star: 0.08 / 1.2, ..Default::default() };
     let mut a = Artery::new(prm).unwrap();
     a.equilibrate(95.0 * MMHG, 100e-6).unwrap();
     let w = a.build_work();
