@@ -308,3 +308,40 @@ fn the_periodic_state_from_a_start_time_other_than_zero() {
     let c = change(&beats[..801], &beats[800..]);
     assert!(c < 1e-6, "beat-to-beat change {c:.2e} of x3 from the periodic state; {r}");
 }
+
+/// An accelerated beat the system cannot take: the Windkessel refuses p_d above 14450 Pa, which the
+/// first plain beats of the search stay below and the first extrapolated state passes. A fixed-step
+/// run undoes that beat (saved FMU states) and takes the plain one; an adaptive run, whose steps use
+/// the one save slot, cannot, and says so.
+#[test]
+fn a_failed_accelerated_beat_is_undone_in_a_fixed_step_run_and_reported_in_an_adaptive_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.csv");
+    for adaptive in [false, true] {
+        let mut args = circ_wk_args();
+        args.extend(["--periodic", "1e-3", "--step", "2e-3", "--stop", "1.6", "--set", "wk.p_d_max=14450"].map(String::from));
+        args.extend(["--out".into(), out.to_str().unwrap().to_string()]);
+        if adaptive {
+            args.extend(["--adaptive".into(), "1e-3".into()]);
+        }
+        let o = cosim(&strs(&args));
+        if adaptive {
+            assert!(!o.ok);
+            assert!(
+                o.stderr
+                    .contains("an accelerated beat (restarted from an extrapolated state) failed and cannot be undone here (an --adaptive"),
+                "{}",
+                o.stderr
+            );
+            assert!(!o.stderr.contains("the plain beat instead"), "{}", o.stderr);
+        } else {
+            // undone, the search goes on (its later plain beats reach the limit too, where the run
+            // stops on the discard)
+            assert!(
+                o.stderr.contains("periodic: the accelerated beat failed (") && o.stderr.contains("the plain beat instead"),
+                "{}",
+                o.stderr
+            );
+        }
+    }
+}
