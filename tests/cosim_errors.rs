@@ -207,6 +207,37 @@ fn an_adaptive_run_retries_a_discarded_step_shorter_but_not_an_error() {
     assert!(!o.stderr.contains("retried shorter"), "{}", o.stderr);
 }
 
+/// A discard that a shorter step recovers is a rejected step of the summary. The Windkessel stepped
+/// first sees Circulation0D's p_u extrapolated over the step (value and slope at its start), so a
+/// long step in the systolic rise overshoots p_d_max = 14505 Pa, which the trajectory stays below,
+/// and a quarter of it does not; at tolerance 1e-1 no estimate rejects a step, so every rejection
+/// of the summary is such a discard.
+#[test]
+fn an_adaptive_run_counts_the_discards_it_recovered_as_rejected_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    let (circ, wk) = (fmu("Circulation0D"), fmu("Windkessel"));
+    let rejected = |limit: Option<&str>| -> (usize, usize) {
+        let mut args: Vec<String> = vec![format!("wk={wk}"), format!("circ={circ}")];
+        args.extend(circ_wk_args().into_iter().skip(2));
+        args.extend(
+            ["--adaptive", "1e-1", "--step", "2e-2", "--min-step", "1e-5", "--stop", "3", "--out", out.to_str().unwrap()].map(String::from),
+        );
+        if let Some(l) = limit {
+            args.extend(["--set".into(), format!("wk.p_d_max={l}")]);
+        }
+        let o = cosim(&strs(&args));
+        assert!(o.ok, "{}", o.stderr);
+        let retried = o.stderr.lines().filter(|l| l.contains("discarded the step from t = ") && l.ends_with("retried shorter")).count();
+        let n: usize = o.stdout.split(" steps accepted, ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        (retried, n)
+    };
+    assert_eq!(rejected(None), (0, 0));
+    let (retried, n) = rejected(Some("14505"));
+    assert!(retried >= 1, "no discard recovered");
+    assert_eq!(n, retried, "the summary's rejected steps against the discards recovered");
+}
+
 #[test]
 fn a_parameter_refused_at_initialisation_is_an_error_with_the_fmu_message() {
     let mut args = circ_wk_args();
