@@ -569,3 +569,73 @@ fn with_error_control_a_rest_within_a_relative_1e9_of_the_controllers_step_is_on
         }
     }
 }
+
+#[test]
+fn the_controller_proposes_the_step_its_estimate_asks_for() {
+    // after an accepted step dt with estimate e: h_next = min(dt clamp(0.9 e^(-1/3), 0.2, 2), dt_max)
+    // (one internal step that ends the communication step, the controller's step as long as it);
+    // e from the same step taken on a copy
+    let mut a = seg(ArteryParams { rtol: 1e-4, input_ramp: 0.0, ..params(10) });
+    for _ in 1..=12 {
+        a.advance(2e-4, P0, Q0).unwrap();
+    }
+    let mut seen = Vec::new();
+    for (k, dp) in [0.0, 20.0, 200.0, 600.0, 1500.0].into_iter().enumerate() {
+        let dt = 2e-4;
+        (a.h_next, a.last_h) = (Some(dt), Some(dt));
+        let (p, q) = (a.p_u_applied + dp, a.q_d_applied);
+        let mut b = a.clone();
+        let mut w = b.take_work();
+        let e = match b.step(&mut w, dt, p, q) {
+            Ok(Some(e)) => e,
+            Ok(None) => panic!("no estimate"),
+            // above the tolerance: rejected (the largest jump)
+            Err(_) => continue,
+        };
+        let n0 = a.stats().steps;
+        a.advance(dt, p, q).unwrap();
+        assert_eq!(a.stats().steps, n0 + 1, "case {k}: one step");
+        let want = (dt * (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0)).min(1e-3);
+        let got = a.h_next.unwrap();
+        assert!((got - want).abs() <= 1e-15 * want, "case {k}: estimate {e:e}, h_next {got:e} against {want:e}");
+        seen.push((0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0));
+    }
+    // the cases cover growth at the cap and growth below it
+    assert!(seen.iter().any(|&g| g == 2.0) && seen.iter().any(|&g| g < 1.9), "{seen:?}");
+}
+
+#[test]
+fn a_failure_inside_a_communication_step_leaves_the_time_of_the_last_accepted_internal_step() {
+    // the inlet pressure following a line down from 90 mmHg over three internal steps: the wall
+    // collapses after one or more of them, and the segment is left at the last accepted one
+    let mut a = seg(params(10));
+    a.advance(1e-3, P0, Q0).unwrap();
+    let t0 = a.time();
+    let mut found = false;
+    for slope in [-6e6, -8e6, -1e7, -1.5e7, -2e7, -3e7] {
+        let mut b = a.clone();
+        let n0 = b.stats().steps;
+        match b.advance_extrapolated(3e-3, P0, Q0, [Some(slope), None]) {
+            Ok(()) => continue,
+            Err(e) => {
+                if b.stats().steps == n0 {
+                    continue;
+                }
+                // each accepted internal step applied the line at its own end: the time says where
+                let ArteryError::Solver { time, .. } = e else { panic!("{e}") };
+                assert_eq!(time, b.time());
+                assert!(b.time() > t0 && b.time() < t0 + 3e-3, "slope {slope}: t = {}", b.time());
+                let want = P0 + slope * (b.time() - t0);
+                assert!(
+                    (b.p_u_applied - want).abs() < 1e-9 * P0,
+                    "slope {slope}: p_u applied {} against {want} at t = {}",
+                    b.p_u_applied,
+                    b.time()
+                );
+                found = true;
+                break;
+            }
+        }
+    }
+    assert!(found, "no slope made a later internal step fail");
+}
