@@ -601,7 +601,7 @@ fn the_controller_proposes_the_step_its_estimate_asks_for() {
         seen.push((0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0));
     }
     // the cases cover growth at the cap and growth below it
-    assert!(seen.iter().any(|&g| g == 2.0) && seen.iter().any(|&g| g < 1.9), "{seen:?}");
+    assert!(seen.contains(&2.0) && seen.iter().any(|&g| g < 1.9), "{seen:?}");
 }
 
 #[test]
