@@ -120,8 +120,14 @@ fn k_is_the_jacobian_of_the_residual_in_every_variant() {
     let w = a.build_work();
     let (y, p_u, q_d, s) = solver_state(&a);
     let yu = unsteady(&y);
+    // and a steep one (R' about 0.3: the slope factors sqrt(1 + R'^2) far from 1)
+    let ys: Vec<Vector4<f64>> = yu
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Vector4::new(v[U], v[P], v[R] * (1.0 + 0.15 * (2.0 * PI * 3.0 * i as f64 / 12.0 + 0.3).sin()), v[S]))
+        .collect();
     for v in variants() {
-        for (what, y) in [("steady", &y), ("unsteady", &yu)] {
+        for (what, y) in [("steady", &y), ("unsteady", &yu), ("steep", &ys)] {
             let (e, r, c) = k_against_differences(&a, &w.grid, y, p_u, q_d, &s, v);
             assert!(e < 1e-6, "{what}, {v:?}: K[{r}, {c}] differs from the residual's Jacobian by {e:e} of its row");
         }
