@@ -602,6 +602,14 @@ fn the_controller_proposes_the_step_its_estimate_asks_for() {
     }
     // the cases cover growth at the cap and growth below it
     assert!(seen.contains(&2.0) && seen.iter().any(|&g| g < 1.9), "{seen:?}");
+    // the largest jump fails the error test: counted, retried shorter, the same number of times
+    let s0 = a.stats();
+    (a.h_next, a.last_h) = (Some(2e-4), Some(2e-4));
+    a.advance(2e-4, a.p_u_applied + 1500.0, a.q_d_applied).unwrap();
+    let s = a.stats();
+    assert!(s.error_test_failures > s0.error_test_failures, "{s:?}");
+    assert_eq!(s.error_test_failures - s0.error_test_failures, s.rejected_steps - s0.rejected_steps);
+    assert!(s.steps > s0.steps + 1, "retried shorter: {s:?}");
 }
 
 #[test]
