@@ -602,14 +602,6 @@ fn the_controller_proposes_the_step_its_estimate_asks_for() {
     }
     // the cases cover growth at the cap and growth below it
     assert!(seen.contains(&2.0) && seen.iter().any(|&g| g < 1.9), "{seen:?}");
-    // the largest jump fails the error test: counted, retried shorter, the same number of times
-    let s0 = a.stats();
-    (a.h_next, a.last_h) = (Some(2e-4), Some(2e-4));
-    a.advance(2e-4, a.p_u_applied + 1500.0, a.q_d_applied).unwrap();
-    let s = a.stats();
-    assert!(s.error_test_failures > s0.error_test_failures, "{s:?}");
-    assert_eq!(s.error_test_failures - s0.error_test_failures, s.rejected_steps - s0.rejected_steps);
-    assert!(s.steps > s0.steps + 1, "retried shorter: {s:?}");
 }
 
 #[test]
@@ -646,4 +638,95 @@ fn a_failure_inside_a_communication_step_leaves_the_time_of_the_last_accepted_in
         }
     }
     assert!(found, "no slope made a later internal step fail");
+}
+
+/// The error-controlled `advance` of held inputs (no ramp), written out a second time from its
+/// documentation (ArteryParams::rtol, docs/artery-numerics.md section 12) on top of `step`: the
+/// controller's step capped by dt_max, by twice the last step and after a rejection by the retry;
+/// the rest taken whole within a relative 1e-9, halved when less than two steps are left; after an
+/// accepted step with estimate e the next step dt clamp(0.9 e^(-1/3), 0.2, 2) (no growth right
+/// after a rejection, a step cut short by the end keeping the controller's step), after a
+/// rejection dt clamp(0.9 e^(-1/3), 0.2, 0.9) (a failed Newton iteration: dt/2).
+fn reference_advance(a: &mut Artery, h: f64, p: f64, q: f64) {
+    let (t0, dt_max) = (a.time, a.params.dt_max);
+    let (mut done, mut fail_cap, mut rejected_before) = (0.0, f64::INFINITY, false);
+    while h - done > 1e-12 * h {
+        let remaining = h - done;
+        let mut cap = dt_max.min(fail_cap);
+        if let Some(hp) = a.last_h {
+            cap = cap.min(2.0 * hp);
+        }
+        let target = a.h_next.unwrap_or(dt_max / 16.0).min(cap);
+        let (dt, whole) = if remaining <= target * (1.0 + 1e-9) {
+            (remaining, true)
+        } else if remaining < 2.0 * target {
+            (0.5 * remaining, false)
+        } else {
+            (target, false)
+        };
+        let mut w = a.take_work();
+        let r = a.step(&mut w, dt, p, q);
+        a.work = Some(w);
+        match r {
+            Ok(err) => {
+                (a.p_u_applied, a.q_d_applied) = (p, q);
+                done = if whole { h } else { done + dt };
+                a.time = if whole { t0 + h } else { t0 + done };
+                fail_cap = f64::INFINITY;
+                let grow = match err {
+                    Some(e) if e > 0.0 => (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 2.0),
+                    Some(_) => 2.0,
+                    None => 1.0,
+                };
+                let grow = if rejected_before { grow.min(1.0) } else { grow };
+                rejected_before = false;
+                let kept = if whole && grow >= 1.0 { a.h_next.unwrap_or(0.0) } else { 0.0 };
+                a.h_next = Some((dt * grow).max(kept).min(dt_max));
+            }
+            Err(rej) => {
+                a.stats.rejected_steps += 1;
+                let next = match rej {
+                    StepRejection::Newton(_) => 0.5 * dt,
+                    StepRejection::ErrorTest(e) => {
+                        a.stats.error_test_failures += 1;
+                        dt * (0.9 * e.powf(-1.0 / 3.0)).clamp(0.2, 0.9)
+                    }
+                };
+                assert!(next >= dt_max / 1048576.0, "the reference scenario reached the smallest step");
+                fail_cap = next;
+                rejected_before = true;
+                a.h_next = Some(next);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_error_controlled_advance_is_its_documented_algorithm() {
+    // jumps of the inlet pressure (rejections by the error test, retries, the half rest), long and
+    // short communication steps (the rest within 1e-9, the kept step), from a reset (no estimate
+    // for two steps); the segment and the reference bit for bit, with their counters
+    let prm = ArteryParams { rtol: 1e-4, input_ramp: 0.0, ..params(10) };
+    let mut a = seg(prm);
+    let mut r = a.clone();
+    let plan = [
+        (1e-3, 0.0),
+        (4e-3, 300.0),
+        (2e-4, 1500.0),
+        (5e-3, 4000.0),
+        (1e-3 * (1.0 + 5e-10), 0.0),
+        (3e-4, -2000.0),
+        (6e-3, 800.0),
+        (2.5e-3, 0.0),
+    ];
+    for (k, (h, dp)) in plan.into_iter().enumerate() {
+        let (p, q) = (a.p_u_applied + dp, a.q_d_applied);
+        a.advance(h, p, q).unwrap();
+        reference_advance(&mut r, h, p, q);
+        assert_eq!(profiles(&a), profiles(&r), "step {k}");
+        assert_eq!((a.time, a.h_next, a.last_h, a.prev_h), (r.time, r.h_next, r.last_h, r.prev_h), "step {k}");
+        assert_eq!(a.stats(), r.stats(), "step {k}");
+    }
+    let s = a.stats();
+    assert!(s.error_test_failures >= 3 && s.steps > 40, "the plan exercises the controller: {s:?}");
 }
