@@ -127,6 +127,9 @@ fn k_is_the_jacobian_of_the_residual_in_every_variant() {
         .map(|(i, v)| Vector4::new(v[U], v[P], v[R] * (1.0 + 0.15 * (2.0 * PI * 3.0 * i as f64 / 12.0 + 0.3).sin()), v[S]))
         .collect();
     for v in variants() {
+        // the steady state of `equilibrate` (a uniform wall) is one of every variant's rows
+        let res = segment_rows(&a, &w.grid, &y, p_u, q_d, &s, v).unwrap().2.amax();
+        assert!(res < 1e-11, "{v:?}: residual {res:e} at the steady state");
         for (what, y) in [("steady", &y), ("unsteady", &yu), ("steep", &ys)] {
             let (e, r, c) = k_against_differences(&a, &w.grid, y, p_u, q_d, &s, v);
             assert!(e < 1e-6, "{what}, {v:?}: K[{r}, {c}] differs from the residual's Jacobian by {e:e} of its row");

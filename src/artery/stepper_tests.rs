@@ -730,3 +730,36 @@ fn the_error_controlled_advance_is_its_documented_algorithm() {
     let s = a.stats();
     assert!(s.error_test_failures >= 3 && s.steps > 40, "the plan exercises the controller: {s:?}");
 }
+
+#[test]
+fn the_kept_jacobian_is_refactored_when_the_step_or_its_bdf_coefficient_changes() {
+    // equal steps reuse the factors; a new step size, or a new leading BDF coefficient a0 at the same
+    // size (the step after a change), factors again: 2.5e-4 after 5e-4 has the ratio 1/2 of the step
+    // before, the same a0, and a new size
+    let mut a = seg(ArteryParams { input_ramp: 0.0, ..params(10) });
+    let mut cost = |a: &mut Artery, h: f64| {
+        let j0 = a.stats().jacobians;
+        let (p, q) = inputs(a.time() + h);
+        a.advance(h, p, q).unwrap();
+        a.stats().jacobians - j0
+    };
+    for _ in 0..4 {
+        cost(&mut a, 1e-3);
+    }
+    let equal: Vec<u64> = (0..6).map(|_| cost(&mut a, 1e-3)).collect();
+    assert_eq!(equal, vec![0; 6], "equal steps");
+    let changed: Vec<u64> = [5e-4, 2.5e-4, 2.5e-4, 2.5e-4].iter().map(|&h| cost(&mut a, h)).collect();
+    assert_eq!(changed, vec![1, 1, 1, 0], "5e-4 (new size), 2.5e-4 (new size, same a0), 2.5e-4 (new a0), 2.5e-4");
+}
+
+#[test]
+fn a_flow_inlet_takes_in_the_flow_it_is_given() {
+    // the prescribed flow is the inlet flux of the discrete mass balance (Q_u), not the node's pi R_0^2 u_0
+    let mut f = seg(ArteryParams { inlet: InletCondition::Flow, input_ramp: 0.0, ..params(10) });
+    for k in 1..=5 {
+        let q_in = Q0 * (1.0 + 0.3 * k as f64);
+        f.advance(1e-3, q_in, Q0).unwrap();
+        assert!((f.q_u() - q_in).abs() < 1e-6 * q_in, "Q_in {q_in:e}, Q_u {:e}", f.q_u());
+        assert!((f.q_u_node() - q_in).abs() > 1e-4 * q_in, "the node's flow is another");
+    }
+}
