@@ -737,7 +737,7 @@ fn the_kept_jacobian_is_refactored_when_the_step_or_its_bdf_coefficient_changes(
     // size (the step after a change), factors again: 2.5e-4 after 5e-4 has the ratio 1/2 of the step
     // before, the same a0, and a new size
     let mut a = seg(ArteryParams { input_ramp: 0.0, ..params(10) });
-    let mut cost = |a: &mut Artery, h: f64| {
+    let cost = |a: &mut Artery, h: f64| {
         let j0 = a.stats().jacobians;
         let (p, q) = inputs(a.time() + h);
         a.advance(h, p, q).unwrap();
