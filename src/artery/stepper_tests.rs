@@ -763,3 +763,15 @@ fn a_flow_inlet_takes_in_the_flow_it_is_given() {
         assert!((f.q_u_node() - q_in).abs() > 1e-4 * q_in, "the node's flow is another");
     }
 }
+
+#[test]
+fn the_newton_contraction_rate_is_measured_again_every_eighth_step() {
+    // THETA_REFRESH = 8: the counter of steps since the last measurement, and the kept rate set back
+    // to 1 (no early acceptance) on the eighth
+    let mut a = seg(ArteryParams { input_ramp: 0.0, ..params(10) });
+    for k in 1..=20u32 {
+        let (p, q) = inputs(k as f64 * 1e-3);
+        a.advance(1e-3, p, q).unwrap();
+        assert_eq!(a.work.as_ref().unwrap().since_theta, k % 8, "step {k}");
+    }
+}
