@@ -229,7 +229,7 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
     let mut res0 = f64::NAN;
     let mut res;
     let (mut ms, mut ks);
-    let mut it = 0;
+    let mut it = 0usize;
     loop {
         let rhs;
         (ms, ks, rhs) = segment_rows(a, g, &y, p_u, q_d, &s_given, variant)?;
