@@ -460,17 +460,20 @@ fn the_grid_carries_the_stent_of_7_1_at_the_cell_mid_points() {
     // c(x)/c0 = 1 + delta exp(-((x - x*)/sigma)^8), delta = (c_s - c0)/c0, at x = (j + 1/2) L/n and
     // at the ends (SI, written here from the paper)
     let n = 16;
-    let prm = ArteryParams { c_s: 600.0, ..params(n) };
-    let a = Artery::new(prm.clone()).unwrap();
-    let w = a.build_work();
-    let delta = (prm.c_s - prm.c0) / prm.c0;
-    let c = |x: f64| 1.0 + delta * (-((x - prm.x_star) / prm.sigma).powi(8)).exp();
-    for j in 0..n {
-        let x = (j as f64 + 0.5) * prm.length / n as f64;
-        assert!((w.grid.c_mid[j] - c(x)).abs() < 1e-12, "cell {j}: {} against {}", w.grid.c_mid[j], c(x));
+    // the paper's stent, and stents at the ends (where c_end sees them)
+    for x_star in [0.04, 0.005, 0.075] {
+        let prm = ArteryParams { c_s: 600.0, x_star, ..params(n) };
+        let a = Artery::new(prm.clone()).unwrap();
+        let w = a.build_work();
+        let delta = (prm.c_s - prm.c0) / prm.c0;
+        let c = |x: f64| 1.0 + delta * (-((x - prm.x_star) / prm.sigma).powi(8)).exp();
+        for j in 0..n {
+            let x = (j as f64 + 0.5) * prm.length / n as f64;
+            assert!((w.grid.c_mid[j] - c(x)).abs() < 1e-12, "cell {j}: {} against {}", w.grid.c_mid[j], c(x));
+        }
+        assert!((w.grid.c_end[0] - c(0.0)).abs() < 1e-12 && (w.grid.c_end[1] - c(prm.length)).abs() < 1e-12, "{:?}", w.grid.c_end);
+        assert!(w.grid.c_mid.iter().any(|&v| v > 2.0), "the stent is on the grid");
     }
-    assert!((w.grid.c_end[0] - c(0.0)).abs() < 1e-12 && (w.grid.c_end[1] - c(prm.length)).abs() < 1e-12, "{:?}", w.grid.c_end);
-    assert!(w.grid.c_mid.iter().any(|&v| v > 2.0), "the stent is on the grid");
 }
 
 #[test]
@@ -748,7 +751,22 @@ fn the_kept_jacobian_is_refactored_when_the_step_or_its_bdf_coefficient_changes(
     }
     let equal: Vec<u64> = (0..6).map(|_| cost(&mut a, 1e-3)).collect();
     assert_eq!(equal, vec![0; 6], "equal steps");
-    let changed: Vec<u64> = [5e-4, 2.5e-4, 2.5e-4, 2.5e-4].iter().map(|&h| cost(&mut a, h)).collect();
+    // and each of those steps is the step from fresh factors (not from stale ones that Newton's own
+    // refresh would replace later in the step): the same state and counts bit for bit
+    let mut changed = Vec::new();
+    for h in [5e-4, 2.5e-4, 2.5e-4, 2.5e-4] {
+        let mut fresh = a.clone();
+        let (hs, a0) = (h / fresh.scales.time, bdf_coefficients(Some(h / fresh.last_h.unwrap())).0);
+        let key = fresh.work.as_ref().unwrap().jac_key;
+        let refactor = (hs - key.0).abs() > 1e-10 * hs || (a0 - key.1).abs() > 1e-10;
+        if refactor {
+            fresh.work.as_mut().unwrap().newton.factored = false;
+        }
+        let c = cost(&mut a, h);
+        cost(&mut fresh, h);
+        assert_eq!((profiles(&a), a.stats()), (profiles(&fresh), fresh.stats()), "h = {h}");
+        changed.push(c);
+    }
     assert_eq!(changed, vec![1, 1, 1, 0], "5e-4 (new size), 2.5e-4 (new size, same a0), 2.5e-4 (new a0), 2.5e-4");
 }
 
