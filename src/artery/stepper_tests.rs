@@ -793,3 +793,19 @@ fn the_newton_contraction_rate_is_measured_again_every_eighth_step() {
         assert_eq!(a.work.as_ref().unwrap().since_theta, k % 8, "step {k}");
     }
 }
+
+#[test]
+fn set_time_moves_the_clock_and_nothing_else() {
+    let mut a = seg(params(10));
+    a.advance(1e-3, P0, Q0).unwrap();
+    let (before, stats) = (profiles(&a), a.stats());
+    a.set_time(2.5);
+    assert_eq!((a.time(), profiles(&a), a.stats()), (2.5, before, stats));
+    // the next step goes on from there, as it would have from 1e-3
+    let mut b = a.clone();
+    b.set_time(1e-3);
+    a.advance(1e-3, P0, Q0).unwrap();
+    b.advance(1e-3, P0, Q0).unwrap();
+    assert_eq!((a.time(), b.time()), (2.501, 2e-3));
+    assert_eq!(profiles(&a), profiles(&b));
+}
