@@ -795,6 +795,18 @@ fn the_newton_contraction_rate_is_measured_again_every_eighth_step() {
 }
 
 #[test]
+fn the_nodes_are_equally_spaced_over_the_length() {
+    for n in [10usize, 11] {
+        let a = seg(params(n));
+        let x = a.x();
+        assert_eq!(x.len(), n + 1);
+        for (i, xi) in x.iter().enumerate() {
+            assert!((xi - 0.08 * i as f64 / n as f64).abs() < 1e-17, "node {i}: {xi}");
+        }
+    }
+}
+
+#[test]
 fn set_time_moves_the_clock_and_nothing_else() {
     let mut a = seg(params(10));
     a.advance(1e-3, P0, Q0).unwrap();
