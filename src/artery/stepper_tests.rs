@@ -795,6 +795,43 @@ fn the_newton_contraction_rate_is_measured_again_every_eighth_step() {
 }
 
 #[test]
+fn the_compression_note_names_the_cell_of_least_axial_tension() {
+    // cells stretched axially by lambda1 = 1.2 at lambda2 = 1 (p = 0), one of them less: its T1 a
+    // fraction of the others'; the note below 5 %
+    let n = 10;
+    let prm = params(n);
+    let t1 = |l1: f64| physics::tensions(l1, 1.0, 1.0, &prm.material()).t1;
+    let dx = prm.length / n as f64;
+    for (frac, note) in [(0.02, true), (0.049, true), (0.08, false), (0.5, false)] {
+        // lambda1 of the weak cell by bisection on T1 = frac T1(1.2)
+        let (mut lo, mut hi) = (1.0, 1.2);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if t1(mid) < frac * t1(1.2) { lo = mid } else { hi = mid }
+        }
+        let mut a = Artery::new(prm.clone()).unwrap();
+        let weak = 3;
+        let mut s = 0.0;
+        for j in 0..n {
+            a.s[j] = s;
+            s += dx / if j == weak { lo } else { 1.2 };
+        }
+        a.s[n] = s;
+        let got = a.compression_note();
+        assert_eq!(!got.is_empty(), note, "T1 at {frac} of the others: {got}");
+        if note {
+            assert!(got.contains(&format!("at x = {:.4e} m", (weak as f64 + 0.5) * dx)), "{got}");
+        }
+    }
+}
+
+#[test]
+fn the_parameters_are_the_ones_given() {
+    let prm = ArteryParams { c_s: 300.0, eta_w: 1e-3, ..params(12) };
+    assert_eq!(seg(prm.clone()).params(), &prm);
+}
+
+#[test]
 fn the_nodes_are_equally_spaced_over_the_length() {
     for n in [10usize, 11] {
         let a = seg(params(n));
