@@ -340,6 +340,26 @@ pub fn pencil(a: &Artery, closure: Closure, variant: Variant) -> Result<Pencil, 
 /// M, K and rhs of the segment's rows ([`segment_rows`]).
 type Rows = (DMatrix<f64>, DMatrix<f64>, DVector<f64>);
 
+/// M, K and rhs = -F of the rows as `discrete::assemble` gives them at the state y (solver units), with
+/// the history of a steady state (hist = -a0 y, a0 = 1): J(h) = M/h + K, so M = J(1/2) - J(1) and
+/// K = 2 J(1) - J(1/2).
+fn assembled(g: &discrete::Grid, y: &[Vector4<f64>], p_u: f64, q_d: f64) -> Result<Rows, String> {
+    let n = g.n;
+    let mut sys = BlockTridiag::new(n + 1);
+    let mut mids = Vec::new();
+    let hist_u: Vec<f64> = y.iter().map(|v| -v[U]).collect();
+    let hist_a: Vec<f64> = y.iter().map(|v| -v[R] * v[R]).collect();
+    let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
+        let mode = Mode::Dynamic { h, a0: 1.0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
+        discrete::assemble(g, mode, y, &mut sys, &mut mids, true)?;
+        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
+        Ok((dense(&sys, n), rhs))
+    };
+    let (j1, rhs) = jac(1.0)?;
+    let (j2, _) = jac(0.5)?;
+    Ok((&j2 - &j1, &j1 * 2.0 - &j2, rhs))
+}
+
 /// The segment's rows of the variant at the state y (solver units, any state, not only a steady one):
 /// M = dF/dy' and K = dF/dy of the dynamic residual F, and rhs = -F with zero time derivatives (the
 /// history of a steady state, hist = -a0 y), for the inputs p_u, q_d (solver units); `s_given` is the
@@ -356,21 +376,7 @@ fn segment_rows(
     let n = g.n;
     let sc = a.scales;
     let a0 = 1.0;
-    let mut sys = BlockTridiag::new(n + 1);
-    let mut mids = Vec::new();
-    // J(h) at y with the history of a steady state (hist = -a0 y), and the residual -F(y)
-    let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
-        let hist_u: Vec<f64> = y.iter().map(|v| -a0 * v[U]).collect();
-        let hist_a: Vec<f64> = y.iter().map(|v| -a0 * v[R] * v[R]).collect();
-        let mode = Mode::Dynamic { h, a0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
-        discrete::assemble(g, mode, y, &mut sys, &mut mids, true)?;
-        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
-        Ok((dense(&sys, n), rhs))
-    };
-    let (j1, mut rhs) = jac(1.0)?;
-    let (j2, _) = jac(0.5)?;
-    let mut ms = &j2 - &j1;
-    let mut ks = &j1 * 2.0 - &j2;
+    let (mut ms, mut ks, mut rhs) = assembled(g, y, p_u, q_d)?;
     if variant.lagrangian_stiffness {
         // c at the material point: c_j = c(X_j), X_j = (S_j + S_{j+1})/2 L/L*; residual and K by
         // central differences of the steady residual (the time-derivative entries M are unchanged)
@@ -378,6 +384,7 @@ fn segment_rows(
         let (delta, xs, sg) = (pr.stent_delta(), pr.x_star / sc.length, pr.sigma / sc.length);
         let stretch = pr.length / pr.l_star;
         let mut gl = g.clone();
+        let mut sys = BlockTridiag::new(n + 1);
         let mut mids2 = Vec::new();
         let mut fres = |y: &[Vector4<f64>]| -> Result<DVector<f64>, String> {
             for j in 0..n {
@@ -868,20 +875,7 @@ pub fn closure_mismatch(a: &Artery, variant: Variant) -> Result<f64, String> {
     let mut y = vec![Vector4::zeros(); n + 1];
     a.to_solver(&a.u, &a.p, &a.r, &a.s, &mut y);
     let (p_u, q_d) = (a.p_u_applied / sc.pressure, a.q_d_applied / sc.flow);
-    let mut sys = BlockTridiag::new(n + 1);
-    let mut mids = Vec::new();
-    let mut jac = |h: f64| -> Result<(DMatrix<f64>, DVector<f64>), String> {
-        let hist_u: Vec<f64> = y.iter().map(|v| -v[U]).collect();
-        let hist_a: Vec<f64> = y.iter().map(|v| -v[R] * v[R]).collect();
-        let mode = Mode::Dynamic { h, a0: 1.0, hist_u: &hist_u, hist_a: &hist_a, p_u, q_d, q_u: None, wk: None };
-        discrete::assemble(g, mode, &y, &mut sys, &mut mids, true)?;
-        let rhs = DVector::from_iterator(4 * (n + 1), sys.rhs.iter().flat_map(|v| v.iter().cloned()));
-        Ok((dense(&sys, n), rhs))
-    };
-    let (j1, rhs) = jac(1.0)?;
-    let (j2, _) = jac(0.5)?;
-    let m0 = &j2 - &j1;
-    let k0 = &j1 * 2.0 - &j2;
+    let (m0, k0, rhs) = assembled(g, &y, p_u, q_d)?;
     let (mut m1, mut k1, mut rhs1) = (m0.clone(), k0.clone(), rhs.clone());
     let s_given: Vec<f64> = y.iter().map(|v| v[S]).collect();
     apply_variant(g, &y, &s_given, q_d, variant, &mut m1, &mut k1, &mut rhs1)?;
