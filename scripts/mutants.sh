@@ -48,9 +48,10 @@ MUTANTS_CAP=${MUTANTS_CAP:-30}
 stage1_tests() {
     case "$1" in
         src/artery/physics.rs) echo "--lib --test artery_physics" ;;
-        src/artery/stability.rs) echo "--lib --test artery_stability" ;;
+        # the stability analysis has its unit tests in the library (src/artery/stability_tests.rs);
+        # artery_stability (11 s a mutant) is its stage 2
         # the stepper (mod.rs) has its unit tests in the library (src/artery/stepper_tests.rs)
-        src/artery/discrete.rs | src/artery/numerics.rs | src/artery/newton.rs | src/artery/equilibrium.rs | src/artery/mod.rs) echo "--lib" ;;
+        src/artery/discrete.rs | src/artery/numerics.rs | src/artery/newton.rs | src/artery/equilibrium.rs | src/artery/mod.rs | src/artery/stability.rs) echo "--lib" ;;
         src/artery/*) echo "--lib --test artery_numerics --test artery_error_control --test artery_physics" ;;
         src/circulation/physics.rs) echo "--lib" ;;
         src/circulation/*) echo "--lib --test circulation_api" ;;
@@ -62,7 +63,7 @@ stage2_tests() {
     case "$1" in
         src/artery/discrete.rs | src/artery/numerics.rs | src/artery/physics.rs)
             echo "--lib --test tube_law --test artery_numerics --test artery_physics --test artery_stability --test artery_wall_viscosity --test artery_experiments --test substeps --test artery_error_control --test artery_coupled_outlet" ;;
-        src/artery/stability.rs) echo "" ;;
+        src/artery/stability.rs) echo "--lib --test artery_stability" ;;
         # the rest of the segment (stepper, parameters, equilibrium, Newton): also the in-process
         # FMUs (fmu_derivatives, coupled_periodic) and the parameters' documented ranges
         src/artery/*)

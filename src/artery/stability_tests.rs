@@ -459,3 +459,138 @@ fn the_lagrangian_stiffness_is_the_eulerian_one_where_they_coincide() {
     }
     assert!(s_cols > 1e-3 * ke.amax(), "stent: the S columns do not see c(X): {s_cols:e}");
 }
+
+/// A pencil of the given M and K with no segment behind it: the eigen-solver's input alone.
+fn hand_pencil(m: DMatrix<f64>, k: DMatrix<f64>, time_scale: f64) -> Pencil {
+    Pencil { n: 0, m, k, time_scale, y: Vec::new(), dx: 1.0, residual: 0.0, residual_given: 0.0 }
+}
+
+/// (K + lambda M) z = 0 with M = diag(1, 1, 1, 1, 0): a rotation block in z0, z1 (lambda = 0.3 +- 5 pi i),
+/// z2 and z3 real modes (lambda = -2 and 1), z4 algebraic (z4 = -z2) and fed into the row of z3. The
+/// coupling is triangular, so the eigenvalues are the blocks' own.
+fn five_by_five() -> Pencil {
+    let b = 5.0 * PI;
+    let mut k = DMatrix::zeros(5, 5);
+    k[(0, 0)] = -0.3;
+    k[(0, 1)] = -b;
+    k[(1, 0)] = b;
+    k[(1, 1)] = -0.3;
+    k[(2, 2)] = 2.0;
+    k[(3, 3)] = -1.0;
+    k[(3, 4)] = 0.7;
+    k[(4, 2)] = 1.0;
+    k[(4, 4)] = 1.0;
+    let m = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1.0, 1.0, 1.0, 0.0]));
+    hand_pencil(m, k, 0.5)
+}
+
+#[test]
+fn the_eigen_solver_finds_the_eigenvalues_of_a_pencil_written_by_hand() {
+    let p = five_by_five();
+    assert_eq!(differential_columns(&p.m), vec![0, 1, 2, 3]);
+    // time_scale 0.5 s: growth = Re lambda / 0.5, frequency = Im lambda / (2 pi 0.5); sorted by
+    // frequency, then growth; only Im >= 0
+    let want = [(-2.0, 0.0, -4.0, 0.0), (1.0, 0.0, 2.0, 0.0), (0.3, 5.0 * PI, 0.6, 5.0)];
+    for sigma in [0.25, -0.7] {
+        let e = eigenvalues(&p, sigma);
+        assert_eq!(e.len(), 3, "sigma {sigma}: {e:?}");
+        for (x, (re, im, g, f)) in e.iter().zip(want) {
+            assert!((x.lambda - Complex::new(re, im)).norm() < 1e-12, "sigma {sigma}: {x:?}, want {re} + {im} i");
+            assert!((x.growth_per_s - g).abs() < 1e-12 && (x.freq_hz - f).abs() < 1e-12, "sigma {sigma}: {x:?}");
+        }
+    }
+    // the eigenvectors: (K + lambda M) z = 0 to round-off, max |z| = 1, the quotient is the eigenvalue
+    let kc = p.k.map(|v| Complex::new(v, 0.0));
+    let mc = p.m.map(|v| Complex::new(v, 0.0));
+    for (re, im, _, _) in want {
+        let lambda = Complex::new(re, im);
+        let (z, lam) = eigenvector(&p, lambda * (1.0 + 1e-7));
+        assert!((lam - lambda).norm() < 1e-12, "{lambda}: quotient {lam}");
+        assert!((z.camax() - 1.0).abs() < 1e-15, "{lambda}: max |z| {}", z.camax());
+        let res = (&kc + &mc * lambda) * &z;
+        assert!(res.camax() < 1e-12, "{lambda}: residual {:e}", res.camax());
+        // the algebraic row holds: z4 = -z2
+        assert!((z[4] + z[2]).norm() < 1e-14, "{lambda}: {z:?}");
+    }
+    // z3's mode has z2 = z4 = 0; z2's mode drives z3 through z4 (row 3 at lambda = -2: -3 z3 + 0.7 z4 = 0)
+    let (z, _) = eigenvector(&p, Complex::new(-2.0 * (1.0 + 1e-7), 0.0));
+    assert!((z[3] / z[2] - Complex::new(-0.7 / 3.0, 0.0)).norm() < 1e-12, "{z:?}");
+    let (z, _) = eigenvector(&p, Complex::new(1.0 + 1e-7, 0.0));
+    assert!(z[2].norm() < 1e-14 && (z[3].norm() - 1.0).abs() < 1e-15, "{z:?}");
+}
+
+#[test]
+fn unstable_keeps_the_growth_rates_above_the_tolerance() {
+    let e: Vec<Eig> = [-1.0, 1e-7, 1e-6, 2e-6, 3.0]
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| Eig { lambda: Complex::new(g, i as f64), freq_hz: i as f64, growth_per_s: g })
+        .collect();
+    let u = unstable(&e, 1e-6);
+    let g: Vec<f64> = u.iter().map(|x| x.growth_per_s).collect();
+    assert_eq!(g, vec![2e-6, 3.0]);
+    assert_eq!(u[1].freq_hz, 4.0);
+}
+
+#[test]
+fn the_symmetry_of_a_matrix_written_by_hand() {
+    // diag(w) A = [[1, 2, 0], [0, 6, 3], [2, 0, 2.5]]: antisymmetric part with entries 1, -1, 1.5 above
+    // the diagonal, symmetric part [[1, 1, 1], [1, 6, 1.5], [1, 1.5, 2.5]]
+    let a = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.0, 0.0, 3.0, 1.5, 4.0, 0.0, 5.0]);
+    let w = DVector::from_vec(vec![1.0, 2.0, 0.5]);
+    let (ratio, big, lo, hi) = symmetry(&a, &w);
+    assert!((ratio - (8.5f64 / 51.75).sqrt()).abs() < 1e-15, "{ratio}");
+    // the largest |antisymmetric| entry, the first in row-major order: (1, 2), not its mirror (2, 1)
+    assert_eq!(big, (1, 2, 1.5));
+    // lo and hi are roots of det(S - x I), below the smallest and above the largest diagonal entry
+    let det = |x: f64| {
+        let s = [[1.0 - x, 1.0, 1.0], [1.0, 6.0 - x, 1.5], [1.0, 1.5, 2.5 - x]];
+        s[0][0] * (s[1][1] * s[2][2] - s[1][2] * s[2][1]) - s[0][1] * (s[1][0] * s[2][2] - s[1][2] * s[2][0])
+            + s[0][2] * (s[1][0] * s[2][1] - s[1][1] * s[2][0])
+    };
+    assert!(det(lo).abs() < 1e-12 && det(hi).abs() < 1e-12, "{lo} {hi}: {:e} {:e}", det(lo), det(hi));
+    assert!(lo < 1.0 && hi > 6.0 && lo > 0.0, "{lo} {hi}");
+    // a symmetric matrix in its norm: ratio 0, no antisymmetric entry
+    let s = DMatrix::from_row_slice(2, 2, &[2.0, -1.0, -1.0, 2.0]);
+    assert_eq!(symmetry(&s, &DVector::from_vec(vec![1.0, 1.0])), (0.0, (0, 0, 0.0), 1.0, 3.0));
+    assert_eq!(trapezoid_weights(4).as_slice(), &[0.5, 1.0, 1.0, 1.0, 0.5]);
+    assert_eq!(trapezoid_weights(1).as_slice(), &[0.5, 0.5]);
+}
+
+#[test]
+fn closure_mismatch_is_round_off_for_the_assembled_closures_only() {
+    let a = artery(12, 100.0, 0.0);
+    let sbp = closure_mismatch(&a, Variant::sbp()).unwrap();
+    assert!((0.0..1e-12).contains(&sbp), "sbp: {sbp:e}");
+    for v in [Variant::legacy(), Variant { weak_outlet: false, ..Variant::sbp() }] {
+        let d = closure_mismatch(&a, v).unwrap();
+        assert!(d > 1e-3, "{v:?}: {d:e}");
+    }
+}
+
+#[test]
+fn the_energy_budget_closes_node_by_node() {
+    // held ends, the scheme before issue 14: the production summed over the nodes is the growth rate
+    // plus the end fluxes; the wall part summed two ways (the rates of p and a, the antisymmetric part
+    // of H G) agrees; the centred inner rows produce nothing in the fluid, node by node
+    let a = artery(20, 100.0, 0.0);
+    let p = pencil(&a, Closure::Held, Variant::legacy()).unwrap();
+    let e = eigenvalues(&p, 0.5);
+    let mut seen = 0;
+    for m in e.iter().filter(|m| m.freq_hz > 5.0 && m.freq_hz < 400.0) {
+        let (z, lam) = eigenvector(&p, m.lambda);
+        let b = energy_budget(&p, lam, &z);
+        let scale = b.growth_per_s.abs().max(1e-3);
+        assert!((b.growth_per_s - lam.re / p.time_scale).abs() < 1e-15 * scale);
+        assert!((b.total_per_s - (b.growth_per_s + b.flux_out - b.flux_in)).abs() < 1e-9 * scale, "{b:?}");
+        let wall: f64 = b.wall.iter().sum();
+        let split: f64 = b.wall_split.iter().sum();
+        assert!((wall - split).abs() < 1e-6 * scale, "{:.1} Hz: wall {wall:e}, split {split:e}", m.freq_hz);
+        for i in 1..20 {
+            assert!(b.fluid[i].abs() < 1e-9 * scale, "{:.1} Hz: fluid[{i}] {:e}", m.freq_hz, b.fluid[i]);
+        }
+        assert_eq!(b.wall.len(), 21);
+        seen += 1;
+    }
+    assert!(seen >= 5, "{seen} modes");
+}
