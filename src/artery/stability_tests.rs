@@ -594,3 +594,29 @@ fn the_energy_budget_closes_node_by_node() {
     }
     assert!(seen >= 5, "{seen} modes");
 }
+
+#[test]
+fn the_eigen_solver_drops_the_infinite_eigenvalues() {
+    // z5 enters M through row 0 (a differential column) but its own row is K's alone (z5 = 0): an
+    // infinite eigenvalue, nu = 1/(sigma - lambda) = 0 up to round-off. With sigma next to the
+    // eigenvalue 1, the largest |nu| is 1e6 and round-off in nu is about 1e-16 of that: the filter
+    // |nu| > 1e-13 max |nu| drops it, and the three finite eigenvalues stay
+    let p5 = five_by_five();
+    let mut m = DMatrix::zeros(6, 6);
+    let mut k = DMatrix::zeros(6, 6);
+    m.view_mut((0, 0), (5, 5)).copy_from(&p5.m);
+    k.view_mut((0, 0), (5, 5)).copy_from(&p5.k);
+    m[(0, 5)] = 1.0;
+    k[(5, 5)] = 1.0;
+    k[(5, 3)] = 0.3;
+    let p = hand_pencil(m, k, 0.5);
+    assert_eq!(differential_columns(&p.m), vec![0, 1, 2, 3, 5]);
+    for sigma in [0.25, 1.0 - 1e-6, 1.0 + 1e-6] {
+        let e = eigenvalues(&p, sigma);
+        let l: Vec<Complex<f64>> = e.iter().map(|x| x.lambda).collect();
+        assert_eq!(e.len(), 3, "sigma {sigma}: {l:?}");
+        for (x, want) in l.iter().zip([Complex::new(-2.0, 0.0), Complex::new(1.0, 0.0), Complex::new(0.3, 5.0 * PI)]) {
+            assert!((x - want).norm() < 1e-8, "sigma {sigma}: {x} against {want}");
+        }
+    }
+}
