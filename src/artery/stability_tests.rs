@@ -620,3 +620,45 @@ fn the_eigen_solver_drops_the_infinite_eigenvalues() {
         }
     }
 }
+
+#[test]
+fn the_wall_operator_solves_the_wall_rows_for_the_pressure() {
+    // p = G r + H r': the normal and tangential rows of every node, (K + D_t M)(p, S, r) = 0 with u = 0,
+    // solved here for (p, S) by an SVD of the (p, S) columns; G > 0 and H > 0 on a uniform
+    // distension (a wider or a widening wall needs more pressure), H = 0 for an elastic wall
+    for eta_w in [0.0, 1e-3] {
+        let a = artery(10, 100.0, eta_w);
+        let p = pencil(&a, Closure::Held, Variant::sbp()).unwrap();
+        let n = p.n;
+        let wo = wall_operator(&p);
+        assert_eq!((wo.g.shape(), wo.h.shape()), ((n + 1, n + 1), (n + 1, n + 1)));
+        let mut kz = DMatrix::zeros(2 * (n + 1), 2 * (n + 1));
+        let mut rhs = DVector::zeros(2 * (n + 1));
+        let r: Vec<f64> = (0..=n).map(|i| 1.0 + 0.3 * (i as f64).sin()).collect();
+        let rt: Vec<f64> = (0..=n).map(|i| 0.5 - 0.2 * (1.3 * i as f64).cos()).collect();
+        for i in 0..=n {
+            for (q, row) in [2, 3].into_iter().enumerate() {
+                let rr = 2 * i + q;
+                for j in 0..=n {
+                    kz[(rr, j)] = p.k[(ix(i, row), ix(j, P))];
+                    kz[(rr, n + 1 + j)] = p.k[(ix(i, row), ix(j, S))];
+                    rhs[rr] -= p.k[(ix(i, row), ix(j, R))] * r[j] + p.m[(ix(i, row), ix(j, R))] * rt[j];
+                }
+            }
+        }
+        let z = kz.svd(true, true).solve(&rhs, 1e-14).unwrap();
+        let pr = &wo.g * DVector::from_vec(r.clone()) + &wo.h * DVector::from_vec(rt.clone());
+        let d = (pr - z.rows(0, n + 1)).amax();
+        assert!(d < 1e-10 * z.amax(), "eta_w {eta_w}: {d:e} of {:e}", z.amax());
+        let ones = DVector::from_element(n + 1, 1.0);
+        let (g1, h1) = (&wo.g * &ones, &wo.h * &ones);
+        for i in 1..n {
+            assert!(g1[i] > 0.0, "eta_w {eta_w}: (G 1)_{i} = {:e}", g1[i]);
+            if eta_w > 0.0 {
+                assert!(h1[i] > 0.0, "(H 1)_{i} = {:e}", h1[i]);
+            } else {
+                assert_eq!(wo.h.amax(), 0.0);
+            }
+        }
+    }
+}
