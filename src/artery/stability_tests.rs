@@ -662,3 +662,116 @@ fn the_wall_operator_solves_the_wall_rows_for_the_pressure() {
         }
     }
 }
+
+#[test]
+fn the_energy_budget_of_lumped_ends_counts_the_end_fluxes() {
+    // with the linearised 0D ends the fluxes through x = 0 and x = L are not zero: the production
+    // summed over the nodes is the growth rate plus what flows out minus what flows in, and it is
+    // the wall part plus the fluid part
+    let a = artery(20, 100.0, 0.0);
+    let p = pencil(&a, Closure::Lumped(Lumped::default()), Variant::sbp()).unwrap();
+    let e = eigenvalues(&p, 0.5);
+    let (mut seen, mut inflow) = (0, 0.0f64);
+    for m in e.iter().filter(|m| m.freq_hz > 5.0 && m.freq_hz < 400.0) {
+        let (z, lam) = eigenvector(&p, m.lambda);
+        let b = energy_budget(&p, lam, &z);
+        let scale = b.growth_per_s.abs().max(1e-3);
+        assert!(b.flux_out.abs() > 1e-3 * scale, "{:.1} Hz: {b:?}", m.freq_hz);
+        inflow = inflow.max(b.flux_in.abs() / scale);
+        assert!((b.total_per_s - (b.growth_per_s + b.flux_out - b.flux_in)).abs() < 1e-9 * scale.max(b.flux_in.abs()));
+        let parts: f64 = b.wall.iter().chain(&b.fluid).sum();
+        assert!((parts - b.total_per_s).abs() < 1e-9 * scale.max(b.total_per_s.abs()), "{:.1} Hz: {parts:e} {b:?}", m.freq_hz);
+        // no wall split without held ends
+        assert_eq!(b.wall_split, [0.0; 3]);
+        seen += 1;
+    }
+    assert!(seen >= 5 && inflow > 1e-2, "{seen} modes, largest inflow {inflow:e} of the growth rate");
+}
+
+/// A held-end pencil of n = 6 whose wall rows are p_i = sum_j G_ij r_j and S_i = 0, with
+/// G = 2 I + (c / w_a) e_a e_b^T: the antisymmetric part of H G (H = dx diag(w)) is the pair (a, b)
+/// alone.
+fn pair_pencil(a: usize, b: usize, c: f64) -> (Pencil, DMatrix<f64>) {
+    let n = 6;
+    let w = trapezoid_weights(n);
+    let mut g = DMatrix::identity(n + 1, n + 1) * 2.0;
+    g[(a, b)] += c / w[a];
+    let nt = 4 * (n + 1);
+    let mut k = DMatrix::identity(nt, nt);
+    for i in 0..=n {
+        for j in 0..=n {
+            k[(ix(i, 2), ix(j, R))] = -g[(i, j)];
+        }
+        k[(ix(i, 2), ix(i, P))] = 1.0;
+    }
+    let y = vec![Vector4::new(0.1, 1.0, 1.0, 0.0); n + 1];
+    let p = Pencil { n, m: DMatrix::zeros(nt, nt), k, time_scale: 0.5, y, dx: 0.2, residual: 0.0, residual_given: 0.0 };
+    (p, g)
+}
+
+#[test]
+fn the_wall_production_is_split_by_the_ends_its_entries_touch() {
+    // a mode with p = G r (the wall rows hold), r of varying phase: the wall production sums to the
+    // same in both forms, and all of it goes to the part the pair (a, b) belongs to: touching nodes
+    // 0-1, touching n-1..n, both (half each), neither
+    let n = 6;
+    let lambda = Complex::new(0.05, 3.0);
+    for ((a, b), want) in [
+        ((0, 3), [1.0, 0.0, 0.0]),
+        ((3, 1), [1.0, 0.0, 0.0]),
+        ((3, 5), [0.0, 1.0, 0.0]),
+        ((6, 2), [0.0, 1.0, 0.0]),
+        ((1, 5), [0.5, 0.5, 0.0]),
+        ((0, 6), [0.5, 0.5, 0.0]),
+        ((2, 4), [0.0, 0.0, 1.0]),
+    ] {
+        let (p, g) = pair_pencil(a, b, 0.7);
+        assert_eq!(wall_operator(&p).g, g);
+        let mut z = DVector::from_element(4 * (n + 1), Complex::new(0.0, 0.0));
+        for i in 0..=n {
+            z[ix(i, R)] = Complex::from_polar(1.0 + 0.1 * i as f64, 0.9 * i as f64);
+            z[ix(i, U)] = Complex::new(0.2, -0.1 * i as f64);
+        }
+        for i in 0..=n {
+            z[ix(i, P)] = (0..=n).map(|j| z[ix(j, R)] * g[(i, j)]).sum();
+        }
+        let bud = energy_budget(&p, lambda, &z);
+        let wall: f64 = bud.wall.iter().sum();
+        assert!(wall.abs() > 1e-3, "({a}, {b}): {wall:e}");
+        for (k, f) in want.iter().enumerate() {
+            assert!((bud.wall_split[k] - f * wall).abs() < 1e-12 * wall.abs(), "({a}, {b}): split {:?} of {wall:e}", bud.wall_split);
+        }
+    }
+}
+
+#[test]
+fn closure_mismatch_is_the_largest_difference_of_the_rows() {
+    // at a state that is not steady (every residual nonzero), against the rows the test assembles:
+    // the variant's rows (segment_rows, with S as given) minus discrete::assemble's
+    let mut a = artery(12, 100.0, 0.0);
+    for i in 0..=12 {
+        a.p[i] *= 1.0 + 1e-2 * (i as f64).sin();
+        a.r[i] *= 1.0 + 1e-2 * (0.7 * i as f64).cos();
+        a.u[i] *= 1.0 + 5e-2 * (0.3 * i as f64).cos();
+    }
+    // an outflow far from the state's own: the strong outlet row's residual pi R_n^2 u_n - Q_d is then
+    // the largest entry a variant changes (p_u enters only the inlet row p_0 + h(u_0) = p_u, which no
+    // variant rewrites)
+    a.q_d_applied *= 100.0;
+    let w = a.build_work();
+    let (y, p_u, q_d, s) = solver_state(&a);
+    let (m0, k0, r0) = assembled(&w.grid, &y, p_u, q_d).unwrap();
+    assert!(r0.amax() > 1e-6);
+    for v in variants() {
+        if v.lagrangian_stiffness {
+            continue;
+        }
+        let (m1, k1, r1) = segment_rows(&a, &w.grid, &y, p_u, q_d, &s, v).unwrap();
+        let want = (&m1 - &m0).amax().max((&k1 - &k0).amax()).max((&r1 - &r0).amax());
+        let got = closure_mismatch(&a, v).unwrap();
+        assert_eq!(got, want, "{v:?}");
+        if v == Variant::sbp() {
+            assert!(got < 1e-12, "{got:e}");
+        }
+    }
+}
