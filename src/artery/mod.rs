@@ -95,6 +95,11 @@ struct Work {
     /// the predictor of the step being solved (error control only; scratch, not state)
     #[serde(skip)]
     pred: Vec<Vector4<f64>>,
+    /// (unit tests only) a looser Newton tolerance than NEWTON_TOL, so that a test can make Newton
+    /// return a state that is not converged and reach the guard on the inlet flux
+    #[cfg(test)]
+    #[serde(skip)]
+    newton_tol: Option<f64>,
 }
 
 /// Newton tolerance on the max-norm of the update in solver units (all unknowns are O(1) there).
@@ -266,6 +271,8 @@ impl Artery {
             jac_key: (0.0, 0.0),
             since_theta: 0,
             pred: Vec::new(),
+            #[cfg(test)]
+            newton_tol: None,
         }
     }
 
@@ -526,8 +533,11 @@ impl Artery {
             work.newton.theta = 1.0;
             work.since_theta = 0;
         }
-        let its =
-            work.newton.solve(&work.grid, mode, &mut work.y, &NewtonOptions { max_evals: NEWTON_MAX_IT, tol: NEWTON_TOL, reuse: true });
+        #[cfg(test)]
+        let tol = work.newton_tol.unwrap_or(NEWTON_TOL);
+        #[cfg(not(test))]
+        let tol = NEWTON_TOL;
+        let its = work.newton.solve(&work.grid, mode, &mut work.y, &NewtonOptions { max_evals: NEWTON_MAX_IT, tol, reuse: true });
         let mut g_in = 0.0;
         // the outflow of the converged state (solver units)
         let q_out = discrete::outflow(&mode, work.y[n][1]).0;

@@ -858,3 +858,31 @@ fn set_time_moves_the_clock_and_nothing_else() {
     assert_eq!((a.time(), b.time()), (2.501, 2e-3));
     assert_eq!(profiles(&a), profiles(&b));
 }
+
+/// The guard against a Newton result that is not converged: the inlet flux of the discrete mass
+/// balance must match the lumped inlet half cell within 1e3 NEWTON_TOL (1 + |half cell|). With
+/// Newton stopped after its first update (its tolerance loosened to 1e-2 or 1e-1; the two differ
+/// there by 4e-3, about 1 % of the half cell) the step that moves the inputs is refused with the
+/// guard's message, and nothing of the segment changes; with NEWTON_TOL the same step is taken (so
+/// is it with 3e-3: Newton then goes on to 5 iterations).
+#[test]
+fn a_step_whose_inlet_flux_misses_the_half_cell_is_refused() {
+    let dt = 1e-3;
+    let (p, q) = (1.3 * P0, 2.0 * Q0);
+    let a0 = seg(params(12));
+    let mut ok = a0.clone();
+    let mut w = ok.take_work();
+    assert!(ok.step(&mut w, dt, p, q).is_ok());
+    for tol in [1e-2, 1e-1] {
+        let mut a = a0.clone();
+        let mut w = a.take_work();
+        w.newton_tol = Some(tol);
+        let before = profiles(&a);
+        match a.step(&mut w, dt, p, q) {
+            Err(StepRejection::Newton(m)) => assert!(m.contains("inlet flux inconsistent with the inlet half cell"), "tol {tol}: {m}"),
+            Err(StepRejection::ErrorTest(e)) => panic!("tol {tol}: error test {e}"),
+            Ok(_) => panic!("tol {tol}: a step with Newton stopped at {tol:e} was taken"),
+        }
+        assert_eq!(profiles(&a), before);
+    }
+}
