@@ -4,7 +4,8 @@
 //! (differenced, and its eigenvalues in SI), the coupling columns against the residual differenced in
 //! p_u and Q_d, the Kelvin-Voigt entries of M against the stencil of the inner rows, the Newton
 //! refinement against the residual it starts from, and the Lagrangian stiffness against the Eulerian
-//! one where the two coincide.
+//! one where the two coincide. The eigen-solver, the wall operator, the symmetry measure and the
+//! energy budget against pencils and matrices written by hand, with their answers worked out.
 use super::*;
 use crate::artery::ArteryParams;
 use crate::units::MMHG;
