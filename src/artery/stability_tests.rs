@@ -569,6 +569,19 @@ fn closure_mismatch_is_round_off_for_the_assembled_closures_only() {
     }
 }
 
+/// The energy budget of every mode of the pencil between 5 and 400 Hz: (frequency in Hz, the refined
+/// eigenvalue, its budget).
+fn mode_budgets(p: &Pencil) -> Vec<(f64, Complex<f64>, Budget)> {
+    eigenvalues(p, 0.5)
+        .iter()
+        .filter(|m| m.freq_hz > 5.0 && m.freq_hz < 400.0)
+        .map(|m| {
+            let (z, lam) = eigenvector(p, m.lambda);
+            (m.freq_hz, lam, energy_budget(p, lam, &z))
+        })
+        .collect()
+}
+
 #[test]
 fn the_energy_budget_closes_node_by_node() {
     // held ends, the scheme before issue 14: the production summed over the nodes is the growth rate
@@ -576,24 +589,20 @@ fn the_energy_budget_closes_node_by_node() {
     // of H G) agrees; the centred inner rows produce nothing in the fluid, node by node
     let a = artery(20, 100.0, 0.0);
     let p = pencil(&a, Closure::Held, Variant::legacy()).unwrap();
-    let e = eigenvalues(&p, 0.5);
-    let mut seen = 0;
-    for m in e.iter().filter(|m| m.freq_hz > 5.0 && m.freq_hz < 400.0) {
-        let (z, lam) = eigenvector(&p, m.lambda);
-        let b = energy_budget(&p, lam, &z);
+    let modes = mode_budgets(&p);
+    for (f, lam, b) in &modes {
         let scale = b.growth_per_s.abs().max(1e-3);
         assert!((b.growth_per_s - lam.re / p.time_scale).abs() < 1e-15 * scale);
         assert!((b.total_per_s - (b.growth_per_s + b.flux_out - b.flux_in)).abs() < 1e-9 * scale, "{b:?}");
         let wall: f64 = b.wall.iter().sum();
         let split: f64 = b.wall_split.iter().sum();
-        assert!((wall - split).abs() < 1e-6 * scale, "{:.1} Hz: wall {wall:e}, split {split:e}", m.freq_hz);
+        assert!((wall - split).abs() < 1e-6 * scale, "{f:.1} Hz: wall {wall:e}, split {split:e}");
         for i in 1..20 {
-            assert!(b.fluid[i].abs() < 1e-9 * scale, "{:.1} Hz: fluid[{i}] {:e}", m.freq_hz, b.fluid[i]);
+            assert!(b.fluid[i].abs() < 1e-9 * scale, "{f:.1} Hz: fluid[{i}] {:e}", b.fluid[i]);
         }
         assert_eq!(b.wall.len(), 21);
-        seen += 1;
     }
-    assert!(seen >= 5, "{seen} modes");
+    assert!(modes.len() >= 5, "{} modes", modes.len());
 }
 
 #[test]
@@ -648,7 +657,7 @@ fn the_wall_operator_solves_the_wall_rows_for_the_pressure() {
             }
         }
         let z = kz.svd(true, true).solve(&rhs, 1e-14).unwrap();
-        let pr = &wo.g * DVector::from_vec(r.clone()) + &wo.h * DVector::from_vec(rt.clone());
+        let pr = &wo.g * DVector::from_vec(r) + &wo.h * DVector::from_vec(rt);
         let d = (pr - z.rows(0, n + 1)).amax();
         assert!(d < 1e-10 * z.amax(), "eta_w {eta_w}: {d:e} of {:e}", z.amax());
         let ones = DVector::from_element(n + 1, 1.0);
@@ -671,22 +680,19 @@ fn the_energy_budget_of_lumped_ends_counts_the_end_fluxes() {
     // the wall part plus the fluid part
     let a = artery(20, 100.0, 0.0);
     let p = pencil(&a, Closure::Lumped(Lumped::default()), Variant::sbp()).unwrap();
-    let e = eigenvalues(&p, 0.5);
-    let (mut seen, mut inflow) = (0, 0.0f64);
-    for m in e.iter().filter(|m| m.freq_hz > 5.0 && m.freq_hz < 400.0) {
-        let (z, lam) = eigenvector(&p, m.lambda);
-        let b = energy_budget(&p, lam, &z);
+    let modes = mode_budgets(&p);
+    let mut inflow = 0.0f64;
+    for (f, _, b) in &modes {
         let scale = b.growth_per_s.abs().max(1e-3);
-        assert!(b.flux_out.abs() > 1e-3 * scale, "{:.1} Hz: {b:?}", m.freq_hz);
+        assert!(b.flux_out.abs() > 1e-3 * scale, "{f:.1} Hz: {b:?}");
         inflow = inflow.max(b.flux_in.abs() / scale);
         assert!((b.total_per_s - (b.growth_per_s + b.flux_out - b.flux_in)).abs() < 1e-9 * scale.max(b.flux_in.abs()));
         let parts: f64 = b.wall.iter().chain(&b.fluid).sum();
-        assert!((parts - b.total_per_s).abs() < 1e-9 * scale.max(b.total_per_s.abs()), "{:.1} Hz: {parts:e} {b:?}", m.freq_hz);
+        assert!((parts - b.total_per_s).abs() < 1e-9 * scale.max(b.total_per_s.abs()), "{f:.1} Hz: {parts:e} {b:?}");
         // no wall split without held ends
         assert_eq!(b.wall_split, [0.0; 3]);
-        seen += 1;
     }
-    assert!(seen >= 5 && inflow > 1e-2, "{seen} modes, largest inflow {inflow:e} of the growth rate");
+    assert!(modes.len() >= 5 && inflow > 1e-2, "{} modes, largest inflow {inflow:e} of the growth rate", modes.len());
 }
 
 /// A held-end pencil of n = 6 whose wall rows are p_i = sum_j G_ij r_j and S_i = 0, with
@@ -764,9 +770,6 @@ fn closure_mismatch_is_the_largest_difference_of_the_rows() {
     let (m0, k0, r0) = assembled(&w.grid, &y, p_u, q_d).unwrap();
     assert!(r0.amax() > 1e-6);
     for v in variants() {
-        if v.lagrangian_stiffness {
-            continue;
-        }
         let (m1, k1, r1) = segment_rows(&a, &w.grid, &y, p_u, q_d, &s, v).unwrap();
         let want = (&m1 - &m0).amax().max((&k1 - &k0).amax()).max((&r1 - &r0).amax());
         let got = closure_mismatch(&a, v).unwrap();
